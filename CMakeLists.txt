@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.20)
+project(tracksettle VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the caller says otherwise: the physics runs are long and the benchmarks
+# compare against an optimised LAMMPS.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(TRACKSETTLE_RUNTIME_ONLY "Build only msgs/ and runtime/ (embedded daemon)" OFF)
+option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native)" ON)
+option(TRACKSETTLE_WERROR "Treat warnings in project code as errors" ON)
+
+# Warnings for project code only (generated LCM headers and third-party headers are excluded
+# by being SYSTEM includes).
+add_library(ts_warnings INTERFACE)
+target_compile_options(ts_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion $<$<BOOL:${TRACKSETTLE_WERROR}>:-Werror>
+  # GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR105329).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+
+add_library(ts_native INTERFACE)
+if(TRACKSETTLE_NATIVE AND NOT TRACKSETTLE_RUNTIME_ONLY)
+  target_compile_options(ts_native INTERFACE -march=native)
+endif()
+
+find_package(tomlplusplus REQUIRED)
+find_package(Catch2 2 REQUIRED)
+include(CTest)
+include(Catch)
+
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(NLopt REQUIRED)
+  find_package(SQLite3 REQUIRED)
+  find_package(CLI11 REQUIRED)
+  add_subdirectory(offline)
+endif()
+
+add_subdirectory(msgs)
+add_subdirectory(runtime)
+add_subdirectory(tests)

@@ -1,0 +1,42 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli/commands.hpp"
+#include "dem/run.hpp"
+
+namespace ts::cli {
+
+Runner add_dem_command(CLI::App& app) {
+  struct Options {
+    std::string scene, out;
+    bool quiet = false, no_vtk = false;
+    int threads = 0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand("dem", "Run a 2D DEM scene (discs, walls) from a TOML file");
+  sub->add_option("--scene", o->scene, "Scene file (TOML)")->required();
+  sub->add_option("--out", o->out, "Output directory (created if missing)")->required();
+  sub->add_option("--threads", o->threads, "OpenMP threads (overrides solver.threads)");
+  sub->add_flag("--quiet", o->quiet, "No progress output");
+  sub->add_flag("--no-vtk", o->no_vtk, "Skip ParaView output");
+  return [sub, o]() -> int {
+    if (!sub->parsed()) return -1;
+    dem::Scene scene = dem::load_scene(o->scene);
+    if (o->threads > 0) scene.world.settings.threads = o->threads;
+    dem::RunOptions opts;
+    opts.out_dir = o->out;
+    opts.vtk = !o->no_vtk;
+    opts.progress = !o->quiet;
+    const dem::RunSummary s = dem::run_scene(scene, opts);
+    std::printf("dem: %lld steps, dt %.4g s, %.3f s wall, %.4g disc-steps/s, %zu contacts, "
+                "%zu wall contacts, %lld rebuilds, energy balance %.3g (relative)\n",
+                static_cast<long long>(s.steps), s.dt, s.wall_seconds, s.disc_steps_per_second,
+                s.contacts, s.wall_contacts, static_cast<long long>(s.rebuilds), s.energy_balance);
+    std::printf("dem: outputs in %s (CSV), ParaView: open %s/vtk/discs.pvd\n", o->out.c_str(),
+                o->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace ts::cli

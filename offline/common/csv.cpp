@@ -1,0 +1,95 @@
+#include "common/csv.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace ts::io {
+
+CsvWriter::CsvWriter(const std::string& path, std::string_view header) : path_(path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (!file_) throw std::runtime_error(path + ": cannot open for writing");
+  buffer_.reserve(1 << 16);
+  put(header);
+  put("\n");
+}
+
+CsvWriter::CsvWriter(CsvWriter&& other) noexcept { *this = std::move(other); }
+
+CsvWriter& CsvWriter::operator=(CsvWriter&& other) noexcept {
+  if (this != &other) {
+    if (file_) {
+      flush();
+      std::fclose(file_);
+    }
+    file_ = std::exchange(other.file_, nullptr);
+    path_ = std::move(other.path_);
+    buffer_ = std::move(other.buffer_);
+    row_started_ = other.row_started_;
+  }
+  return *this;
+}
+
+CsvWriter::~CsvWriter() {
+  if (file_) {
+    flush();
+    std::fclose(file_);
+  }
+}
+
+void CsvWriter::put(std::string_view s) {
+  buffer_.insert(buffer_.end(), s.begin(), s.end());
+  if (buffer_.size() > (1u << 16)) flush();
+}
+
+void CsvWriter::separator() {
+  if (row_started_) buffer_.push_back(',');
+  row_started_ = true;
+}
+
+CsvWriter& CsvWriter::operator<<(double v) {
+  separator();
+  char tmp[32];
+  if (!std::isfinite(v)) {
+    put(std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
+    return *this;
+  }
+  auto [end, ec] = std::to_chars(tmp, tmp + sizeof tmp, v);
+  (void)ec;
+  put(std::string_view(tmp, static_cast<std::size_t>(end - tmp)));
+  return *this;
+}
+
+CsvWriter& CsvWriter::operator<<(std::int64_t v) {
+  separator();
+  char tmp[24];
+  auto [end, ec] = std::to_chars(tmp, tmp + sizeof tmp, v);
+  (void)ec;
+  put(std::string_view(tmp, static_cast<std::size_t>(end - tmp)));
+  return *this;
+}
+
+CsvWriter& CsvWriter::operator<<(std::string_view s) {
+  separator();
+  put(s);
+  return *this;
+}
+
+void CsvWriter::end_row() {
+  buffer_.push_back('\n');
+  row_started_ = false;
+  if (buffer_.size() > (1u << 16)) flush();
+}
+
+void CsvWriter::flush() {
+  if (!file_ || buffer_.empty()) return;
+  if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) {
+    buffer_.clear();
+    throw std::runtime_error(path_ + ": write failed");
+  }
+  buffer_.clear();
+  std::fflush(file_);
+}
+
+}  // namespace ts::io

@@ -1,0 +1,75 @@
+// Strict reading of TOML input files: every key is checked, every error names the file, the
+// key path and the offending value, e.g. `scene.toml: disc[3].r = -0.003: radius must be > 0`.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace ts::io {
+
+// An error in a user's input (file, key or value). Programs exit with code 2 on it.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+inline constexpr int kExitUsage = 2;
+
+// A view of one TOML table that remembers which keys were read, so that finish() can reject
+// unknown keys (a typo must never be silently ignored).
+class Table {
+ public:
+  Table(const toml::table& table, std::string path, std::string file);
+
+  bool has(std::string_view key) const;
+
+  double number(std::string_view key) const;
+  double number_or(std::string_view key, double fallback) const;
+  std::optional<double> optional_number(std::string_view key) const;
+  std::int64_t integer(std::string_view key) const;
+  std::int64_t integer_or(std::string_view key, std::int64_t fallback) const;
+  bool boolean_or(std::string_view key, bool fallback) const;
+  std::string string(std::string_view key) const;
+  std::string string_or(std::string_view key, std::string_view fallback) const;
+  std::array<double, 2> vec2(std::string_view key) const;
+  std::array<double, 2> vec2_or(std::string_view key, std::array<double, 2> fallback) const;
+  std::vector<double> numbers(std::string_view key) const;
+  std::vector<std::int64_t> integers(std::string_view key) const;
+  // A number or the literal string `word` (e.g. dt = "auto"); nullopt means the word.
+  std::optional<double> number_or_word(std::string_view key, std::string_view word,
+                                       double fallback) const;
+
+  std::optional<Table> table(std::string_view key) const;
+  std::vector<Table> tables(std::string_view key) const;  // array of tables, may be empty
+
+  // Throws InputError naming the key path, its value and the message.
+  [[noreturn]] void fail(std::string_view key, std::string_view message) const;
+  // Throws if any key of this table was never read.
+  void finish() const;
+
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+  std::string key_path(std::string_view key) const;
+
+ private:
+  const toml::node* node(std::string_view key) const;
+  const toml::node& required(std::string_view key) const;
+
+  const toml::table* table_;
+  std::string path_;
+  std::string file_;
+  mutable std::set<std::string, std::less<>> used_;
+};
+
+// Parses a TOML file; syntax errors become InputError with file, line and column.
+toml::table parse_toml_file(const std::string& file);
+
+}  // namespace ts::io

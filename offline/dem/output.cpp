@@ -1,0 +1,126 @@
+#include "dem/output.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+namespace ts::dem {
+
+OutputWriter::OutputWriter(const std::string& dir, bool vtk) : dir_(dir), vtk_(vtk) {
+  std::filesystem::create_directories(dir);
+  discs_ = io::CsvWriter(dir + "/discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
+  walls_ = io::CsvWriter(dir + "/walls.csv",
+                         "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
+  energy_ = io::CsvWriter(dir + "/energy.csv",
+                          "step,time_s,kinetic,strain,friction,viscous,local_damping,"
+                          "gravity_work,boundary_work,balance");
+  if (vtk_) {
+    std::filesystem::create_directories(dir + "/vtk");
+    discs_pvd_ = io::PvdSeries(dir + "/vtk/discs.pvd");
+    contacts_pvd_ = io::PvdSeries(dir + "/vtk/contacts.pvd");
+    walls_pvd_ = io::PvdSeries(dir + "/vtk/walls.pvd");
+  }
+}
+
+void OutputWriter::write_step(const World& w) {
+  const std::int64_t step = w.step_index();
+  const double t = w.time();
+  const Discs& d = w.discs;
+  for (std::size_t tag = 0; tag < d.size(); ++tag) {
+    const std::size_t i = w.index_of_tag(static_cast<std::int32_t>(tag));
+    double vx, vy, om;
+    w.sync_velocity(i, vx, vy, om);
+    discs_ << step << t << d.id[i] << d.x[i] << d.y[i] << vx << vy << om << d.fx[i] << d.fy[i]
+           << d.moment[i] << d.theta[i];
+    discs_.end_row();
+  }
+  for (const Wall& wall : w.walls) {
+    walls_ << step << t << wall.id << wall.force.x << wall.force.y << wall.moment
+           << wall.force_p1.x << wall.force_p1.y << wall.force_p2.x << wall.force_p2.y
+           << static_cast<std::int64_t>(wall.contacts) << wall.p1.x << wall.p1.y << wall.p2.x
+           << wall.p2.y;
+    walls_.end_row();
+  }
+  if (w.settings.track_energy) {
+    const EnergyLedger e = w.energy();
+    energy_ << step << t << e.kinetic << e.strain << e.friction << e.viscous << e.local_damping
+            << e.gravity_work << e.boundary_work << e.balance();
+    energy_.end_row();
+  }
+}
+
+void OutputWriter::write_vtk(const World& w) {
+  if (!vtk_) return;
+  char name[64];
+  std::snprintf(name, sizeof name, "%010lld", static_cast<long long>(w.step_index()));
+  const std::string stem(name);
+  const Discs& d = w.discs;
+  const std::size_t n = d.size();
+  {
+    io::VtkPolyData pd;
+    pd.points.reserve(3 * n);
+    io::VtkArray radius{"radius", 1, {}}, vel{"velocity", 3, {}}, force{"force", 3, {}},
+        id{"id", 1, {}}, spin{"omega", 1, {}}, fixed{"fixed", 1, {}};
+    for (std::size_t tag = 0; tag < n; ++tag) {
+      const std::size_t i = w.index_of_tag(static_cast<std::int32_t>(tag));
+      double vx, vy, om;
+      w.sync_velocity(i, vx, vy, om);
+      pd.points.insert(pd.points.end(), {d.x[i], d.y[i], 0.0});
+      radius.values.push_back(d.radius[i]);
+      vel.values.insert(vel.values.end(), {vx, vy, 0.0});
+      force.values.insert(force.values.end(), {d.fx[i], d.fy[i], 0.0});
+      id.values.push_back(static_cast<double>(d.id[i]));
+      spin.values.push_back(om);
+      fixed.values.push_back(d.fixed[i]);
+    }
+    pd.point_data = {radius, vel, force, id, spin, fixed};
+    io::write_vtp(dir_ + "/vtk/discs_" + stem + ".vtp", pd);
+    discs_pvd_.add(w.time(), "discs_" + stem + ".vtp");
+  }
+  {
+    io::VtkPolyData pd;
+    io::VtkArray fn{"normal_force", 1, {}}, fs{"shear_force", 1, {}}, fm{"force_magnitude", 1, {}};
+    for (const ContactView& c : w.contacts()) {
+      const auto base = static_cast<std::int64_t>(pd.points.size() / 3);
+      pd.points.insert(pd.points.end(), {c.xi, c.yi, 0.0, c.xj, c.yj, 0.0});
+      pd.lines.insert(pd.lines.end(), {base, base + 1});
+      fn.values.push_back(c.fn);
+      fs.values.push_back(c.fs);
+      fm.values.push_back(std::hypot(c.fn, c.fs));
+    }
+    pd.cell_data = {fn, fs, fm};
+    if (pd.lines.empty()) pd.points.clear();
+    io::write_vtp(dir_ + "/vtk/contacts_" + stem + ".vtp", pd);
+    contacts_pvd_.add(w.time(), "contacts_" + stem + ".vtp");
+  }
+  if (!w.walls.empty()) {
+    io::VtkPolyData pd;
+    io::VtkArray force{"force", 3, {}}, id{"id", 1, {}};
+    for (const Wall& wall : w.walls) {
+      const auto base = static_cast<std::int64_t>(pd.points.size() / 3);
+      pd.points.insert(pd.points.end(), {wall.p1.x, wall.p1.y, 0.0, wall.p2.x, wall.p2.y, 0.0});
+      pd.lines.insert(pd.lines.end(), {base, base + 1});
+      force.values.insert(force.values.end(), {wall.force.x, wall.force.y, 0.0});
+      id.values.push_back(static_cast<double>(wall.id));
+    }
+    pd.cell_data = {force, id};
+    io::write_vtp(dir_ + "/vtk/walls_" + stem + ".vtp", pd);
+    walls_pvd_.add(w.time(), "walls_" + stem + ".vtp");
+  }
+}
+
+void OutputWriter::write_contacts(const World& w) {
+  io::CsvWriter c(dir_ + "/contacts.csv", "i,j,fn,fs,kind,cx,cy");
+  for (const ContactView& v : w.contacts()) {
+    c << v.i << v.j << v.fn << v.fs << std::string_view(v.wall ? "wall" : "disc") << v.cx << v.cy;
+    c.end_row();
+  }
+}
+
+void OutputWriter::flush() {
+  discs_.flush();
+  walls_.flush();
+  energy_.flush();
+}
+
+}  // namespace ts::dem

@@ -1,0 +1,33 @@
+// Run outputs: CSV tables for data and VTK PolyData series for ParaView.
+//   discs.csv     step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta  (fx..moment: contacts)
+//   walls.csv     step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2
+//   energy.csv    step,time_s,kinetic,strain,friction,viscous,local_damping,gravity_work,
+//                 boundary_work,balance
+//   contacts.csv  i,j,fn,fs,kind,cx,cy   (at the end; kind = disc | wall, j = wall id)
+//   vtk/discs.pvd, vtk/contacts.pvd, vtk/walls.pvd and their per-step .vtp files
+#pragma once
+
+#include <string>
+
+#include "common/csv.hpp"
+#include "common/vtk.hpp"
+#include "dem/world.hpp"
+
+namespace ts::dem {
+
+class OutputWriter {
+ public:
+  OutputWriter(const std::string& dir, bool vtk);
+  void write_step(const World& w);          // discs, walls, energy rows
+  void write_vtk(const World& w);           // one ParaView frame
+  void write_contacts(const World& w);      // contacts.csv
+  void flush();
+
+ private:
+  std::string dir_;
+  bool vtk_;
+  io::CsvWriter discs_, walls_, energy_;
+  io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_;
+};
+
+}  // namespace ts::dem

@@ -1,0 +1,230 @@
+#include "dem/scene.hpp"
+
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+
+#include "common/input.hpp"
+
+namespace ts::dem {
+namespace {
+
+using io::InputError;
+using io::Table;
+
+void read_solver(const Table& t, Scene& s) {
+  SolverSettings& st = s.world.settings;
+  auto dt = t.number_or_word("dt", "auto", 0.0);
+  st.dt = dt ? *dt : 0.0;
+  if (dt && *dt < 0.0) t.fail("dt", "must be > 0 or \"auto\"");
+  if (dt && *dt == 0.0 && t.has("dt")) t.fail("dt", "must be > 0 or \"auto\"");
+  s.run.steps = t.integer("steps");
+  if (s.run.steps < 0) t.fail("steps", "must be >= 0");
+  auto g = t.vec2_or("gravity", {0.0, 0.0});
+  st.gravity = {g[0], g[1]};
+  st.local_damping = t.number_or("local_damping", 0.0);
+  if (st.local_damping < 0.0 || st.local_damping >= 1.0) {
+    t.fail("local_damping", "must be in [0, 1)");
+  }
+  const std::string mode = t.string_or("stiffness_mode", "contact");
+  if (mode == "contact") {
+    st.stiffness_mode = StiffnessMode::Contact;
+  } else if (mode == "ball") {
+    st.stiffness_mode = StiffnessMode::Ball;
+  } else {
+    t.fail("stiffness_mode", "must be \"contact\" or \"ball\"");
+  }
+  s.run.output_every = t.integer_or("output_every", 1000);
+  if (s.run.output_every <= 0) t.fail("output_every", "must be > 0");
+  s.run.vtk_every = t.integer_or("vtk_every", 0);
+  for (const char* axis : {"periodic_x", "periodic_y"}) {
+    if (!t.has(axis)) {
+      t.number_or(axis, 0.0);  // mark as known
+      continue;
+    }
+    auto p = t.vec2(axis);
+    if (!(p[1] > p[0])) t.fail(axis, "expected [lo, hi] with hi > lo");
+    if (axis[9] == 'x') {
+      s.world.cell.px = true;
+      s.world.cell.xlo = p[0];
+      s.world.cell.xhi = p[1];
+    } else {
+      s.world.cell.py = true;
+      s.world.cell.ylo = p[0];
+      s.world.cell.yhi = p[1];
+    }
+  }
+  st.skin = t.number_or("skin", 0.0);
+  if (st.skin < 0.0) t.fail("skin", "must be >= 0 (0 = automatic)");
+  st.dt_safety = t.number_or("dt_safety", 0.8);
+  if (!(st.dt_safety > 0.0 && st.dt_safety <= 1.0)) t.fail("dt_safety", "must be in (0, 1]");
+  st.mass_scaling = t.boolean_or("mass_scaling", false);
+  st.mass_scaling_dt = t.number_or("mass_scaling_dt", 0.0);
+  if (st.mass_scaling && !(st.mass_scaling_dt > 0.0)) {
+    t.fail("mass_scaling_dt", "must be > 0 when mass_scaling = true (target time step, s)");
+  }
+  st.track_energy = t.boolean_or("track_energy", true);
+  st.max_overlap_ratio = t.number_or("max_overlap_ratio", 0.5);
+  if (!(st.max_overlap_ratio > 0.0)) t.fail("max_overlap_ratio", "must be > 0");
+  st.threads = static_cast<int>(t.integer_or("threads", 0));
+  if (st.threads < 0) t.fail("threads", "must be >= 0 (0 = OMP_NUM_THREADS)");
+  st.reorder_every = static_cast<int>(t.integer_or("reorder_every", 16));
+  if (st.reorder_every < 0) t.fail("reorder_every", "must be >= 0");
+  t.finish();
+}
+
+double damping_ratio(const Table& t, const char* key, double fallback) {
+  double z = t.number_or(key, fallback);
+  if (z < 0.0 || z >= 1.0) t.fail(key, "must be in [0, 1) (fraction of critical damping)");
+  return z;
+}
+
+Material read_material(const Table& t) {
+  Material m;
+  m.name = t.string("name");
+  m.density = t.number("density");
+  if (!(m.density > 0.0)) t.fail("density", "must be > 0 (kg/m^3)");
+  m.kn = t.number("kn");
+  if (!(m.kn > 0.0)) t.fail("kn", "must be > 0 (N/m)");
+  m.ks = t.number_or("ks", m.kn);
+  if (m.ks < 0.0) t.fail("ks", "must be >= 0 (N/m)");
+  m.friction = t.number_or("friction", 0.0);
+  if (m.friction < 0.0) t.fail("friction", "must be >= 0");
+  m.normal_damping_ratio = damping_ratio(t, "normal_damping_ratio", 0.0);
+  m.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
+  t.finish();
+  return m;
+}
+
+std::int32_t material_index(const Table& t, const std::map<std::string, std::int32_t>& names) {
+  const std::string name = t.string("material");
+  auto it = names.find(name);
+  if (it == names.end()) t.fail("material", "no [[material]] has this name");
+  return it->second;
+}
+
+void add_disc(World& w, std::set<std::int64_t>& ids, const Table& t, std::int64_t id, double x,
+              double y, double r, std::int32_t mat, bool fixed, double vx, double vy,
+              double omega, const char* id_key) {
+  if (!ids.insert(id).second) t.fail(id_key, "duplicate disc id");
+  const double mass = w.materials[static_cast<std::size_t>(mat)].density * M_PI * r * r;
+  const std::size_t i = w.discs.add(id, x, y, r, mass, mat, fixed);
+  w.discs.vx[i] = vx;
+  w.discs.vy[i] = vy;
+  w.discs.omega[i] = omega;
+}
+
+void read_disc(const Table& t, World& w, std::set<std::int64_t>& ids,
+               const std::map<std::string, std::int32_t>& names) {
+  const std::int64_t id = t.integer("id");
+  const double x = t.number("x"), y = t.number("y"), r = t.number("r");
+  if (!(r > 0.0)) t.fail("r", "radius must be > 0");
+  const std::int32_t mat = material_index(t, names);
+  add_disc(w, ids, t, id, x, y, r, mat, t.boolean_or("fixed", false), t.number_or("vx", 0.0),
+           t.number_or("vy", 0.0), t.number_or("omega", 0.0), "id");
+  t.finish();
+}
+
+// [[lattice]]: a hexagonal lattice as LAMMPS builds it (`lattice hex a`): a unit cell of
+// a x sqrt(3) a with basis (0, 0) and (1/2, 1/2), repeated nx x ny times from `origin`.
+// Optional: velocity_noise (uniform in [-v, v] per component), radius_spread s (radius uniform
+// in [r (1 - s), r]), seed.
+void read_lattice(const Table& t, World& w, std::set<std::int64_t>& ids,
+                  const std::map<std::string, std::int32_t>& names) {
+  const std::string type = t.string_or("type", "hex");
+  if (type != "hex") t.fail("type", "only \"hex\" is supported");
+  const double a = t.number("spacing");
+  if (!(a > 0.0)) t.fail("spacing", "must be > 0 (m)");
+  const std::int64_t nx = t.integer("nx"), ny = t.integer("ny");
+  if (nx <= 0) t.fail("nx", "must be > 0");
+  if (ny <= 0) t.fail("ny", "must be > 0");
+  if (nx * ny > 50'000'000) t.fail("nx", "lattice too large (nx * ny > 5e7)");
+  const double r = t.number("r");
+  if (!(r > 0.0)) t.fail("r", "radius must be > 0");
+  const auto origin = t.vec2_or("origin", {0.0, 0.0});
+  const std::int32_t mat = material_index(t, names);
+  const double noise = t.number_or("velocity_noise", 0.0);
+  if (noise < 0.0) t.fail("velocity_noise", "must be >= 0 (m/s)");
+  const double spread = t.number_or("radius_spread", 0.0);
+  if (spread < 0.0 || spread >= 1.0) t.fail("radius_spread", "must be in [0, 1)");
+  const std::int64_t seed = t.integer_or("seed", 1);
+  std::int64_t next_id = t.integer_or("id_start", ids.empty() ? 1 : *ids.rbegin() + 1);
+  std::mt19937_64 rng(static_cast<std::uint64_t>(seed));
+  std::uniform_real_distribution<double> u(-noise, noise), unit(0.0, 1.0);
+  const double h = std::sqrt(3.0) * a;
+  for (std::int64_t iy = 0; iy < ny; ++iy) {
+    for (std::int64_t ix = 0; ix < nx; ++ix) {
+      for (int b = 0; b < 2; ++b) {
+        const double x = origin[0] + (static_cast<double>(ix) + 0.5 * b) * a;
+        const double y = origin[1] + (static_cast<double>(iy) + 0.5 * b) * h;
+        const double vx = noise > 0.0 ? u(rng) : 0.0;
+        const double vy = noise > 0.0 ? u(rng) : 0.0;
+        const double ri = spread > 0.0 ? r * (1.0 - spread * unit(rng)) : r;
+        add_disc(w, ids, t, next_id++, x, y, ri, mat, false, vx, vy, 0.0, "id_start");
+      }
+    }
+  }
+  t.finish();
+}
+
+void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
+  Wall wall;
+  wall.id = t.integer("id");
+  if (!ids.insert(wall.id).second) t.fail("id", "duplicate wall id");
+  wall.p1 = {t.number("x1"), t.number("y1")};
+  wall.p2 = {t.number("x2"), t.number("y2")};
+  if (norm(wall.p2 - wall.p1) <= 0.0) t.fail("x2", "wall end points must differ");
+  wall.kn = t.number("kn");
+  if (!(wall.kn > 0.0)) t.fail("kn", "must be > 0 (N/m)");
+  wall.ks = t.number_or("ks", wall.kn);
+  if (wall.ks < 0.0) t.fail("ks", "must be >= 0 (N/m)");
+  wall.friction = t.number_or("friction", 0.0);
+  if (wall.friction < 0.0) t.fail("friction", "must be >= 0");
+  const Vec2 v{t.number_or("vx", 0.0), t.number_or("vy", 0.0)};
+  auto v1 = t.vec2_or("v1", {v.x, v.y});
+  auto v2 = t.vec2_or("v2", {v.x, v.y});
+  wall.v1 = {v1[0], v1[1]};
+  wall.v2 = {v2[0], v2[1]};
+  if (t.has("normal_damping_ratio")) {
+    wall.normal_damping_ratio = damping_ratio(t, "normal_damping_ratio", 0.0);
+  }
+  if (t.has("shear_damping_ratio")) {
+    wall.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
+  }
+  t.finish();
+  w.walls.push_back(wall);
+}
+
+}  // namespace
+
+Scene load_scene(const std::string& file) {
+  const toml::table root_table = io::parse_toml_file(file);
+  Table root(root_table, "", file);
+  Scene s;
+  s.file = file;
+  World& w = s.world;
+
+  auto solver = root.table("solver");
+  if (!solver) throw InputError(file + ": solver: required table [solver] is missing");
+  read_solver(*solver, s);
+
+  std::map<std::string, std::int32_t> names;
+  for (const Table& t : root.tables("material")) {
+    Material m = read_material(t);
+    if (names.count(m.name)) t.fail("name", "duplicate material name");
+    names[m.name] = static_cast<std::int32_t>(w.materials.size());
+    w.materials.push_back(m);
+  }
+  if (w.materials.empty()) throw InputError(file + ": material: at least one [[material]] is required");
+
+  std::set<std::int64_t> disc_ids, wall_ids;
+  for (const Table& t : root.tables("disc")) read_disc(t, w, disc_ids, names);
+  for (const Table& t : root.tables("lattice")) read_lattice(t, w, disc_ids, names);
+  for (const Table& t : root.tables("wall")) read_wall(t, w, wall_ids);
+  root.finish();
+  if (w.discs.size() == 0) throw InputError(file + ": disc: the scene has no discs");
+  return s;
+}
+
+}  // namespace ts::dem

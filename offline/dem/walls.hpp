@@ -1,0 +1,41 @@
+// Walls: line segments, each with its own stiffness, friction and endpoint velocities. The two
+// end points move independently, so an FE boundary can drive each wall node by node; the force
+// a wall takes is also split onto its end points by the linear edge shape functions
+// (F1 = (1 - xi) F, F2 = xi F), which preserves resultant, moment and power exactly.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "dem/vec2.hpp"
+
+namespace ts::dem {
+
+struct Wall {
+  std::int64_t id = 0;
+  Vec2 p1, p2;     // end points (m)
+  Vec2 v1, v2;     // end-point velocities (m/s); equal for a rigid translation
+  double kn = 1e8, ks = 1e8, friction = 0.0;
+  double normal_damping_ratio = -1.0;  // < 0: take the disc material's
+  double shear_damping_ratio = -1.0;
+  // Vertex ownership: a vertex shared by two walls produces a contact only through the wall
+  // that owns it, so a disc at a corner is never counted twice.
+  // A vertex contact is also dropped when the disc touches the interior of another wall that
+  // shares the vertex (flat or concave junctions; Su et al. 2011, Chem. Eng. Sci. 66:6069).
+  bool owns_p1 = true, owns_p2 = true;
+  std::int32_t vertex1 = -1, vertex2 = -1;  // shared-vertex ids
+
+  // Outputs of the last force evaluation: total force and moment (about the wall midpoint)
+  // exerted by the discs on the wall, and its split onto the two end points.
+  Vec2 force, force_p1, force_p2;
+  double moment = 0.0;
+  std::int32_t contacts = 0;
+
+  // Position at the last neighbour-list build (displacement criterion).
+  Vec2 p1_build, p2_build;
+};
+
+// Marks shared vertices: the first wall (in order) to use a point owns it.
+void assign_vertex_ownership(std::vector<Wall>& walls, double tolerance);
+
+}  // namespace ts::dem

@@ -1,0 +1,952 @@
+#include "dem/world.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+
+#include "dem/contact_linear.hpp"
+
+namespace ts::dem {
+namespace {
+
+inline double sign_of(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
+
+inline std::uint64_t tag_key(std::int32_t a, std::int32_t b) {
+  const std::uint64_t lo = static_cast<std::uint32_t>(std::min(a, b));
+  const std::uint64_t hi = static_cast<std::uint32_t>(std::max(a, b));
+  return lo << 32 | hi;
+}
+
+// 16-bit interleave for Morton order.
+inline std::uint32_t spread(std::uint32_t v) {
+  v &= 0xffff;
+  v = (v | (v << 8)) & 0x00ff00ff;
+  v = (v | (v << 4)) & 0x0f0f0f0f;
+  v = (v | (v << 2)) & 0x33333333;
+  v = (v | (v << 1)) & 0x55555555;
+  return v;
+}
+
+// Contact state carried across neighbour-list rebuilds, keyed by the bodies' permanent tags.
+struct Carried {
+  double fs = 0.0, fdn = 0.0, fds = 0.0;
+};
+using History = std::vector<std::pair<std::uint64_t, Carried>>;
+
+Carried lookup(const History& h, std::uint64_t key) {
+  auto it = std::lower_bound(h.begin(), h.end(), key,
+                             [](const auto& e, std::uint64_t k) { return e.first < k; });
+  return (it != h.end() && it->first == key) ? it->second : Carried{};
+}
+
+bool by_key(const std::pair<std::uint64_t, Carried>& a, const std::pair<std::uint64_t, Carried>& b) {
+  return a.first < b.first;
+}
+
+// Closest point of segment w to (px, py): parameter t in [0, 1] and squared distance.
+inline void project(const Wall& w, double px, double py, double& t, double& qx, double& qy) {
+  const double ex = w.p2.x - w.p1.x, ey = w.p2.y - w.p1.y;
+  const double l2 = ex * ex + ey * ey;
+  t = l2 > 0.0 ? ((px - w.p1.x) * ex + (py - w.p1.y) * ey) / l2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  qx = w.p1.x + t * ex;
+  qy = w.p1.y + t * ey;
+}
+
+}  // namespace
+
+double EnergyLedger::scale() const {
+  return std::max({std::fabs(initial), kinetic, strain, friction + viscous + local_damping,
+                   std::fabs(gravity_work), std::fabs(boundary_work), 1e-300});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Set-up
+
+void World::derive_parameters() {
+  const std::size_t m = materials.size();
+  pair_table_.assign(m * m, ContactParams{});
+  max_damping_ratio_ = 0.0;
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = 0; b < m; ++b) {
+      pair_table_[a * m + b] = combine_discs(materials[a], materials[b], settings.stiffness_mode);
+    }
+  }
+  wall_table_.assign(walls.size() * m, ContactParams{});
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const Wall& W = walls[w];
+    for (std::size_t a = 0; a < m; ++a) {
+      const Material& M = materials[a];
+      ContactParams p;
+      if (settings.stiffness_mode == StiffnessMode::Ball) {
+        p.kn = series(W.kn, M.kn);
+        p.ks = series(W.ks, M.ks);
+      } else {
+        p.kn = W.kn;
+        p.ks = W.ks;
+      }
+      p.friction = std::min(W.friction, M.friction);
+      p.normal_damping_ratio =
+          W.normal_damping_ratio >= 0.0 ? W.normal_damping_ratio : M.normal_damping_ratio;
+      p.shear_damping_ratio =
+          W.shear_damping_ratio >= 0.0 ? W.shear_damping_ratio : M.shear_damping_ratio;
+      wall_table_[w * m + a] = p;
+    }
+  }
+  any_dashpot_ = false;
+  auto note = [&](const ContactParams& p) {
+    max_damping_ratio_ = std::max({max_damping_ratio_, p.normal_damping_ratio,
+                                   p.shear_damping_ratio});
+    any_dashpot_ = any_dashpot_ || p.normal_damping_ratio > 0.0 || p.shear_damping_ratio > 0.0;
+  };
+  for (const auto& p : pair_table_) note(p);
+  for (const auto& p : wall_table_) note(p);
+}
+
+void World::initialize() {
+  if (materials.empty()) throw std::invalid_argument("no materials defined");
+  const std::size_t n = discs.size();
+  double rmin = 1e300, rmax = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(discs.radius[i] > 0.0) || !std::isfinite(discs.radius[i])) {
+      throw std::invalid_argument("disc " + std::to_string(discs.id[i]) + ": radius must be > 0");
+    }
+    if (discs.material[i] < 0 || static_cast<std::size_t>(discs.material[i]) >= materials.size()) {
+      throw std::invalid_argument("disc " + std::to_string(discs.id[i]) + ": unknown material");
+    }
+    rmin = std::min(rmin, discs.radius[i]);
+    rmax = std::max(rmax, discs.radius[i]);
+  }
+  skin_ = settings.skin > 0.0 ? settings.skin : (n > 0 ? 0.25 * rmin : 0.0);
+  const double reach = 2.0 * (2.0 * rmax + skin_);
+  if (cell.px && !(cell.lx() > reach)) {
+    throw std::invalid_argument("periodic cell in x is too small: length " +
+                                std::to_string(cell.lx()) + " m must exceed 2 (2 r_max + skin) = " +
+                                std::to_string(reach) + " m");
+  }
+  if (cell.py && !(cell.ly() > reach)) {
+    throw std::invalid_argument("periodic cell in y is too small: length " +
+                                std::to_string(cell.ly()) + " m must exceed 2 (2 r_max + skin) = " +
+                                std::to_string(reach) + " m");
+  }
+  for (int code = 0; code < 9; ++code) {
+    shift_x_[code] = cell.px ? (code % 3 - 1) * cell.lx() : 0.0;
+    shift_y_[code] = cell.py ? (code / 3 - 1) * cell.ly() : 0.0;
+  }
+  double extent = 1.0;
+  for (const Wall& w : walls) extent = std::max({extent, std::fabs(w.p1.x), std::fabs(w.p1.y),
+                                                 std::fabs(w.p2.x), std::fabs(w.p2.y)});
+  assign_vertex_ownership(walls, 1e-9 * extent);
+  for (Wall& w : walls) {
+    w.p1_build = w.p1;
+    w.p2_build = w.p2;
+  }
+  index_of_tag_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) index_of_tag_[static_cast<std::size_t>(discs.tag[i])] =
+      static_cast<std::int32_t>(i);
+  derive_parameters();
+  step_ = 0;
+  time_ = 0.0;
+  time_base_ = 0.0;
+  step_base_ = 0;
+  first_kick_ = true;
+  ledger_ = EnergyLedger{};
+  rebuild();
+  estimate_dt(true);
+  compute_forces();
+  initialized_ = true;
+  EnergyLedger e0 = energy();
+  ledger_.initial = e0.kinetic + e0.strain;
+}
+
+void World::estimate_dt(bool first) {
+  const std::size_t n = discs.size();
+  scratch_kt_.assign(n, 0.0);
+  scratch_kr_.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[static_cast<std::size_t>(p)]);
+      const ContactParams& cp = pair_params(i, j);
+      const double k = std::max(cp.kn, cp.ks);
+      scratch_kt_[i] += k;
+      scratch_kt_[j] += k;
+      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
+      scratch_kr_[j] += cp.ks * discs.radius[j] * discs.radius[j];
+    }
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      const ContactParams& cp =
+          wall_params(static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]), i);
+      scratch_kt_[i] += std::max(cp.kn, cp.ks);
+      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
+    }
+  }
+  // Stiffest partner each material can meet, for discs with few listed neighbours.
+  const std::size_t m = materials.size();
+  std::vector<double> kmax(m, 0.0), ksmax(m, 0.0);
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::size_t b = 0; b < m; ++b) {
+      kmax[a] = std::max({kmax[a], pair_table_[a * m + b].kn, pair_table_[a * m + b].ks});
+      ksmax[a] = std::max(ksmax[a], pair_table_[a * m + b].ks);
+    }
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      kmax[a] = std::max({kmax[a], wall_table_[w * m + a].kn, wall_table_[w * m + a].ks});
+      ksmax[a] = std::max(ksmax[a], wall_table_[w * m + a].ks);
+    }
+  }
+  const double zmin = std::max(1, settings.min_coordination);
+  const double z = max_damping_ratio_;
+  // Dashpots lower the stable step of an oscillator by sqrt(1 + zeta^2) - zeta.
+  const double damping_factor = std::sqrt(1.0 + z * z) - z;
+  double dt_min = 1e300;
+  const bool scale = settings.mass_scaling && settings.mass_scaling_dt > 0.0;
+  const double target = scale ? settings.mass_scaling_dt / (settings.dt_safety * damping_factor)
+                              : 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (discs.fixed[i]) continue;
+    const std::size_t a = static_cast<std::size_t>(discs.material[i]);
+    const double r2 = discs.radius[i] * discs.radius[i];
+    const double kt = std::max(scratch_kt_[i], zmin * kmax[a]);
+    const double kr = std::max(scratch_kr_[i], zmin * ksmax[a] * r2);
+    double m_in = discs.mass[i], i_in = discs.inertia[i];
+    if (scale) {
+      m_in = std::max(m_in, kt * target * target);
+      i_in = std::max(i_in, kr * target * target);
+      discs.inv_mass[i] = 1.0 / m_in;
+      discs.inv_inertia[i] = 1.0 / i_in;
+    }
+    double dti = kt > 0.0 ? std::sqrt(m_in / kt) : 1e300;
+    if (kr > 0.0) dti = std::min(dti, std::sqrt(i_in / kr));
+    dt_min = std::min(dt_min, dti);
+  }
+  dt_estimate_ = dt_min * damping_factor;
+  if (scale) {
+    dt_ = settings.mass_scaling_dt;
+  } else if (settings.dt > 0.0) {
+    dt_ = settings.dt;
+    if (first && dt_ > dt_estimate_ && dt_estimate_ < 1e299) {
+      std::fprintf(stderr,
+                   "warning: dt = %.3g s exceeds the stable-step estimate %.3g s "
+                   "(sqrt(m/k) over all discs); the run may blow up\n",
+                   dt_, dt_estimate_);
+    }
+  } else {
+    const double proposed = dt_estimate_ < 1e299 ? settings.dt_safety * dt_estimate_ : 1e-4;
+    // The automatic step may only shrink during a run (packing raises coordination).
+    const double next = first ? proposed : std::min(dt_, proposed);
+    if (next != dt_) {
+      time_base_ = time_;
+      step_base_ = step_;
+    }
+    dt_ = next;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Neighbour list maintenance
+
+bool World::needs_rebuild() const {
+  return 2.0 * max_disp_ > skin_ || max_disp_ + max_wall_disp_ > skin_;
+}
+
+void World::reorder() {
+  const std::size_t n = discs.size();
+  if (n < 2) return;
+  double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300, rsum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    xmin = std::min(xmin, discs.x[i]);
+    xmax = std::max(xmax, discs.x[i]);
+    ymin = std::min(ymin, discs.y[i]);
+    ymax = std::max(ymax, discs.y[i]);
+    rsum += discs.radius[i];
+  }
+  const double h = std::max(2.0 * rsum / static_cast<double>(n),
+                            std::max(xmax - xmin, ymax - ymin) / 65535.0);
+  std::vector<std::uint64_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto cx = static_cast<std::uint32_t>((discs.x[i] - xmin) / h);
+    const auto cy = static_cast<std::uint32_t>((discs.y[i] - ymin) / h);
+    code[i] = (static_cast<std::uint64_t>(spread(cx) | (spread(cy) << 1)) << 32) |
+              static_cast<std::uint32_t>(discs.tag[i]);
+  }
+  std::vector<std::int32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+    return code[static_cast<std::size_t>(a)] < code[static_cast<std::size_t>(b)];
+  });
+  discs.permute(order);
+  for (std::size_t i = 0; i < n; ++i) {
+    index_of_tag_[static_cast<std::size_t>(discs.tag[i])] = static_cast<std::int32_t>(i);
+  }
+}
+
+void World::rebuild() {
+  const std::size_t n = discs.size();
+  // Keep contact history keyed by the discs' permanent tags.
+  History pair_hist, wall_hist;
+  for (std::size_t i = 0; i + 1 < pairs_.row_start.size(); ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t pu = static_cast<std::size_t>(p);
+      const Carried c{pair_fs_[pu], pair_fdn_[pu], pair_fds_[pu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0) continue;
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      pair_hist.emplace_back(tag_key(discs.tag[i], discs.tag[j]), c);
+    }
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      const std::size_t eu = static_cast<std::size_t>(e);
+      const Carried c{wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0) continue;
+      wall_hist.emplace_back(
+          static_cast<std::uint64_t>(static_cast<std::uint32_t>(discs.tag[i])) << 32 |
+              static_cast<std::uint32_t>(wall_pairs_.wall[eu]),
+          c);
+    }
+  }
+  std::sort(pair_hist.begin(), pair_hist.end(), by_key);
+  std::sort(wall_hist.begin(), wall_hist.end(), by_key);
+
+  if (cell.any()) {
+    for (std::size_t i = 0; i < n; ++i) cell.wrap(discs.x[i], discs.y[i]);
+  }
+  if (settings.reorder_every > 0 && rebuilds_ % settings.reorder_every == 0) reorder();
+  ++rebuilds_;
+
+  search_.build(discs, walls, cell, skin_, pairs_, wall_pairs_);
+
+  const std::size_t np = pairs_.size();
+  pair_fs_.assign(np, 0.0);
+  pair_fdn_.assign(np, 0.0);
+  pair_fds_.assign(np, 0.0);
+  if (!pair_hist.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+        const std::size_t pu = static_cast<std::size_t>(p);
+        const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+        const Carried c = lookup(pair_hist, tag_key(discs.tag[i], discs.tag[j]));
+        pair_fs_[pu] = c.fs;
+        pair_fdn_[pu] = c.fdn;
+        pair_fds_[pu] = c.fds;
+      }
+    }
+  }
+  const std::size_t nw = wall_pairs_.size();
+  wall_fs_.assign(nw, 0.0);
+  wall_fdn_.assign(nw, 0.0);
+  wall_fds_.assign(nw, 0.0);
+  if (!wall_hist.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+        const std::size_t eu = static_cast<std::size_t>(e);
+        const Carried c = lookup(
+            wall_hist,
+            static_cast<std::uint64_t>(static_cast<std::uint32_t>(discs.tag[i])) << 32 |
+                static_cast<std::uint32_t>(wall_pairs_.wall[eu]));
+        wall_fs_[eu] = c.fs;
+        wall_fdn_[eu] = c.fdn;
+        wall_fds_[eu] = c.fds;
+      }
+    }
+  }
+  // j-side output slots, grouped by j so the gather reads contiguously.
+  rev_start_.assign(n + 1, 0);
+  for (std::size_t p = 0; p < np; ++p) ++rev_start_[static_cast<std::size_t>(pairs_.j[p]) + 1];
+  std::partial_sum(rev_start_.begin(), rev_start_.end(), rev_start_.begin());
+  pair_slot_.resize(np);
+  {
+    std::vector<std::int32_t> fill(rev_start_.begin(), rev_start_.end() - 1);
+    for (std::size_t p = 0; p < np; ++p) {
+      pair_slot_[p] = fill[static_cast<std::size_t>(pairs_.j[p])]++;
+    }
+  }
+  jfx_.assign(np, 0.0);
+  jfy_.assign(np, 0.0);
+  jm_.assign(np, 0.0);
+  wfx_.assign(nw, 0.0);
+  wfy_.assign(nw, 0.0);
+  wcx_.assign(nw, 0.0);
+  wcy_.assign(nw, 0.0);
+  wxi_.assign(nw, 0.0);
+  wov_.assign(nw, 0.0);
+  wactive_.assign(nw, 0);
+
+  for (std::size_t i = 0; i < n; ++i) {
+    discs.x_build[i] = discs.x[i];
+    discs.y_build[i] = discs.y[i];
+  }
+  for (Wall& w : walls) {
+    w.p1_build = w.p1;
+    w.p2_build = w.p2;
+  }
+  max_disp_ = 0.0;
+  max_wall_disp_ = 0.0;
+  const int threads = settings.threads > 0 ? settings.threads : omp_get_max_threads();
+  partition_rows(threads);
+  if (initialized_ && settings.dt <= 0.0) estimate_dt(false);
+}
+
+void World::partition_rows(int threads) {
+  const std::size_t n = discs.size();
+  const std::size_t t_count = static_cast<std::size_t>(std::max(1, threads));
+  row_begin_.assign(t_count + 1, n);
+  row_begin_[0] = 0;
+  // Balance rows by work: one unit per disc plus one per listed pair or wall candidate.
+  const double total = static_cast<double>(n + pairs_.size() + wall_pairs_.size());
+  std::size_t t = 1;
+  double work = 0.0;
+  for (std::size_t i = 0; i < n && t < t_count; ++i) {
+    work += 1.0 + (pairs_.row_start[i + 1] - pairs_.row_start[i]) +
+            (wall_pairs_.row_start[i + 1] - wall_pairs_.row_start[i]);
+    if (work >= total * static_cast<double>(t) / static_cast<double>(t_count)) {
+      row_begin_[t++] = i + 1;
+    }
+  }
+  acc_.assign(t_count, ThreadAcc{});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Forces
+
+template <bool Periodic, bool Dashpot, bool Energy>
+void World::force_rows(std::size_t begin, std::size_t end, ThreadAcc& acc) {
+  const double* __restrict x = discs.x.data();
+  const double* __restrict y = discs.y.data();
+  const double* __restrict vx = discs.vx.data();
+  const double* __restrict vy = discs.vy.data();
+  const double* __restrict w = discs.omega.data();
+  const double* __restrict r = discs.radius.data();
+  const double* __restrict inv_m = discs.inv_mass.data();
+  const std::uint8_t* __restrict fixed = discs.fixed.data();
+  const std::int32_t* __restrict row = pairs_.row_start.data();
+  const std::int32_t* __restrict jj = pairs_.j.data();
+  const std::uint8_t* __restrict img = pairs_.image.data();
+  const std::int32_t* __restrict slot = pair_slot_.data();
+  double* __restrict fs = pair_fs_.data();
+  double* __restrict fdn = pair_fdn_.data();
+  double* __restrict fds = pair_fds_.data();
+  double* __restrict jfx = jfx_.data();
+  double* __restrict jfy = jfy_.data();
+  double* __restrict jm = jm_.data();
+  const double dt = dt_;
+  double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0;
+  std::int64_t contacts = 0, wall_contacts = 0;
+
+  for (std::size_t i = begin; i < end; ++i) {
+    const double xi = x[i], yi = y[i], ri = r[i], vxi = vx[i], vyi = vy[i], wi = w[i];
+    const double inv_mi = fixed[i] ? 0.0 : inv_m[i];
+    double fxi = 0.0, fyi = 0.0, mi = 0.0;
+    for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
+      const std::size_t j = static_cast<std::size_t>(jj[p]);
+      double dx = x[j] - xi, dy = y[j] - yi;
+      if constexpr (Periodic) {
+        dx += shift_x_[img[p]];
+        dy += shift_y_[img[p]];
+      }
+      const double rj = r[j];
+      const double rsum = ri + rj;
+      const double d2 = dx * dx + dy * dy;
+      const std::int32_t s = slot[p];
+      if (d2 >= rsum * rsum) {
+        if constexpr (Energy) {
+          if (fs[p] != 0.0 || fdn[p] != 0.0 || fds[p] != 0.0) {
+            // Separation: the last step's forces still did half their trapezoidal work over
+            // this increment, and the shear spring's stored energy is released (lost).
+            const double d = std::sqrt(d2), nx = dx / d, ny = dy / d;
+            const double rvx = vx[j] - vxi, rvy = vy[j] - vyi;
+            const double vn = rvx * nx + rvy * ny;
+            const double vs = -rvx * ny + rvy * nx - (rj * w[j] + ri * wi);
+            const double ks = pair_params(i, j).ks;
+            friction += -0.5 * fs[p] * vs * dt + (ks > 0.0 ? fs[p] * fs[p] / (2.0 * ks) : 0.0);
+            viscous += -0.5 * (fdn[p] * vn + fds[p] * vs) * dt;
+          }
+        }
+        fs[p] = 0.0;
+        fdn[p] = 0.0;
+        fds[p] = 0.0;
+        jfx[s] = 0.0;
+        jfy[s] = 0.0;
+        jm[s] = 0.0;
+        continue;
+      }
+      const double d = std::sqrt(d2);
+      double nx = 1.0, ny = 0.0;
+      if (d > 0.0) {
+        nx = dx / d;
+        ny = dy / d;
+      }
+      const double overlap = rsum - d;
+      const double ai = ri - 0.5 * overlap, aj = rj - 0.5 * overlap;
+      const double rvx = vx[j] - vxi, rvy = vy[j] - vyi;
+      const double vn = rvx * nx + rvy * ny;
+      const double vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * wi);
+      const ContactParams& cp = pair_params(i, j);
+      double cn = 0.0, cs = 0.0;
+      if constexpr (Dashpot) {
+        const double inv_sum = inv_mi + (fixed[j] ? 0.0 : inv_m[j]);
+        const double mstar = inv_sum > 0.0 ? 1.0 / inv_sum : 0.0;
+        cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
+        cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
+      }
+      const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
+      const LinearLaw::Result res = law.apply(overlap, vn, vs, dt, fs[p], fdn[p], fds[p]);
+      const double Fx = res.fn * nx - res.ft * ny;
+      const double Fy = res.fn * ny + res.ft * nx;
+      fxi -= Fx;
+      fyi -= Fy;
+      mi -= ai * res.ft;
+      jfx[s] = Fx;
+      jfy[s] = Fy;
+      jm[s] = -aj * res.ft;
+      ++contacts;
+      max_overlap = std::max(max_overlap, overlap / std::min(ri, rj));
+      if constexpr (Energy) {
+        friction += res.slip_work;
+        viscous += res.viscous_work;
+      }
+    }
+    // Disc-wall contacts: the wall is the first body, the disc the second.
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      const std::size_t wi_idx = static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]);
+      const Wall& W = walls[wi_idx];
+      double t, qx, qy;
+      project(W, xi, yi, t, qx, qy);
+      double dx = xi - qx, dy = yi - qy;
+      double d2 = dx * dx + dy * dy;
+      bool active = d2 < ri * ri;
+      if (active && (t <= 0.0 || t >= 1.0)) {
+        // Vertex contact: only through the owning wall, and not when the disc touches the
+        // interior of another wall sharing the vertex.
+        const bool at1 = t <= 0.0;
+        active = at1 ? W.owns_p1 : W.owns_p2;
+        const std::int32_t vid = at1 ? W.vertex1 : W.vertex2;
+        for (std::int32_t e2 = wall_pairs_.row_start[i]; active && e2 < wall_pairs_.row_start[i + 1]; ++e2) {
+          if (e2 == e) continue;
+          const Wall& U = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e2)])];
+          if (U.vertex1 != vid && U.vertex2 != vid) continue;
+          double t2, q2x, q2y;
+          project(U, xi, yi, t2, q2x, q2y);
+          const double ux = xi - q2x, uy = yi - q2y;
+          if (t2 > 0.0 && t2 < 1.0 && ux * ux + uy * uy < ri * ri) active = false;
+        }
+      }
+      const std::size_t eu = static_cast<std::size_t>(e);
+      if (!active) {
+        if constexpr (Energy) {
+          if (wall_fs_[eu] != 0.0 || wall_fdn_[eu] != 0.0 || wall_fds_[eu] != 0.0) {
+            const double d = std::sqrt(d2);
+            double nx = 0.0, ny = 0.0;
+            if (d > 0.0) {
+              nx = dx / d;
+              ny = dy / d;
+            }
+            const double rvx = vxi - ((1.0 - t) * W.v1.x + t * W.v2.x);
+            const double rvy = vyi - ((1.0 - t) * W.v1.y + t * W.v2.y);
+            const double vn = rvx * nx + rvy * ny;
+            const double vs = -rvx * ny + rvy * nx - ri * wi;
+            const double ks = wall_params(wi_idx, i).ks;
+            friction += -0.5 * wall_fs_[eu] * vs * dt +
+                        (ks > 0.0 ? wall_fs_[eu] * wall_fs_[eu] / (2.0 * ks) : 0.0);
+            viscous += -0.5 * (wall_fdn_[eu] * vn + wall_fds_[eu] * vs) * dt;
+          }
+        }
+        wall_fs_[eu] = 0.0;
+        wall_fdn_[eu] = 0.0;
+        wall_fds_[eu] = 0.0;
+        wactive_[eu] = 0;
+        wfx_[eu] = 0.0;
+        wfy_[eu] = 0.0;
+        continue;
+      }
+      const double d = std::sqrt(d2);
+      double nx, ny;
+      if (d > 0.0) {
+        nx = dx / d;
+        ny = dy / d;
+      } else {
+        const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y, l = std::hypot(ex, ey);
+        nx = -ey / l;
+        ny = ex / l;
+      }
+      const double overlap = ri - d;
+      const double a = ri - 0.5 * overlap;
+      const double vwx = (1.0 - t) * W.v1.x + t * W.v2.x;
+      const double vwy = (1.0 - t) * W.v1.y + t * W.v2.y;
+      const double rvx = vxi - vwx, rvy = vyi - vwy;
+      const double vn = rvx * nx + rvy * ny;
+      const double vs = -rvx * ny + rvy * nx - a * wi;
+      const ContactParams& cp = wall_params(wi_idx, i);
+      double cn = 0.0, cs = 0.0;
+      if constexpr (Dashpot) {
+        const double mstar = inv_mi > 0.0 ? 1.0 / inv_mi : 0.0;
+        cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
+        cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
+      }
+      const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
+      const LinearLaw::Result res =
+          law.apply(overlap, vn, vs, dt, wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu]);
+      const double Fx = res.fn * nx - res.ft * ny;
+      const double Fy = res.fn * ny + res.ft * nx;
+      fxi += Fx;
+      fyi += Fy;
+      mi -= a * res.ft;
+      wfx_[eu] = -Fx;
+      wfy_[eu] = -Fy;
+      wcx_[eu] = xi - a * nx;
+      wcy_[eu] = yi - a * ny;
+      wxi_[eu] = t;
+      wov_[eu] = overlap;
+      wactive_[eu] = 1;
+      ++wall_contacts;
+      max_overlap = std::max(max_overlap, overlap / ri);
+      wall_power += Fx * vwx + Fy * vwy;
+      if constexpr (Energy) {
+        friction += res.slip_work;
+        viscous += res.viscous_work;
+      }
+    }
+    discs.fx[i] = fxi;
+    discs.fy[i] = fyi;
+    discs.moment[i] = mi;
+  }
+  acc.friction = friction;
+  acc.viscous = viscous;
+  acc.wall_power = wall_power;
+  acc.max_overlap = max_overlap;
+  acc.contacts = contacts;
+  acc.wall_contacts = wall_contacts;
+}
+
+void World::compute_forces() {
+  using Kernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
+  static constexpr Kernel kernels[8] = {
+      &World::force_rows<false, false, false>, &World::force_rows<false, false, true>,
+      &World::force_rows<false, true, false>,  &World::force_rows<false, true, true>,
+      &World::force_rows<true, false, false>,  &World::force_rows<true, false, true>,
+      &World::force_rows<true, true, false>,   &World::force_rows<true, true, true>};
+  const Kernel kernel = kernels[(cell.any() ? 4 : 0) + (any_dashpot_ ? 2 : 0) +
+                                (settings.track_energy ? 1 : 0)];
+  const int threads = static_cast<int>(row_begin_.size()) - 1;
+  const std::size_t n = discs.size();
+  double* __restrict fx = discs.fx.data();
+  double* __restrict fy = discs.fy.data();
+  double* __restrict mz = discs.moment.data();
+  const std::int32_t* __restrict rev = rev_start_.data();
+  const double* __restrict jfx = jfx_.data();
+  const double* __restrict jfy = jfy_.data();
+  const double* __restrict jm = jm_.data();
+
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    if (t < acc_.size()) {
+      (this->*kernel)(row_begin_[t], row_begin_[t + 1], acc_[t]);
+    }
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      double sx = 0.0, sy = 0.0, sm = 0.0;
+      for (std::int32_t q = rev[k]; q < rev[k + 1]; ++q) {
+        sx += jfx[q];
+        sy += jfy[q];
+        sm += jm[q];
+      }
+      fx[k] += sx;
+      fy[k] += sy;
+      mz[k] += sm;
+    }
+  }
+
+  double max_overlap = 0.0;
+  contacts_ = 0;
+  wall_contacts_ = 0;
+  wall_power_ = 0.0;
+  for (const ThreadAcc& a : acc_) {
+    if (settings.track_energy) {
+      ledger_.friction += a.friction;
+      ledger_.viscous += a.viscous;
+    }
+    wall_power_ += a.wall_power;
+    max_overlap = std::max(max_overlap, a.max_overlap);
+    contacts_ += static_cast<std::size_t>(a.contacts);
+    wall_contacts_ += static_cast<std::size_t>(a.wall_contacts);
+  }
+  // Wall resultants, moments about the midpoints, and the split onto end points.
+  for (Wall& W : walls) {
+    W.force = {};
+    W.force_p1 = {};
+    W.force_p2 = {};
+    W.moment = 0.0;
+    W.contacts = 0;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      const std::size_t eu = static_cast<std::size_t>(e);
+      if (!wactive_[eu]) continue;
+      Wall& W = walls[static_cast<std::size_t>(wall_pairs_.wall[eu])];
+      const Vec2 f{wfx_[eu], wfy_[eu]};
+      const double t = wxi_[eu];
+      const Vec2 mid = 0.5 * (W.p1 + W.p2);
+      W.force = W.force + f;
+      W.force_p1 = W.force_p1 + (1.0 - t) * f;
+      W.force_p2 = W.force_p2 + t * f;
+      W.moment += cross(Vec2{wcx_[eu], wcy_[eu]} - mid, f);
+      ++W.contacts;
+    }
+  }
+  if (max_overlap > settings.max_overlap_ratio) report_blow_up();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Integration
+
+void World::integrate() {
+  const std::size_t n = discs.size();
+  const double dt = dt_;
+  const double h = first_kick_ ? 0.5 * dt : dt;  // velocity-Verlet start from v^0
+  const double gx = settings.gravity.x, gy = settings.gravity.y;
+  const double alpha = settings.local_damping;
+  const bool energy = settings.track_energy;
+  const bool first = first_kick_;
+  double* __restrict x = discs.x.data();
+  double* __restrict y = discs.y.data();
+  double* __restrict vx = discs.vx.data();
+  double* __restrict vy = discs.vy.data();
+  double* __restrict w = discs.omega.data();
+  double* __restrict th = discs.theta.data();
+  const double* __restrict fx = discs.fx.data();
+  const double* __restrict fy = discs.fy.data();
+  const double* __restrict mz = discs.moment.data();
+  const double* __restrict mass = discs.mass.data();
+  const double* __restrict inv_m = discs.inv_mass.data();
+  const double* __restrict inv_i = discs.inv_inertia.data();
+  const std::uint8_t* __restrict fixed = discs.fixed.data();
+  const double* __restrict xb = discs.x_build.data();
+  const double* __restrict yb = discs.y_build.data();
+  const int threads = static_cast<int>(row_begin_.size()) - 1;
+
+  double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
+  bool bad = false;
+#pragma omp parallel for num_threads(threads) schedule(static) \
+    reduction(+ : local, gravity, boundary) reduction(max : max_d2) reduction(|| : bad)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fixed[i]) {
+      if (energy) boundary -= dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      th[i] += dt * w[i];
+    } else {
+      const double Fx = fx[i] + mass[i] * gx;
+      const double Fy = fy[i] + mass[i] * gy;
+      const double M = mz[i];
+      // Local non-viscous damping (Cundall 1987; PFC): -alpha |F| sign(v) per component.
+      const double Fdx = -alpha * std::fabs(Fx) * sign_of(vx[i]);
+      const double Fdy = -alpha * std::fabs(Fy) * sign_of(vy[i]);
+      const double Fdm = -alpha * std::fabs(M) * sign_of(w[i]);
+      const double ax = (Fx + Fdx) * inv_m[i];
+      const double ay = (Fy + Fdy) * inv_m[i];
+      const double aw = (M + Fdm) * inv_i[i];
+      if (energy) {
+        const double sx = first ? vx[i] : vx[i] + 0.5 * dt * ax;
+        const double sy = first ? vy[i] : vy[i] + 0.5 * dt * ay;
+        const double sw = first ? w[i] : w[i] + 0.5 * dt * aw;
+        local -= dt * (Fdx * sx + Fdy * sy + Fdm * sw);
+      }
+      vx[i] += h * ax;
+      vy[i] += h * ay;
+      w[i] += h * aw;
+      if (energy) gravity += dt * mass[i] * (gx * vx[i] + gy * vy[i]);
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      th[i] += dt * w[i];
+    }
+    const double ddx = x[i] - xb[i], ddy = y[i] - yb[i];
+    const double d2 = ddx * ddx + ddy * ddy;
+    max_d2 = std::max(max_d2, d2);
+    bad = bad || !(d2 < 1e300) || !std::isfinite(vx[i] + vy[i] + w[i]);
+  }
+  double wall_disp2 = 0.0;
+  for (Wall& W : walls) {
+    W.p1 = W.p1 + dt * W.v1;
+    W.p2 = W.p2 + dt * W.v2;
+    const Vec2 d1 = W.p1 - W.p1_build, d2 = W.p2 - W.p2_build;
+    wall_disp2 = std::max({wall_disp2, dot(d1, d1), dot(d2, d2)});
+  }
+  if (energy) {
+    ledger_.local_damping += local;
+    ledger_.gravity_work += gravity;
+    ledger_.boundary_work += boundary + dt * wall_power_;
+  }
+  max_disp_ = std::sqrt(max_d2);
+  max_wall_disp_ = std::sqrt(wall_disp2);
+  first_kick_ = false;
+  if (bad) report_blow_up();
+}
+
+void World::step() {
+  integrate();
+  ++step_;
+  time_ = time_base_ + static_cast<double>(step_ - step_base_) * dt_;
+  if (needs_rebuild()) rebuild();
+  compute_forces();
+}
+
+void World::set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2) {
+  Wall& W = walls.at(w);
+  W.p1 = p1;
+  W.p2 = p2;
+  W.v1 = v1;
+  W.v2 = v2;
+  const Vec2 d1 = W.p1 - W.p1_build, d2 = W.p2 - W.p2_build;
+  max_wall_disp_ = std::max({max_wall_disp_, std::sqrt(dot(d1, d1)), std::sqrt(dot(d2, d2))});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Diagnostics
+
+void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) const {
+  vxo = discs.vx[i];
+  vyo = discs.vy[i];
+  wo = discs.omega[i];
+  if (first_kick_ || discs.fixed[i]) return;
+  const double alpha = settings.local_damping;
+  const double Fx = discs.fx[i] + discs.mass[i] * settings.gravity.x;
+  const double Fy = discs.fy[i] + discs.mass[i] * settings.gravity.y;
+  const double M = discs.moment[i];
+  const double ax = (Fx - alpha * std::fabs(Fx) * sign_of(vxo)) * discs.inv_mass[i];
+  const double ay = (Fy - alpha * std::fabs(Fy) * sign_of(vyo)) * discs.inv_mass[i];
+  const double aw = (M - alpha * std::fabs(M) * sign_of(wo)) * discs.inv_inertia[i];
+  vxo += 0.5 * dt_ * ax;
+  vyo += 0.5 * dt_ * ay;
+  wo += 0.5 * dt_ * aw;
+}
+
+EnergyLedger World::energy() const {
+  EnergyLedger e = ledger_;
+  e.kinetic = 0.0;
+  e.strain = 0.0;
+  const std::size_t n = discs.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (discs.fixed[i]) continue;
+    double vx, vy, w;
+    sync_velocity(i, vx, vy, w);
+    e.kinetic += 0.5 * (vx * vx + vy * vy) / discs.inv_mass[i] + 0.5 * w * w / discs.inv_inertia[i];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t pu = static_cast<std::size_t>(p);
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
+      const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
+      const double overlap = discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
+      if (overlap < 0.0) continue;
+      const ContactParams& cp = pair_params(i, j);
+      e.strain += 0.5 * cp.kn * overlap * overlap;
+      if (cp.ks > 0.0) e.strain += pair_fs_[pu] * pair_fs_[pu] / (2.0 * cp.ks);
+    }
+    for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
+      const std::size_t qu = static_cast<std::size_t>(q);
+      if (!wactive_[qu]) continue;
+      const ContactParams& cp = wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i);
+      e.strain += 0.5 * cp.kn * wov_[qu] * wov_[qu];
+      if (cp.ks > 0.0) e.strain += wall_fs_[qu] * wall_fs_[qu] / (2.0 * cp.ks);
+    }
+  }
+  return e;
+}
+
+std::vector<ContactView> World::contacts() const {
+  std::vector<ContactView> out;
+  const std::size_t n = discs.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t pu = static_cast<std::size_t>(p);
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
+      const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
+      const double d = std::sqrt(dx * dx + dy * dy);
+      const double overlap = discs.radius[i] + discs.radius[j] - d;
+      if (overlap < 0.0) continue;
+      ContactView c;
+      c.i = discs.id[i];
+      c.j = discs.id[j];
+      c.fn = pair_params(i, j).kn * overlap;
+      c.fs = pair_fs_[pu];
+      const double a = discs.radius[i] - 0.5 * overlap;
+      c.xi = discs.x[i];
+      c.yi = discs.y[i];
+      c.xj = discs.x[i] + dx;
+      c.yj = discs.y[i] + dy;
+      c.cx = d > 0 ? discs.x[i] + a * dx / d : discs.x[i];
+      c.cy = d > 0 ? discs.y[i] + a * dy / d : discs.y[i];
+      out.push_back(c);
+    }
+    for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
+      const std::size_t qu = static_cast<std::size_t>(q);
+      if (!wactive_[qu]) continue;
+      const std::size_t wi = static_cast<std::size_t>(wall_pairs_.wall[qu]);
+      ContactView c;
+      c.wall = true;
+      c.i = discs.id[i];
+      c.j = walls[wi].id;
+      c.fn = wall_params(wi, i).kn * wov_[qu];
+      c.fs = wall_fs_[qu];
+      c.cx = wcx_[qu];
+      c.cy = wcy_[qu];
+      c.xi = discs.x[i];
+      c.yi = discs.y[i];
+      c.xj = c.cx;
+      c.yj = c.cy;
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+void World::report_blow_up() const {
+  std::ostringstream msg;
+  msg.precision(4);
+  const std::size_t n = discs.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(discs.x[i]) || !std::isfinite(discs.y[i]) || !std::isfinite(discs.vx[i]) ||
+        !std::isfinite(discs.vy[i]) || !std::isfinite(discs.omega[i])) {
+      msg << "blow-up at step " << step_ << " (t = " << time_ << " s): disc " << discs.id[i]
+          << " has a non-finite position or velocity. The time step dt = " << dt_
+          << " s is probably too large for the contact stiffness (stable-step estimate "
+          << dt_estimate_ << " s); use dt = \"auto\" or a smaller dt.";
+      throw BlowUp(msg.str());
+    }
+  }
+  double worst = -1.0;
+  std::string who;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t pu = static_cast<std::size_t>(p);
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
+      const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
+      const double ov = discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
+      const double ratio = ov / std::min(discs.radius[i], discs.radius[j]);
+      if (ratio > worst) {
+        worst = ratio;
+        who = "discs " + std::to_string(discs.id[i]) + " and " + std::to_string(discs.id[j]);
+      }
+    }
+    for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
+      const std::size_t qu = static_cast<std::size_t>(q);
+      if (wactive_[qu] && wov_[qu] / discs.radius[i] > worst) {
+        worst = wov_[qu] / discs.radius[i];
+        who = "disc " + std::to_string(discs.id[i]) + " and wall " +
+              std::to_string(walls[static_cast<std::size_t>(wall_pairs_.wall[qu])].id);
+      }
+    }
+  }
+  msg << "blow-up at step " << step_ << " (t = " << time_ << " s): " << who << " overlap by "
+      << worst << " of the smaller radius (limit " << settings.max_overlap_ratio
+      << "). Either the time step dt = " << dt_ << " s is too large (stable-step estimate "
+      << dt_estimate_ << " s) or the contact stiffness is too low for the load.";
+  throw BlowUp(msg.str());
+}
+
+}  // namespace ts::dem

@@ -1,0 +1,181 @@
+// The DEM world: owns discs, walls, materials and contacts, and advances them in time.
+//
+// One step (leapfrog, equivalent to velocity Verlet; PFC2D cycle):
+//   1. integrate  v^{n+1/2} = v^{n-1/2} + dt (F^n + F_damp^n)/m,  x^{n+1} = x^n + dt v^{n+1/2}
+//      (the very first step is a half kick from the given v^0, so trajectories under constant
+//      force are exact);
+//   2. rebuild the Verlet list when 2 max|x - x_build| (+ wall motion) exceeds the skin;
+//   3. contact forces F^{n+1} from positions x^{n+1} and velocities v^{n+1/2}.
+// So between steps positions and forces are synchronous; velocities are half a step behind and
+// sync_velocity() gives the synchronous value.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dem/discs.hpp"
+#include "dem/material.hpp"
+#include "dem/neighbor.hpp"
+#include "dem/periodic.hpp"
+#include "dem/vec2.hpp"
+#include "dem/walls.hpp"
+
+namespace ts::dem {
+
+struct SolverSettings {
+  double dt = 0.0;           // s; 0 = automatic (critical-step estimate times dt_safety)
+  double dt_safety = 0.8;    // PFC default safety factor
+  Vec2 gravity{0.0, 0.0};
+  double local_damping = 0.0;  // PFC local non-viscous damping coefficient alpha
+  StiffnessMode stiffness_mode = StiffnessMode::Contact;
+  double skin = 0.0;           // m; 0 = automatic (0.25 x the smallest radius)
+  // Density scaling for quasi-static runs only: inertial masses are raised so that the
+  // automatic step equals mass_scaling_dt. It changes the dynamics (natural frequencies drop),
+  // so never use it for wave, impact or cyclic-inertia studies. Gravity keeps the true mass.
+  bool mass_scaling = false;
+  double mass_scaling_dt = 0.0;
+  double max_overlap_ratio = 0.5;  // blow-up when overlap > ratio x the smaller radius
+  bool track_energy = true;
+  int reorder_every = 16;  // neighbour rebuilds between Morton reorderings (0 = never)
+  int min_coordination = 4;  // contacts assumed per disc in the automatic step estimate
+  int threads = 0;           // OpenMP threads for this world; 0 = OMP_NUM_THREADS / default
+};
+
+// Energy ledger (Woo EnergyTracker style). Stored energies are evaluated at the current step;
+// dissipations and works are accumulated from t = 0. balance() closes to O(dt) boundary terms.
+struct EnergyLedger {
+  double kinetic = 0.0;                // translational + rotational, synchronous velocities
+  double strain = 0.0;                 // contact springs: Fn^2/(2kn) + Fs^2/(2ks)
+  double friction = 0.0;               // Coulomb slip dissipation
+  double viscous = 0.0;                // dashpot dissipation
+  double local_damping = 0.0;          // local non-viscous damping dissipation
+  double gravity_work = 0.0;           // work done by gravity
+  double boundary_work = 0.0;          // work done by walls and prescribed (fixed) discs
+  double initial = 0.0;                // kinetic + strain at t = 0
+  double balance() const {
+    return kinetic + strain + friction + viscous + local_damping - gravity_work - boundary_work -
+           initial;
+  }
+  double scale() const;  // magnitude used to judge balance()
+};
+
+// Raised when the simulation goes unstable: names the body and suggests the cause.
+class BlowUp : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ContactView {
+  std::int64_t i = 0, j = 0;  // user ids (j = wall id for wall contacts)
+  bool wall = false;
+  double fn = 0.0, fs = 0.0;  // elastic normal and shear force (N)
+  double cx = 0.0, cy = 0.0;  // contact point
+  double xi = 0.0, yi = 0.0, xj = 0.0, yj = 0.0;  // centres (j: contact point for walls)
+};
+
+class World {
+ public:
+  std::vector<Material> materials;
+  Discs discs;
+  std::vector<Wall> walls;
+  SolverSettings settings;
+  PeriodicCell cell;
+
+  // Call once after setup: derives contact parameters, the time step and the first contact
+  // forces. Throws std::invalid_argument for an unusable set-up.
+  void initialize();
+  void step();
+  void run(std::int64_t steps) {
+    for (std::int64_t k = 0; k < steps; ++k) step();
+  }
+
+  double dt() const { return dt_; }
+  double dt_estimate() const { return dt_estimate_; }  // stable-step estimate (no safety)
+  std::int64_t step_index() const { return step_; }
+  double time() const { return time_; }
+  std::int64_t rebuilds() const { return rebuilds_; }
+  double skin() const { return skin_; }
+  std::size_t pair_list_size() const { return pairs_.size(); }
+  std::size_t active_contacts() const { return contacts_; }
+  std::size_t active_wall_contacts() const { return wall_contacts_; }
+
+  EnergyLedger energy() const;
+  void sync_velocity(std::size_t i, double& vx, double& vy, double& w) const;
+  std::size_t index_of_tag(std::int32_t tag) const {
+    return static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tag)]);
+  }
+  std::vector<ContactView> contacts() const;
+
+  // FE coupling: moves a wall's end points and sets their velocities (call between steps).
+  void set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2);
+  // Recomputes forces at the current positions (after an external change of state).
+  void refresh_forces() { compute_forces(); }
+
+ private:
+  struct alignas(64) ThreadAcc {
+    double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0;
+    double local = 0.0, gravity = 0.0, boundary = 0.0, max_disp2 = 0.0;
+    std::int64_t contacts = 0, wall_contacts = 0;
+    bool bad = false;
+  };
+
+  void derive_parameters();
+  void estimate_dt(bool first);
+  bool needs_rebuild() const;
+  void rebuild();
+  void reorder();
+  void compute_forces();
+  template <bool Periodic, bool Dashpot, bool Energy>
+  void force_rows(std::size_t begin, std::size_t end, ThreadAcc& acc);
+  void integrate();
+  [[noreturn]] void report_blow_up() const;
+  void partition_rows(int threads);
+  const ContactParams& pair_params(std::size_t i, std::size_t j) const {
+    return pair_table_[static_cast<std::size_t>(discs.material[i]) * materials.size() +
+                       static_cast<std::size_t>(discs.material[j])];
+  }
+  const ContactParams& wall_params(std::size_t w, std::size_t i) const {
+    return wall_table_[w * materials.size() + static_cast<std::size_t>(discs.material[i])];
+  }
+  double image_x(std::uint8_t code) const { return shift_x_[code]; }
+  double image_y(std::uint8_t code) const { return shift_y_[code]; }
+
+  NeighborSearch search_;
+  PairTopology pairs_;
+  WallTopology wall_pairs_;
+  // Per-pair state, aligned with pairs_: elastic shear force; j-side output slot.
+  std::vector<double> pair_fs_, pair_fdn_, pair_fds_;  // shear spring; last dashpot forces
+  std::vector<std::int32_t> pair_slot_;
+  std::vector<std::int32_t> rev_start_;
+  std::vector<double> jfx_, jfy_, jm_;
+  // Per disc-wall entry state and outputs.
+  std::vector<double> wall_fs_, wall_fdn_, wall_fds_;
+  std::vector<double> wfx_, wfy_, wcx_, wcy_, wxi_, wov_;
+  std::vector<std::uint8_t> wactive_;
+
+  std::vector<ContactParams> pair_table_, wall_table_;
+  std::vector<std::int32_t> index_of_tag_;
+  std::vector<std::size_t> row_begin_;  // thread partition of rows, size threads + 1
+  std::vector<ThreadAcc> acc_;
+  double shift_x_[9] = {}, shift_y_[9] = {};
+
+  double dt_ = 0.0, dt_estimate_ = 0.0, skin_ = 0.0, max_damping_ratio_ = 0.0;
+  double time_ = 0.0;
+  // Time is t_base + (step - step_base) dt, re-based when dt changes, so it does not drift
+  // by accumulated round-off.
+  double time_base_ = 0.0;
+  std::int64_t step_base_ = 0;
+  std::int64_t step_ = 0, rebuilds_ = 0;
+  bool first_kick_ = true;
+  bool initialized_ = false;
+  bool any_dashpot_ = false;
+  std::size_t contacts_ = 0, wall_contacts_ = 0;
+  double wall_power_ = 0.0;  // power delivered by walls to discs at the current step
+  double max_disp_ = 0.0, max_wall_disp_ = 0.0;
+  std::vector<double> scratch_kt_, scratch_kr_;
+  EnergyLedger ledger_;      // accumulated terms
+};
+
+}  // namespace ts::dem

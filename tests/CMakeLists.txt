@@ -1,0 +1,11 @@
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(test_dem main.cpp dem/test_contact.cpp dem/test_neighbor.cpp
+    dem/test_energy.cpp dem/test_threads.cpp dem/test_scene.cpp)
+  target_link_libraries(test_dem PRIVATE ts_dem Catch2::Catch2 ts_warnings ts_native)
+  catch_discover_tests(test_dem TEST_PREFIX "dem:")
+
+  # The command line on scene files, checked through its CSV output.
+  add_test(NAME cli:dem_scenes
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+endif()

@@ -1,0 +1,110 @@
+// The energy ledger closes, and an elastic frictionless gas conserves energy to O(dt^2).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "dem/world.hpp"
+#include "helpers.hpp"
+
+using namespace ts;
+using namespace ts::test;
+
+namespace {
+
+// Elastic frictionless gas in a periodic cell. Returns the total variation of the energy
+// sum_n |E_n - E_{n-1}| / E0: every contact adds its O(dt^2) leapfrog energy oscillation, so this
+// averages over hundreds of collisions, where the plain |E - E0| is a random walk of signed
+// per-collision residuals and too noisy to show the order.
+double gas_energy_drift(double dt, double duration) {
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 0.0, 0.0);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int n = 12;
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < n; ++b) {
+      add_disc(w, 0.01 + 0.02 * a, 0.01 + 0.02 * b, 0.008 * (1 + 0.15 * u(rng)), mat, u(rng),
+               u(rng));
+    }
+  }
+  w.cell.px = w.cell.py = true;
+  w.cell.xhi = w.cell.yhi = 0.02 * n;
+  w.settings.dt = dt;
+  w.initialize();
+  const double e0 = w.energy().kinetic + w.energy().strain;
+  double tv = 0.0, last = e0;
+  const auto steps = static_cast<std::int64_t>(std::llround(duration / dt));
+  for (std::int64_t s = 0; s < steps; ++s) {
+    w.step();
+    const dem::EnergyLedger e = w.energy();
+    tv += std::fabs(e.kinetic + e.strain - last);
+    last = e.kinetic + e.strain;
+  }
+  return tv / e0;
+}
+
+}  // namespace
+
+TEST_CASE("elastic frictionless gas conserves energy to O(dt^2)", "[dem][energy]") {
+  // m = 2700 pi 0.008^2 ~ 0.54 kg, k = 1e6 N/m: omega = sqrt(k/m*) ~ 1.9e3 rad/s.
+  const double dt = 2e-5;
+  const double e1 = gas_energy_drift(dt, 0.05);
+  const double e2 = gas_energy_drift(dt / 2, 0.05);
+  INFO("energy variation at dt: " << e1 << ", at dt/2: " << e2);
+  // Leapfrog is second order: each contact's energy oscillates by ~ (omega dt)^2 / 8 ~ 2e-4 of
+  // its share; ~ 100 collisions per 0.05 s at this density.
+  CHECK(e1 < 1e-2);
+  // Halving dt divides the energy error by 4 (second order); measured 3.6-3.7 here, the
+  // residual being the O(dt^3) part. A first-order scheme would give 2.
+  CHECK(e1 / e2 > 3.2);
+  CHECK(e1 / e2 < 4.8);
+}
+
+TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity and a moving wall",
+          "[dem][energy]") {
+  // kinetic + strain + dissipation - work(gravity) - work(boundaries) = E0. Slip and dashpot
+  // dissipation are trapezoidal works over each step's increment, which is what leapfrog puts
+  // into kinetic energy, so the ledger is second order in dt/t_c; the remaining error is a
+  // boundary term of order dt * power, zero once the system is at rest. Here t_c ~ 65 steps
+  // (m ~ 0.7 kg, k = 2e6 N/m, dt = 2e-5 s); measured 1.2e-4. Tolerance 1e-3 of the largest term.
+  dem::World w;
+  auto mat = add_material(w, 2700, 2e6, 2e6, 0.4, 0.1, 0.1);
+  add_wall(w, {-0.06, 0}, {0.06, 0}, 2e6, 2e6, 0.4);
+  add_wall(w, {0.06, 0}, {0.06, 0.4}, 2e6, 2e6, 0.4);
+  add_wall(w, {-0.06, 0.4}, {-0.06, 0}, 2e6, 2e6, 0.4);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 30; ++k) {
+    add_disc(w, -0.04 + 0.027 * (k % 4), 0.02 + 0.022 * (k / 4), 0.009 + 0.002 * u(rng), mat,
+             0.3 * u(rng), 0.3 * u(rng));
+  }
+  // A piston wall, parked above the packing while it settles, then driven down into it at
+  // constant speed: it does work on the packing.
+  add_wall(w, {-0.06, 0.39}, {0.06, 0.39}, 2e6, 2e6, 0.4);
+  w.settings.gravity = {0.0, -9.81};
+  w.settings.local_damping = 0.2;
+  w.settings.dt = 2e-5;
+  w.initialize();
+  w.run(25000);  // 0.5 s: settle under gravity
+  double top = 0.0;
+  for (std::size_t i = 0; i < w.discs.size(); ++i) {
+    top = std::max(top, w.discs.y[i] + w.discs.radius[i]);
+  }
+  const dem::Vec2 v{0.0, -0.02};
+  w.set_wall_nodes(3, {-0.06, top + 0.001}, {0.06, top + 0.001}, v, v);
+  w.run(15000);  // 0.3 s: 6 mm of travel, about 5 mm into the packing
+  w.set_wall_nodes(3, w.walls[3].p1, w.walls[3].p2, {}, {});
+  w.run(50000);  // hold and settle
+  const dem::EnergyLedger e = w.energy();
+  INFO("kinetic " << e.kinetic << " strain " << e.strain << " friction " << e.friction
+                  << " viscous " << e.viscous << " local " << e.local_damping << " gravity "
+                  << e.gravity_work << " boundary " << e.boundary_work << " balance "
+                  << e.balance());
+  CHECK(e.friction > 0.0);
+  CHECK(e.viscous > 0.0);
+  CHECK(e.local_damping > 0.0);
+  CHECK(e.boundary_work > 0.0);
+  CHECK(e.gravity_work > 0.0);
+  CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
+}

@@ -1,0 +1,56 @@
+// Results with 1 and 2 threads agree. Each contact's force is computed once and summed per
+// disc in a fixed order (i side in row order, j side by slots), so the trajectories are in
+// fact bitwise identical; the test allows round-off only.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "dem/world.hpp"
+#include "helpers.hpp"
+
+using namespace ts;
+using namespace ts::test;
+
+namespace {
+
+dem::World settling_packing(int threads) {
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.5, 0.05, 0.05);
+  add_wall(w, {0.0, 0.0}, {0.4, 0.0}, 1e6, 1e6, 0.5);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int a = 0; a < 20; ++a) {
+    for (int b = 0; b < 25; ++b) {
+      add_disc(w, 0.008 + 0.016 * b, 0.01 + 0.017 * a, 0.004 + 0.0035 * u(rng), mat,
+               0.1 * (u(rng) - 0.5), 0.0);
+    }
+  }
+  w.cell.px = true;
+  w.cell.xhi = 0.4;
+  w.settings.gravity = {0.0, -9.81};
+  w.settings.local_damping = 0.1;
+  w.settings.threads = threads;
+  w.initialize();
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("1 and 2 threads give the same trajectories", "[dem][threads]") {
+  dem::World a = settling_packing(1);
+  dem::World b = settling_packing(2);
+  a.run(3000);
+  b.run(3000);
+  REQUIRE(a.active_contacts() > 200);
+  REQUIRE(a.rebuilds() > 1);
+  double worst = 0.0;
+  for (int t = 0; t < static_cast<int>(a.discs.size()); ++t) {
+    const std::size_t i = at(a, t), j = at(b, t);
+    worst = std::max({worst, std::fabs(a.discs.x[i] - b.discs.x[j]),
+                      std::fabs(a.discs.y[i] - b.discs.y[j])});
+  }
+  // Round-off on positions of order 0.1 m.
+  CHECK(worst <= 1e-15);
+  CHECK(a.active_contacts() == b.active_contacts());
+}
