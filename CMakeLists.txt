@@ -24,7 +24,11 @@ target_compile_options(ts_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -
   # GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC PR105329).
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 
+# Hot-loop code generation for the offline solvers. -fno-math-errno lets sqrt vectorize
+# (errno is never read); -fno-trapping-math lets conditional FP code be if-converted into SIMD
+# blends (FP exceptions are never enabled). Neither changes IEEE results.
 add_library(ts_native INTERFACE)
+target_compile_options(ts_native INTERFACE -fno-math-errno -fno-trapping-math)
 if(TRACKSETTLE_NATIVE AND NOT TRACKSETTLE_RUNTIME_ONLY)
   target_compile_options(ts_native INTERFACE -march=native)
 endif()

@@ -29,32 +29,42 @@ struct LinearLaw {
     double viscous_work;
   };
 
-  inline Result apply(double overlap, double vn, double vs, double dt, double& fs, double& fdn,
-                      double& fds) const {
-    const double fn_el = kn * overlap;
+  // `active` = the bodies overlap. An inactive contact returns zero force and resets its state;
+  // the same trapezoidal formulas then book the work of the last step's forces and the release
+  // of the stored shear energy. Written without branches so the pair loop vectorizes.
+  inline Result apply(bool active, double overlap, double vn, double vs, double dt, double& fs,
+                      double& fdn, double& fds) const {
+    Result r;
+    linear_contact(kn, ks, mu, cn, cs, active, overlap, vn, vs, dt, fs, fdn, fds, r.fn, r.ft,
+                   r.slip_work, r.viscous_work);
+    return r;
+  }
+
+  // The same law on plain scalars (no aggregates), for the vectorized pair loop.
+  static inline void linear_contact(double kn, double ks, double mu, double cn, double cs,
+                                    bool active, double overlap, double vn, double vs, double dt,
+                                    double& fs, double& fdn, double& fds, double& push,
+                                    double& shear, double& slip_work, double& viscous_work) {
+    const double fn_el = active ? kn * overlap : 0.0;
     const double du_s = vs * dt;
     const double fs_old = fs;
     const double trial = fs_old - ks * du_s;
     const double cap = mu * fn_el;
-    double out_fs = trial;
-    bool sliding = false;
-    if (std::fabs(trial) > cap) {
-      out_fs = std::copysign(cap, trial);
-      sliding = true;
-    }
+    const bool sliding = std::fabs(trial) > cap;
+    const double capped = sliding ? std::copysign(cap, trial) : trial;
+    const double out_fs = active ? capped : 0.0;
     fs = out_fs;
-    double slip_work = 0.0;
-    if (ks > 0.0) {
-      slip_work = -0.5 * (fs_old + out_fs) * du_s - (out_fs * out_fs - fs_old * fs_old) / (2.0 * ks);
-    }
+    const double inv_2ks = ks > 0.0 ? 0.5 / ks : 0.0;
+    slip_work = -0.5 * (fs_old + out_fs) * du_s - (out_fs * out_fs - fs_old * fs_old) * inv_2ks;
     // Dashpot push along n (positive = apart) opposes the separation velocity vn; the work it
     // does on the bodies is push * vn dt, so its dissipation is minus that.
-    const double fdn_new = -cn * vn;
-    const double fds_new = sliding ? 0.0 : -cs * vs;  // PFC: shear dashpot off while sliding
-    const double viscous_work = -0.5 * (fdn + fdn_new) * vn * dt - 0.5 * (fds + fds_new) * du_s;
+    const double fdn_new = active ? -cn * vn : 0.0;
+    const double fds_new = (active && !sliding) ? -cs * vs : 0.0;  // PFC: off while sliding
+    viscous_work = -0.5 * (fdn + fdn_new) * vn * dt - 0.5 * (fds + fds_new) * du_s;
     fdn = fdn_new;
     fds = fds_new;
-    return {fn_el + fdn_new, out_fs + fds_new, slip_work, viscous_work};
+    push = fn_el + fdn_new;
+    shear = out_fs + fds_new;
   }
 };
 

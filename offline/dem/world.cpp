@@ -13,7 +13,10 @@
 namespace ts::dem {
 namespace {
 
-inline double sign_of(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
+// sign(v) with sign(0) = 0 (PFC), branch-free: velocity signs are random, branches mispredict.
+inline double sign_of(double v) {
+  return static_cast<double>(v > 0.0) - static_cast<double>(v < 0.0);
+}
 
 inline std::uint64_t tag_key(std::int32_t a, std::int32_t b) {
   const std::uint64_t lo = static_cast<std::uint32_t>(std::min(a, b));
@@ -350,26 +353,35 @@ void World::rebuild() {
       }
     }
   }
-  // j-side output slots, grouped by j so the gather reads contiguously.
+  // First disc of each pair, and the pairs grouped by their second disc for the gather.
+  pair_i_.resize(np);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      pair_i_[static_cast<std::size_t>(p)] = static_cast<std::int32_t>(i);
+    }
+  }
   rev_start_.assign(n + 1, 0);
   for (std::size_t p = 0; p < np; ++p) ++rev_start_[static_cast<std::size_t>(pairs_.j[p]) + 1];
   std::partial_sum(rev_start_.begin(), rev_start_.end(), rev_start_.begin());
-  pair_slot_.resize(np);
+  rev_pair_.resize(np);
   {
     std::vector<std::int32_t> fill(rev_start_.begin(), rev_start_.end() - 1);
     for (std::size_t p = 0; p < np; ++p) {
-      pair_slot_[p] = fill[static_cast<std::size_t>(pairs_.j[p])]++;
+      rev_pair_[static_cast<std::size_t>(fill[static_cast<std::size_t>(pairs_.j[p])]++)] =
+          static_cast<std::int32_t>(p);
     }
   }
-  jfx_.assign(np, 0.0);
-  jfy_.assign(np, 0.0);
-  jm_.assign(np, 0.0);
-  wfx_.assign(nw, 0.0);
-  wfy_.assign(nw, 0.0);
-  wcx_.assign(nw, 0.0);
-  wcy_.assign(nw, 0.0);
-  wxi_.assign(nw, 0.0);
-  wov_.assign(nw, 0.0);
+  out_fx_.assign(np, 0.0);
+  out_fy_.assign(np, 0.0);
+  out_mi_.assign(np, 0.0);
+  out_mj_.assign(np, 0.0);
+  wall_disc_.resize(nw);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      wall_disc_[static_cast<std::size_t>(e)] = static_cast<std::int32_t>(i);
+    }
+  }
+  for (auto* v : {&wfx_, &wfy_, &wmd_, &wcx_, &wcy_, &wxi_, &wov_, &wpow_}) v->assign(nw, 0.0);
   wactive_.assign(nw, 0);
 
   for (std::size_t i = 0; i < n; ++i) {
@@ -382,35 +394,22 @@ void World::rebuild() {
   }
   max_disp_ = 0.0;
   max_wall_disp_ = 0.0;
-  const int threads = settings.threads > 0 ? settings.threads : omp_get_max_threads();
-  partition_rows(threads);
+  set_threads(settings.threads > 0 ? settings.threads : omp_get_max_threads());
   if (initialized_ && settings.dt <= 0.0) estimate_dt(false);
 }
 
-void World::partition_rows(int threads) {
-  const std::size_t n = discs.size();
-  const std::size_t t_count = static_cast<std::size_t>(std::max(1, threads));
-  row_begin_.assign(t_count + 1, n);
-  row_begin_[0] = 0;
-  // Balance rows by work: one unit per disc plus one per listed pair or wall candidate.
-  const double total = static_cast<double>(n + pairs_.size() + wall_pairs_.size());
-  std::size_t t = 1;
-  double work = 0.0;
-  for (std::size_t i = 0; i < n && t < t_count; ++i) {
-    work += 1.0 + (pairs_.row_start[i + 1] - pairs_.row_start[i]) +
-            (wall_pairs_.row_start[i + 1] - wall_pairs_.row_start[i]);
-    if (work >= total * static_cast<double>(t) / static_cast<double>(t_count)) {
-      row_begin_[t++] = i + 1;
-    }
-  }
-  acc_.assign(t_count, ThreadAcc{});
+void World::set_threads(int threads) {
+  threads_ = std::max(1, threads);
+  acc_.assign(static_cast<std::size_t>(threads_), ThreadAcc{});
 }
 
 // ---------------------------------------------------------------------------------------------
 // Forces
 
-template <bool Periodic, bool Dashpot, bool Energy>
-void World::force_rows(std::size_t begin, std::size_t end, ThreadAcc& acc) {
+// One pass over the listed pairs, branch-free so it vectorizes: each pair's force is computed
+// once and written to per-pair outputs; compute_forces() gathers them per disc.
+template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
+void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double* __restrict x = discs.x.data();
   const double* __restrict y = discs.y.data();
   const double* __restrict vx = discs.vx.data();
@@ -419,280 +418,287 @@ void World::force_rows(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double* __restrict r = discs.radius.data();
   const double* __restrict inv_m = discs.inv_mass.data();
   const std::uint8_t* __restrict fixed = discs.fixed.data();
-  const std::int32_t* __restrict row = pairs_.row_start.data();
+  const std::int32_t* __restrict mat = discs.material.data();
+  const std::int32_t* __restrict ii = pair_i_.data();
   const std::int32_t* __restrict jj = pairs_.j.data();
   const std::uint8_t* __restrict img = pairs_.image.data();
-  const std::int32_t* __restrict slot = pair_slot_.data();
   double* __restrict fs = pair_fs_.data();
   double* __restrict fdn = pair_fdn_.data();
   double* __restrict fds = pair_fds_.data();
-  double* __restrict jfx = jfx_.data();
-  double* __restrict jfy = jfy_.data();
-  double* __restrict jm = jm_.data();
+  double* __restrict ofx = out_fx_.data();
+  double* __restrict ofy = out_fy_.data();
+  double* __restrict omi = out_mi_.data();
+  double* __restrict omj = out_mj_.data();
+  const ContactParams* __restrict table = pair_table_.data();
+  const std::size_t n_mat = materials.size();
+  const double kn0 = pair_table_[0].kn, ks0 = pair_table_[0].ks, mu0 = pair_table_[0].friction;
+  const double zn0 = pair_table_[0].normal_damping_ratio, zs0 = pair_table_[0].shear_damping_ratio;
   const double dt = dt_;
-  double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0;
-  std::int64_t contacts = 0, wall_contacts = 0;
+  const double* __restrict sx = shift_x_;
+  const double* __restrict sy = shift_y_;
+  const double limit = settings.max_overlap_ratio;
+  double friction = 0.0, viscous = 0.0;
+  std::int64_t contacts = 0, excess = 0;
 
-  for (std::size_t i = begin; i < end; ++i) {
-    const double xi = x[i], yi = y[i], ri = r[i], vxi = vx[i], vyi = vy[i], wi = w[i];
-    const double inv_mi = fixed[i] ? 0.0 : inv_m[i];
-    double fxi = 0.0, fyi = 0.0, mi = 0.0;
-    for (std::int32_t p = row[i]; p < row[i + 1]; ++p) {
-      const std::size_t j = static_cast<std::size_t>(jj[p]);
-      double dx = x[j] - xi, dy = y[j] - yi;
-      if constexpr (Periodic) {
-        dx += shift_x_[img[p]];
-        dy += shift_y_[img[p]];
-      }
-      const double rj = r[j];
-      const double rsum = ri + rj;
-      const double d2 = dx * dx + dy * dy;
-      const std::int32_t s = slot[p];
-      if (d2 >= rsum * rsum) {
-        if constexpr (Energy) {
-          if (fs[p] != 0.0 || fdn[p] != 0.0 || fds[p] != 0.0) {
-            // Separation: the last step's forces still did half their trapezoidal work over
-            // this increment, and the shear spring's stored energy is released (lost).
-            const double d = std::sqrt(d2), nx = dx / d, ny = dy / d;
-            const double rvx = vx[j] - vxi, rvy = vy[j] - vyi;
-            const double vn = rvx * nx + rvy * ny;
-            const double vs = -rvx * ny + rvy * nx - (rj * w[j] + ri * wi);
-            const double ks = pair_params(i, j).ks;
-            friction += -0.5 * fs[p] * vs * dt + (ks > 0.0 ? fs[p] * fs[p] / (2.0 * ks) : 0.0);
-            viscous += -0.5 * (fdn[p] * vn + fds[p] * vs) * dt;
-          }
-        }
-        fs[p] = 0.0;
-        fdn[p] = 0.0;
-        fds[p] = 0.0;
-        jfx[s] = 0.0;
-        jfy[s] = 0.0;
-        jm[s] = 0.0;
-        continue;
-      }
-      const double d = std::sqrt(d2);
-      double nx = 1.0, ny = 0.0;
-      if (d > 0.0) {
-        nx = dx / d;
-        ny = dy / d;
-      }
-      const double overlap = rsum - d;
-      const double ai = ri - 0.5 * overlap, aj = rj - 0.5 * overlap;
-      const double rvx = vx[j] - vxi, rvy = vy[j] - vyi;
-      const double vn = rvx * nx + rvy * ny;
-      const double vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * wi);
-      const ContactParams& cp = pair_params(i, j);
-      double cn = 0.0, cs = 0.0;
-      if constexpr (Dashpot) {
-        const double inv_sum = inv_mi + (fixed[j] ? 0.0 : inv_m[j]);
-        const double mstar = inv_sum > 0.0 ? 1.0 / inv_sum : 0.0;
-        cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
-        cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
-      }
-      const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
-      const LinearLaw::Result res = law.apply(overlap, vn, vs, dt, fs[p], fdn[p], fds[p]);
-      const double Fx = res.fn * nx - res.ft * ny;
-      const double Fy = res.fn * ny + res.ft * nx;
-      fxi -= Fx;
-      fyi -= Fy;
-      mi -= ai * res.ft;
-      jfx[s] = Fx;
-      jfy[s] = Fy;
-      jm[s] = -aj * res.ft;
-      ++contacts;
-      max_overlap = std::max(max_overlap, overlap / std::min(ri, rj));
-      if constexpr (Energy) {
-        friction += res.slip_work;
-        viscous += res.viscous_work;
+#pragma omp simd reduction(+ : friction, viscous, contacts, excess)
+  for (std::size_t p = begin; p < end; ++p) {
+    const std::size_t i = static_cast<std::size_t>(ii[p]);
+    const std::size_t j = static_cast<std::size_t>(jj[p]);
+    double dx = x[j] - x[i], dy = y[j] - y[i];
+    if constexpr (Periodic) {
+      dx += sx[img[p]];
+      dy += sy[img[p]];
+    }
+    const double ri = r[i], rj = r[j];
+    const double rsum = ri + rj;
+    const double d2 = dx * dx + dy * dy;
+    const bool active = d2 < rsum * rsum;
+    // Coincident centres (d = 0) get n = (0, 0): no force direction, and the overlap check
+    // reports the pair as a blow-up.
+    const double d = std::sqrt(d2);
+    const double inv_d = 1.0 / std::max(d, 1e-300);
+    const double nx = dx * inv_d;
+    const double ny = dy * inv_d;
+    const double overlap = active ? rsum - d : 0.0;
+    const double ai = ri - 0.5 * overlap, aj = rj - 0.5 * overlap;
+    const double rvx = vx[j] - vx[i], rvy = vy[j] - vy[i];
+    const double vn = rvx * nx + rvy * ny;
+    const double vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * w[i]);
+    const std::size_t k = SingleMaterial ? 0
+                                         : static_cast<std::size_t>(mat[i]) * n_mat +
+                                               static_cast<std::size_t>(mat[j]);
+    const double kn = SingleMaterial ? kn0 : table[k].kn;
+    const double ks = SingleMaterial ? ks0 : table[k].ks;
+    const double mu = SingleMaterial ? mu0 : table[k].friction;
+    double cn = 0.0, cs = 0.0;
+    double fdn_p = 0.0, fds_p = 0.0;
+    if constexpr (Dashpot) {
+      const double zn = SingleMaterial ? zn0 : table[k].normal_damping_ratio;
+      const double zs = SingleMaterial ? zs0 : table[k].shear_damping_ratio;
+      const double inv_sum = (fixed[i] ? 0.0 : inv_m[i]) + (fixed[j] ? 0.0 : inv_m[j]);
+      const double root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
+      cn = 2.0 * zn * std::sqrt(kn) * root_mstar;
+      cs = 2.0 * zs * std::sqrt(ks) * root_mstar;
+      fdn_p = fdn[p];
+      fds_p = fds[p];
+    }
+    double fs_p = fs[p];
+    double push, shear, slip_work, viscous_work;
+    LinearLaw::linear_contact(kn, ks, mu, cn, cs, active, overlap, vn, vs, dt, fs_p, fdn_p, fds_p,
+                              push, shear, slip_work, viscous_work);
+    fs[p] = fs_p;
+    if constexpr (Dashpot) {
+      fdn[p] = fdn_p;
+      fds[p] = fds_p;
+    }
+    ofx[p] = push * nx - shear * ny;
+    ofy[p] = push * ny + shear * nx;
+    omi[p] = -ai * shear;
+    omj[p] = -aj * shear;
+    contacts += active ? 1 : 0;
+    excess += overlap > limit * std::min(ri, rj) ? 1 : 0;
+    if constexpr (Energy) {
+      friction += slip_work;
+      viscous += viscous_work;
+    }
+  }
+  acc.friction += friction;
+  acc.viscous += viscous;
+  if (excess > 0) acc.max_overlap = std::max(acc.max_overlap, 2.0 * limit);
+  acc.contacts += contacts;
+}
+
+// Disc-wall entries (the wall is the first body, the disc the second).
+template <bool Dashpot, bool Energy>
+void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
+  const double dt = dt_;
+  double friction = 0.0, viscous = 0.0, max_overlap = 0.0;
+  std::int64_t wall_contacts = 0;
+  for (std::size_t e = begin; e < end; ++e) {
+    const std::size_t i = static_cast<std::size_t>(wall_disc_[e]);
+    const std::size_t wi_idx = static_cast<std::size_t>(wall_pairs_.wall[e]);
+    const Wall& W = walls[wi_idx];
+    const double xi = discs.x[i], yi = discs.y[i], ri = discs.radius[i];
+    const double vxi = discs.vx[i], vyi = discs.vy[i], wi = discs.omega[i];
+    double t, qx, qy;
+    project(W, xi, yi, t, qx, qy);
+    const double dx = xi - qx, dy = yi - qy;
+    const double d2 = dx * dx + dy * dy;
+    bool active = d2 < ri * ri;
+    if (active && (t <= 0.0 || t >= 1.0)) {
+      // Vertex contact: only through the owning wall, and not when the disc touches the
+      // interior of another wall sharing the vertex.
+      const bool at1 = t <= 0.0;
+      active = at1 ? W.owns_p1 : W.owns_p2;
+      const std::int32_t vid = at1 ? W.vertex1 : W.vertex2;
+      for (std::int32_t e2 = wall_pairs_.row_start[i];
+           active && e2 < wall_pairs_.row_start[i + 1]; ++e2) {
+        if (static_cast<std::size_t>(e2) == e) continue;
+        const Wall& U = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e2)])];
+        if (U.vertex1 != vid && U.vertex2 != vid) continue;
+        double t2, q2x, q2y;
+        project(U, xi, yi, t2, q2x, q2y);
+        const double ux = xi - q2x, uy = yi - q2y;
+        if (t2 > 0.0 && t2 < 1.0 && ux * ux + uy * uy < ri * ri) active = false;
       }
     }
-    // Disc-wall contacts: the wall is the first body, the disc the second.
-    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
-      const std::size_t wi_idx = static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]);
-      const Wall& W = walls[wi_idx];
-      double t, qx, qy;
-      project(W, xi, yi, t, qx, qy);
-      double dx = xi - qx, dy = yi - qy;
-      double d2 = dx * dx + dy * dy;
-      bool active = d2 < ri * ri;
-      if (active && (t <= 0.0 || t >= 1.0)) {
-        // Vertex contact: only through the owning wall, and not when the disc touches the
-        // interior of another wall sharing the vertex.
-        const bool at1 = t <= 0.0;
-        active = at1 ? W.owns_p1 : W.owns_p2;
-        const std::int32_t vid = at1 ? W.vertex1 : W.vertex2;
-        for (std::int32_t e2 = wall_pairs_.row_start[i]; active && e2 < wall_pairs_.row_start[i + 1]; ++e2) {
-          if (e2 == e) continue;
-          const Wall& U = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e2)])];
-          if (U.vertex1 != vid && U.vertex2 != vid) continue;
-          double t2, q2x, q2y;
-          project(U, xi, yi, t2, q2x, q2y);
-          const double ux = xi - q2x, uy = yi - q2y;
-          if (t2 > 0.0 && t2 < 1.0 && ux * ux + uy * uy < ri * ri) active = false;
-        }
-      }
-      const std::size_t eu = static_cast<std::size_t>(e);
-      if (!active) {
-        if constexpr (Energy) {
-          if (wall_fs_[eu] != 0.0 || wall_fdn_[eu] != 0.0 || wall_fds_[eu] != 0.0) {
-            const double d = std::sqrt(d2);
-            double nx = 0.0, ny = 0.0;
-            if (d > 0.0) {
-              nx = dx / d;
-              ny = dy / d;
-            }
-            const double rvx = vxi - ((1.0 - t) * W.v1.x + t * W.v2.x);
-            const double rvy = vyi - ((1.0 - t) * W.v1.y + t * W.v2.y);
-            const double vn = rvx * nx + rvy * ny;
-            const double vs = -rvx * ny + rvy * nx - ri * wi;
-            const double ks = wall_params(wi_idx, i).ks;
-            friction += -0.5 * wall_fs_[eu] * vs * dt +
-                        (ks > 0.0 ? wall_fs_[eu] * wall_fs_[eu] / (2.0 * ks) : 0.0);
-            viscous += -0.5 * (wall_fdn_[eu] * vn + wall_fds_[eu] * vs) * dt;
-          }
-        }
-        wall_fs_[eu] = 0.0;
-        wall_fdn_[eu] = 0.0;
-        wall_fds_[eu] = 0.0;
-        wactive_[eu] = 0;
-        wfx_[eu] = 0.0;
-        wfy_[eu] = 0.0;
-        continue;
-      }
-      const double d = std::sqrt(d2);
-      double nx, ny;
-      if (d > 0.0) {
-        nx = dx / d;
-        ny = dy / d;
-      } else {
-        const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y, l = std::hypot(ex, ey);
-        nx = -ey / l;
-        ny = ex / l;
-      }
-      const double overlap = ri - d;
-      const double a = ri - 0.5 * overlap;
-      const double vwx = (1.0 - t) * W.v1.x + t * W.v2.x;
-      const double vwy = (1.0 - t) * W.v1.y + t * W.v2.y;
-      const double rvx = vxi - vwx, rvy = vyi - vwy;
-      const double vn = rvx * nx + rvy * ny;
-      const double vs = -rvx * ny + rvy * nx - a * wi;
-      const ContactParams& cp = wall_params(wi_idx, i);
-      double cn = 0.0, cs = 0.0;
-      if constexpr (Dashpot) {
-        const double mstar = inv_mi > 0.0 ? 1.0 / inv_mi : 0.0;
-        cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
-        cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
-      }
-      const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
-      const LinearLaw::Result res =
-          law.apply(overlap, vn, vs, dt, wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu]);
-      const double Fx = res.fn * nx - res.ft * ny;
-      const double Fy = res.fn * ny + res.ft * nx;
-      fxi += Fx;
-      fyi += Fy;
-      mi -= a * res.ft;
-      wfx_[eu] = -Fx;
-      wfy_[eu] = -Fy;
-      wcx_[eu] = xi - a * nx;
-      wcy_[eu] = yi - a * ny;
-      wxi_[eu] = t;
-      wov_[eu] = overlap;
-      wactive_[eu] = 1;
+    const double d = std::sqrt(d2);
+    double nx, ny;
+    if (d > 0.0) {
+      nx = dx / d;
+      ny = dy / d;
+    } else {
+      const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y, l = std::hypot(ex, ey);
+      nx = -ey / l;
+      ny = ex / l;
+    }
+    const double overlap = active ? ri - d : 0.0;
+    const double a = ri - 0.5 * overlap;
+    const double vwx = (1.0 - t) * W.v1.x + t * W.v2.x;
+    const double vwy = (1.0 - t) * W.v1.y + t * W.v2.y;
+    const double rvx = vxi - vwx, rvy = vyi - vwy;
+    const double vn = rvx * nx + rvy * ny;
+    const double vs = -rvx * ny + rvy * nx - a * wi;
+    const ContactParams& cp = wall_params(wi_idx, i);
+    double cn = 0.0, cs = 0.0;
+    if constexpr (Dashpot) {
+      const double inv_mi = discs.fixed[i] ? 0.0 : discs.inv_mass[i];
+      const double mstar = inv_mi > 0.0 ? 1.0 / inv_mi : 0.0;
+      cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
+      cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
+    }
+    const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
+    const LinearLaw::Result res =
+        law.apply(active, overlap, vn, vs, dt, wall_fs_[e], wall_fdn_[e], wall_fds_[e]);
+    const double Fx = res.fn * nx - res.ft * ny;  // force on the disc
+    const double Fy = res.fn * ny + res.ft * nx;
+    wfx_[e] = -Fx;
+    wfy_[e] = -Fy;
+    wmd_[e] = -a * res.ft;
+    wcx_[e] = xi - a * nx;
+    wcy_[e] = yi - a * ny;
+    wxi_[e] = t;
+    wov_[e] = overlap;
+    wactive_[e] = active ? 1 : 0;
+    wpow_[e] = Fx * vwx + Fy * vwy;  // power the wall delivers to the disc
+    if (active) {
       ++wall_contacts;
       max_overlap = std::max(max_overlap, overlap / ri);
-      wall_power += Fx * vwx + Fy * vwy;
-      if constexpr (Energy) {
-        friction += res.slip_work;
-        viscous += res.viscous_work;
-      }
     }
-    discs.fx[i] = fxi;
-    discs.fy[i] = fyi;
-    discs.moment[i] = mi;
+    if constexpr (Energy) {
+      friction += res.slip_work;
+      viscous += res.viscous_work;
+    }
   }
-  acc.friction = friction;
-  acc.viscous = viscous;
-  acc.wall_power = wall_power;
-  acc.max_overlap = max_overlap;
-  acc.contacts = contacts;
-  acc.wall_contacts = wall_contacts;
+  acc.friction += friction;
+  acc.viscous += viscous;
+  acc.max_overlap = std::max(acc.max_overlap, max_overlap);
+  acc.wall_contacts += wall_contacts;
 }
 
 void World::compute_forces() {
-  using Kernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
-  static constexpr Kernel kernels[8] = {
-      &World::force_rows<false, false, false>, &World::force_rows<false, false, true>,
-      &World::force_rows<false, true, false>,  &World::force_rows<false, true, true>,
-      &World::force_rows<true, false, false>,  &World::force_rows<true, false, true>,
-      &World::force_rows<true, true, false>,   &World::force_rows<true, true, true>};
-  const Kernel kernel = kernels[(cell.any() ? 4 : 0) + (any_dashpot_ ? 2 : 0) +
-                                (settings.track_energy ? 1 : 0)];
-  const int threads = static_cast<int>(row_begin_.size()) - 1;
+  using PairKernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
+  static constexpr PairKernel pair_kernels[16] = {
+      &World::pair_forces<false, false, false, false>, &World::pair_forces<false, false, false, true>,
+      &World::pair_forces<false, false, true, false>,  &World::pair_forces<false, false, true, true>,
+      &World::pair_forces<false, true, false, false>,  &World::pair_forces<false, true, false, true>,
+      &World::pair_forces<false, true, true, false>,   &World::pair_forces<false, true, true, true>,
+      &World::pair_forces<true, false, false, false>,  &World::pair_forces<true, false, false, true>,
+      &World::pair_forces<true, false, true, false>,   &World::pair_forces<true, false, true, true>,
+      &World::pair_forces<true, true, false, false>,   &World::pair_forces<true, true, false, true>,
+      &World::pair_forces<true, true, true, false>,    &World::pair_forces<true, true, true, true>};
+  static constexpr PairKernel wall_kernels[4] = {
+      &World::wall_forces<false, false>, &World::wall_forces<false, true>,
+      &World::wall_forces<true, false>, &World::wall_forces<true, true>};
+  const int energy = settings.track_energy ? 1 : 0;
+  const PairKernel pair_kernel = pair_kernels[(cell.any() ? 8 : 0) + (any_dashpot_ ? 4 : 0) +
+                                             2 * energy + (materials.size() == 1 ? 1 : 0)];
+  const PairKernel wall_kernel = wall_kernels[(any_dashpot_ ? 2 : 0) + energy];
   const std::size_t n = discs.size();
+  const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   double* __restrict fx = discs.fx.data();
   double* __restrict fy = discs.fy.data();
   double* __restrict mz = discs.moment.data();
+  const std::int32_t* __restrict row = pairs_.row_start.data();
   const std::int32_t* __restrict rev = rev_start_.data();
-  const double* __restrict jfx = jfx_.data();
-  const double* __restrict jfy = jfy_.data();
-  const double* __restrict jm = jm_.data();
+  const std::int32_t* __restrict rev_pair = rev_pair_.data();
+  const std::int32_t* __restrict wrow = wall_pairs_.row_start.data();
+  const double* __restrict ofx = out_fx_.data();
+  const double* __restrict ofy = out_fy_.data();
+  const double* __restrict omi = out_mi_.data();
+  const double* __restrict omj = out_mj_.data();
+  const double* __restrict wfx = wfx_.data();
+  const double* __restrict wfy = wfy_.data();
+  const double* __restrict wmd = wmd_.data();
+  for (ThreadAcc& a : acc_) a = ThreadAcc{};
 
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threads_)
   {
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    if (t < acc_.size()) {
-      (this->*kernel)(row_begin_[t], row_begin_[t + 1], acc_[t]);
-    }
+    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+    ThreadAcc& acc = acc_[t];
+    (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
+    if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
 #pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < n; ++k) {
       double sx = 0.0, sy = 0.0, sm = 0.0;
-      for (std::int32_t q = rev[k]; q < rev[k + 1]; ++q) {
-        sx += jfx[q];
-        sy += jfy[q];
-        sm += jm[q];
+      for (std::int32_t p = row[k]; p < row[k + 1]; ++p) {  // k is the first disc: -F
+        sx -= ofx[p];
+        sy -= ofy[p];
+        sm += omi[p];
       }
-      fx[k] += sx;
-      fy[k] += sy;
-      mz[k] += sm;
+      for (std::int32_t q = rev[k]; q < rev[k + 1]; ++q) {  // k is the second disc: +F
+        const std::int32_t p = rev_pair[q];
+        sx += ofx[p];
+        sy += ofy[p];
+        sm += omj[p];
+      }
+      for (std::int32_t e = wrow[k]; e < wrow[k + 1]; ++e) {
+        sx -= wfx[e];
+        sy -= wfy[e];
+        sm += wmd[e];
+      }
+      fx[k] = sx;
+      fy[k] = sy;
+      mz[k] = sm;
     }
   }
 
   double max_overlap = 0.0;
   contacts_ = 0;
   wall_contacts_ = 0;
-  wall_power_ = 0.0;
   for (const ThreadAcc& a : acc_) {
     if (settings.track_energy) {
       ledger_.friction += a.friction;
       ledger_.viscous += a.viscous;
     }
-    wall_power_ += a.wall_power;
     max_overlap = std::max(max_overlap, a.max_overlap);
     contacts_ += static_cast<std::size_t>(a.contacts);
     wall_contacts_ += static_cast<std::size_t>(a.wall_contacts);
   }
   // Wall resultants, moments about the midpoints, and the split onto end points.
-  for (Wall& W : walls) {
-    W.force = {};
-    W.force_p1 = {};
-    W.force_p2 = {};
-    W.moment = 0.0;
-    W.contacts = 0;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
-      const std::size_t eu = static_cast<std::size_t>(e);
-      if (!wactive_[eu]) continue;
-      Wall& W = walls[static_cast<std::size_t>(wall_pairs_.wall[eu])];
-      const Vec2 f{wfx_[eu], wfy_[eu]};
-      const double t = wxi_[eu];
+  wall_power_ = 0.0;
+  if (!walls.empty()) {
+    for (Wall& W : walls) {
+      W.force = {};
+      W.force_p1 = {};
+      W.force_p2 = {};
+      W.moment = 0.0;
+      W.contacts = 0;
+    }
+    for (std::size_t e = 0; e < nw; ++e) {
+      if (!wactive_[e]) continue;
+      Wall& W = walls[static_cast<std::size_t>(wall_pairs_.wall[e])];
+      const Vec2 f{wfx_[e], wfy_[e]};
+      const double t = wxi_[e];
       const Vec2 mid = 0.5 * (W.p1 + W.p2);
       W.force = W.force + f;
       W.force_p1 = W.force_p1 + (1.0 - t) * f;
       W.force_p2 = W.force_p2 + t * f;
-      W.moment += cross(Vec2{wcx_[eu], wcy_[eu]} - mid, f);
+      W.moment += cross(Vec2{wcx_[e], wcy_[e]} - mid, f);
       ++W.contacts;
+      wall_power_ += wpow_[e];
     }
   }
   if (max_overlap > settings.max_overlap_ratio) report_blow_up();
@@ -701,14 +707,18 @@ void World::compute_forces() {
 // ---------------------------------------------------------------------------------------------
 // Integration
 
-void World::integrate() {
-  const std::size_t n = discs.size();
+// Leapfrog over discs [begin, end). A member function with local restrict pointers and
+// constants, called inside the parallel region: a loop written directly under `omp parallel for`
+// sees its captures through a shared struct and reloads them after every store.
+template <bool Energy, bool First>
+void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) {
+  constexpr bool energy = Energy;
+  constexpr bool first = First;
   const double dt = dt_;
-  const double h = first_kick_ ? 0.5 * dt : dt;  // velocity-Verlet start from v^0
+  const double h = First ? 0.5 * dt : dt;  // velocity-Verlet start from v^0
+  const double half_dt = 0.5 * dt;
   const double gx = settings.gravity.x, gy = settings.gravity.y;
   const double alpha = settings.local_damping;
-  const bool energy = settings.track_energy;
-  const bool first = first_kick_;
   double* __restrict x = discs.x.data();
   double* __restrict y = discs.y.data();
   double* __restrict vx = discs.vx.data();
@@ -724,47 +734,76 @@ void World::integrate() {
   const std::uint8_t* __restrict fixed = discs.fixed.data();
   const double* __restrict xb = discs.x_build.data();
   const double* __restrict yb = discs.y_build.data();
-  const int threads = static_cast<int>(row_begin_.size()) - 1;
-
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
-  bool bad = false;
-#pragma omp parallel for num_threads(threads) schedule(static) \
-    reduction(+ : local, gravity, boundary) reduction(max : max_d2) reduction(|| : bad)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (fixed[i]) {
-      if (energy) boundary -= dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
-      x[i] += dt * vx[i];
-      y[i] += dt * vy[i];
-      th[i] += dt * w[i];
-    } else {
-      const double Fx = fx[i] + mass[i] * gx;
-      const double Fy = fy[i] + mass[i] * gy;
-      const double M = mz[i];
-      // Local non-viscous damping (Cundall 1987; PFC): -alpha |F| sign(v) per component.
-      const double Fdx = -alpha * std::fabs(Fx) * sign_of(vx[i]);
-      const double Fdy = -alpha * std::fabs(Fy) * sign_of(vy[i]);
-      const double Fdm = -alpha * std::fabs(M) * sign_of(w[i]);
-      const double ax = (Fx + Fdx) * inv_m[i];
-      const double ay = (Fy + Fdy) * inv_m[i];
-      const double aw = (M + Fdm) * inv_i[i];
-      if (energy) {
-        const double sx = first ? vx[i] : vx[i] + 0.5 * dt * ax;
-        const double sy = first ? vy[i] : vy[i] + 0.5 * dt * ay;
-        const double sw = first ? w[i] : w[i] + 0.5 * dt * aw;
-        local -= dt * (Fdx * sx + Fdy * sy + Fdm * sw);
-      }
-      vx[i] += h * ax;
-      vy[i] += h * ay;
-      w[i] += h * aw;
-      if (energy) gravity += dt * mass[i] * (gx * vx[i] + gy * vy[i]);
-      x[i] += dt * vx[i];
-      y[i] += dt * vy[i];
-      th[i] += dt * w[i];
+  std::int64_t bad = 0;
+  // Branch-free so it vectorizes: a fixed disc has zero acceleration (its velocity and spin are
+  // prescribed) and its reaction does boundary work.
+#pragma omp simd reduction(+ : local, gravity, boundary, bad) reduction(max : max_d2)
+  for (std::size_t i = begin; i < end; ++i) {
+    const double free = fixed[i] ? 0.0 : 1.0;
+    const double Fx = fx[i] + mass[i] * gx;
+    const double Fy = fy[i] + mass[i] * gy;
+    const double M = mz[i];
+    // Local non-viscous damping (Cundall 1987; PFC): -alpha |F| sign(v) per component.
+    const double Fdx = -alpha * std::fabs(Fx) * sign_of(vx[i]);
+    const double Fdy = -alpha * std::fabs(Fy) * sign_of(vy[i]);
+    const double Fdm = -alpha * std::fabs(M) * sign_of(w[i]);
+    const double ax = free * (Fx + Fdx) * inv_m[i];
+    const double ay = free * (Fy + Fdy) * inv_m[i];
+    const double aw = free * (M + Fdm) * inv_i[i];
+    if constexpr (energy) {
+      const double sx = first ? vx[i] : vx[i] + half_dt * ax;
+      const double sy = first ? vy[i] : vy[i] + half_dt * ay;
+      const double sw = first ? w[i] : w[i] + half_dt * aw;
+      local -= free * dt * (Fdx * sx + Fdy * sy + Fdm * sw);
+      boundary -= (1.0 - free) * dt * (fx[i] * vx[i] + fy[i] * vy[i] + M * w[i]);
     }
-    const double ddx = x[i] - xb[i], ddy = y[i] - yb[i];
+    const double nvx = vx[i] + h * ax, nvy = vy[i] + h * ay, nw = w[i] + h * aw;
+    vx[i] = nvx;
+    vy[i] = nvy;
+    w[i] = nw;
+    if constexpr (energy) gravity += free * dt * mass[i] * (gx * nvx + gy * nvy);
+    const double nx = x[i] + dt * nvx, ny = y[i] + dt * nvy;
+    x[i] = nx;
+    y[i] = ny;
+    th[i] += dt * nw;
+    const double ddx = nx - xb[i], ddy = ny - yb[i];
     const double d2 = ddx * ddx + ddy * ddy;
     max_d2 = std::max(max_d2, d2);
-    bad = bad || !(d2 < 1e300) || !std::isfinite(vx[i] + vy[i] + w[i]);
+    bad += (d2 < 1e300 && std::fabs(nvx + nvy + nw) < 1e300) ? 0 : 1;
+  }
+  acc.local += local;
+  acc.gravity += gravity;
+  acc.boundary += boundary;
+  acc.max_disp2 = std::max(acc.max_disp2, max_d2);
+  acc.bad = acc.bad || bad > 0;
+}
+
+void World::integrate() {
+  const std::size_t n = discs.size();
+  const double dt = dt_;
+  for (ThreadAcc& a : acc_) a = ThreadAcc{};
+#pragma omp parallel num_threads(threads_)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t b = n * t / T, e = n * (t + 1) / T;
+    if (settings.track_energy) {
+      first_kick_ ? integrate_range<true, true>(b, e, acc_[t])
+                  : integrate_range<true, false>(b, e, acc_[t]);
+    } else {
+      first_kick_ ? integrate_range<false, true>(b, e, acc_[t])
+                  : integrate_range<false, false>(b, e, acc_[t]);
+    }
+  }
+  double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
+  bool bad = false;
+  for (const ThreadAcc& a : acc_) {
+    local += a.local;
+    gravity += a.gravity;
+    boundary += a.boundary;
+    max_d2 = std::max(max_d2, a.max_disp2);
+    bad = bad || a.bad;
   }
   double wall_disp2 = 0.0;
   for (Wall& W : walls) {
@@ -773,7 +812,7 @@ void World::integrate() {
     const Vec2 d1 = W.p1 - W.p1_build, d2 = W.p2 - W.p2_build;
     wall_disp2 = std::max({wall_disp2, dot(d1, d1), dot(d2, d2)});
   }
-  if (energy) {
+  if (settings.track_energy) {
     ledger_.local_damping += local;
     ledger_.gravity_work += gravity;
     ledger_.boundary_work += boundary + dt * wall_power_;

@@ -127,11 +127,15 @@ class World {
   void rebuild();
   void reorder();
   void compute_forces();
-  template <bool Periodic, bool Dashpot, bool Energy>
-  void force_rows(std::size_t begin, std::size_t end, ThreadAcc& acc);
+  template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
+  void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
+  template <bool Dashpot, bool Energy>
+  void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   void integrate();
+  template <bool Energy, bool First>
+  void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
-  void partition_rows(int threads);
+  void set_threads(int threads);
   const ContactParams& pair_params(std::size_t i, std::size_t j) const {
     return pair_table_[static_cast<std::size_t>(discs.material[i]) * materials.size() +
                        static_cast<std::size_t>(discs.material[j])];
@@ -145,19 +149,23 @@ class World {
   NeighborSearch search_;
   PairTopology pairs_;
   WallTopology wall_pairs_;
-  // Per-pair state, aligned with pairs_: elastic shear force; j-side output slot.
-  std::vector<double> pair_fs_, pair_fdn_, pair_fds_;  // shear spring; last dashpot forces
-  std::vector<std::int32_t> pair_slot_;
-  std::vector<std::int32_t> rev_start_;
-  std::vector<double> jfx_, jfy_, jm_;
-  // Per disc-wall entry state and outputs.
+  // Per-pair state, aligned with pairs_: first disc of the pair, shear spring force, last
+  // dashpot forces; outputs: force on the second disc and the moments on both.
+  std::vector<std::int32_t> pair_i_;
+  std::vector<double> pair_fs_, pair_fdn_, pair_fds_;
+  std::vector<double> out_fx_, out_fy_, out_mi_, out_mj_;
+  // Pairs grouped by their second disc, for the gather (fixed order: deterministic sums).
+  std::vector<std::int32_t> rev_start_, rev_pair_;
+  // Per disc-wall entry: disc, state, outputs (force on the wall, moment on the disc, contact
+  // point, position along the wall, overlap, active flag).
+  std::vector<std::int32_t> wall_disc_;
   std::vector<double> wall_fs_, wall_fdn_, wall_fds_;
-  std::vector<double> wfx_, wfy_, wcx_, wcy_, wxi_, wov_;
+  std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
 
   std::vector<ContactParams> pair_table_, wall_table_;
   std::vector<std::int32_t> index_of_tag_;
-  std::vector<std::size_t> row_begin_;  // thread partition of rows, size threads + 1
+  int threads_ = 1;
   std::vector<ThreadAcc> acc_;
   double shift_x_[9] = {}, shift_y_[9] = {};
 
