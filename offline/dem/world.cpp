@@ -400,7 +400,10 @@ void World::rebuild() {
 
 void World::set_threads(int threads) {
   threads_ = std::max(1, threads);
-  acc_.assign(static_cast<std::size_t>(threads_), ThreadAcc{});
+  // Same size: keep the storage (this runs inside the step's parallel region at rebuilds).
+  if (acc_.size() != static_cast<std::size_t>(threads_)) {
+    acc_.assign(static_cast<std::size_t>(threads_), ThreadAcc{});
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -596,7 +599,9 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   acc.wall_contacts += wall_contacts;
 }
 
-void World::compute_forces() {
+// The parallel part of the force pass, run by thread t of T inside a parallel region: pair and
+// wall kernels on a 1/T share each, a barrier, then the gather for a 1/T share of the discs.
+void World::force_part(std::size_t t, std::size_t T) {
   using PairKernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
   static constexpr PairKernel pair_kernels[16] = {
       &World::pair_forces<false, false, false, false>, &World::pair_forces<false, false, false, true>,
@@ -630,41 +635,46 @@ void World::compute_forces() {
   const double* __restrict wfx = wfx_.data();
   const double* __restrict wfy = wfy_.data();
   const double* __restrict wmd = wmd_.data();
-  for (ThreadAcc& a : acc_) a = ThreadAcc{};
-
-#pragma omp parallel num_threads(threads_)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
-    ThreadAcc& acc = acc_[t];
-    (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
-    if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
+  ThreadAcc& acc = acc_[t];
+  acc.friction = acc.viscous = acc.max_overlap = 0.0;
+  acc.contacts = acc.wall_contacts = 0;
+  (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
+  if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
 #pragma omp barrier
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      double sx = 0.0, sy = 0.0, sm = 0.0;
-      for (std::int32_t p = row[k]; p < row[k + 1]; ++p) {  // k is the first disc: -F
-        sx -= ofx[p];
-        sy -= ofy[p];
-        sm += omi[p];
-      }
-      for (std::int32_t q = rev[k]; q < rev[k + 1]; ++q) {  // k is the second disc: +F
-        const std::int32_t p = rev_pair[q];
-        sx += ofx[p];
-        sy += ofy[p];
-        sm += omj[p];
-      }
-      for (std::int32_t e = wrow[k]; e < wrow[k + 1]; ++e) {
-        sx -= wfx[e];
-        sy -= wfy[e];
-        sm += wmd[e];
-      }
-      fx[k] = sx;
-      fy[k] = sy;
-      mz[k] = sm;
+  for (std::size_t k = n * t / T; k < n * (t + 1) / T; ++k) {
+    double sx = 0.0, sy = 0.0, sm = 0.0;
+    for (std::int32_t p = row[k]; p < row[k + 1]; ++p) {  // k is the first disc: -F
+      sx -= ofx[p];
+      sy -= ofy[p];
+      sm += omi[p];
     }
+    for (std::int32_t q = rev[k]; q < rev[k + 1]; ++q) {  // k is the second disc: +F
+      const std::int32_t p = rev_pair[q];
+      sx += ofx[p];
+      sy += ofy[p];
+      sm += omj[p];
+    }
+    for (std::int32_t e = wrow[k]; e < wrow[k + 1]; ++e) {
+      sx -= wfx[e];
+      sy -= wfy[e];
+      sm += wmd[e];
+    }
+    fx[k] = sx;
+    fy[k] = sy;
+    mz[k] = sm;
   }
+}
 
+void World::compute_forces() {
+#pragma omp parallel num_threads(threads_)
+  force_part(static_cast<std::size_t>(omp_get_thread_num()),
+             static_cast<std::size_t>(omp_get_num_threads()));
+  finish_forces();
+}
+
+// Serial part after the force pass: totals, wall resultants, blow-up check.
+void World::finish_forces() {
+  const std::size_t nw = wall_pairs_.size();
   double max_overlap = 0.0;
   contacts_ = 0;
   wall_contacts_ = 0;
@@ -779,23 +789,23 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   acc.bad = acc.bad || bad > 0;
 }
 
-void World::integrate() {
+void World::integrate_part(std::size_t t, std::size_t T) {
   const std::size_t n = discs.size();
-  const double dt = dt_;
-  for (ThreadAcc& a : acc_) a = ThreadAcc{};
-#pragma omp parallel num_threads(threads_)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t b = n * t / T, e = n * (t + 1) / T;
-    if (settings.track_energy) {
-      first_kick_ ? integrate_range<true, true>(b, e, acc_[t])
-                  : integrate_range<true, false>(b, e, acc_[t]);
-    } else {
-      first_kick_ ? integrate_range<false, true>(b, e, acc_[t])
-                  : integrate_range<false, false>(b, e, acc_[t]);
-    }
+  const std::size_t b = n * t / T, e = n * (t + 1) / T;
+  ThreadAcc& acc = acc_[t];
+  acc.local = acc.gravity = acc.boundary = acc.max_disp2 = 0.0;
+  acc.bad = false;
+  if (settings.track_energy) {
+    first_kick_ ? integrate_range<true, true>(b, e, acc) : integrate_range<true, false>(b, e, acc);
+  } else {
+    first_kick_ ? integrate_range<false, true>(b, e, acc)
+                : integrate_range<false, false>(b, e, acc);
   }
+}
+
+// Serial part after the integration pass; returns false when the state went non-finite.
+bool World::finish_integrate() {
+  const double dt = dt_;
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   bool bad = false;
   for (const ThreadAcc& a : acc_) {
@@ -818,17 +828,32 @@ void World::integrate() {
     ledger_.boundary_work += boundary + dt * wall_power_;
   }
   max_disp_ = std::sqrt(max_d2);
-  max_wall_disp_ = std::sqrt(wall_disp2);
+  max_wall_disp_ = std::max(max_wall_disp_, std::sqrt(wall_disp2));
   first_kick_ = false;
-  if (bad) report_blow_up();
-}
-
-void World::step() {
-  integrate();
   ++step_;
   time_ = time_base_ + static_cast<double>(step_ - step_base_) * dt_;
-  if (needs_rebuild()) rebuild();
-  compute_forces();
+  return !bad;
+}
+
+// One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
+// force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
+void World::step() {
+  bool finite = true;
+#pragma omp parallel num_threads(threads_)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+    integrate_part(t, T);
+#pragma omp barrier
+#pragma omp single
+    {
+      finite = finish_integrate();
+      if (finite && needs_rebuild()) rebuild();
+    }
+    if (finite) force_part(t, T);
+  }
+  if (!finite) report_blow_up();
+  finish_forces();
 }
 
 void World::set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2) {

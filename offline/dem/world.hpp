@@ -127,11 +127,14 @@ class World {
   void rebuild();
   void reorder();
   void compute_forces();
+  void force_part(std::size_t t, std::size_t T);
+  void finish_forces();
+  void integrate_part(std::size_t t, std::size_t T);
+  bool finish_integrate();
   template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Dashpot, bool Energy>
   void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
-  void integrate();
   template <bool Energy, bool First>
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;

@@ -4,7 +4,8 @@
 # contacts each), density 2700, contact stiffness 1.79e8 N/m, mu = 0.8, no gravity, no walls,
 # dt = 2e-6 s, 20,000 steps, small random velocities. Checks that both keep the same contact
 # count and prints disc-steps/s for each code, their ratio, and tracksettle's 1 -> 2 thread
-# speed-up. Usage: tools/bench/dem_vs_lammps.sh [steps]
+# speed-up. Each figure is the best of REPEATS (default 3) runs.
+# Usage: [REPEATS=N] tools/bench/dem_vs_lammps.sh [steps]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 steps=${1:-20000}
@@ -48,9 +49,12 @@ TOML
 scene false > "$work/lattice.toml"
 scene true > "$work/lattice_energy.toml"
 
-run_ts() {  # $1 threads, $2 scene -> "disc_steps_per_s contacts"
-  OMP_NUM_THREADS=$1 OMP_PROC_BIND=close "$exe" dem --scene "$2" --out "$work/ts_$1" --quiet --no-vtk > /dev/null
-  awk -F': ' '/disc_steps_per_second/ { gsub(",", "", $2); r = $2 } /"contacts"/ { gsub(",", "", $2); c = $2 } END { print r, c }' "$work/ts_$1/run.json"
+repeats=${REPEATS:-3}  # best of N: this machine's timings are noisy (shared cores)
+run_ts() {  # $1 threads, $2 scene -> "disc_steps_per_s contacts" (best of $repeats)
+  for _ in $(seq "$repeats"); do
+    OMP_NUM_THREADS=$1 "$exe" dem --scene "$2" --out "$work/ts_$1" --quiet --no-vtk > /dev/null
+    awk -F': ' '/disc_steps_per_second/ { gsub(",", "", $2); r = $2 } /"contacts"/ { gsub(",", "", $2); c = $2 } END { print r, c }' "$work/ts_$1/run.json"
+  done | sort -g -r | head -1
 }
 
 # --- LAMMPS input ----------------------------------------------------------------------------
@@ -80,8 +84,10 @@ thermo          $steps
 timestep        2e-6
 run             $steps
 LMP
-( cd "$work" && OMP_NUM_THREADS=1 lmp -in in.lattice -log lammps.log -screen none )
-lmp_rate=$(awk -v s="$steps" '/^Loop time of/ { printf "%.6g", $9 * s / $4 }' "$work/lammps.log")
+lmp_rate=$(for _ in $(seq "$repeats"); do
+  ( cd "$work" && OMP_NUM_THREADS=1 lmp -in in.lattice -log lammps.log -screen none )
+  awk '/^Loop time of/ { printf "%.6g\n", $12 * $9 / $4 }' "$work/lammps.log"
+done | sort -g -r | head -1)
 lmp_contacts=$(awk '/^ *Step/ { getline; getline; c = $3 } END { printf "%d", c / 2 }' "$work/lammps.log")
 
 read -r ts1 c1 < <(run_ts 1 "$work/lattice.toml")
