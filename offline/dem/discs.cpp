@@ -15,7 +15,7 @@ void apply(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vecto
 void Discs::permute(const std::vector<std::int32_t>& order) {
   std::vector<double> d;
   for (auto* a : {&x, &y, &vx, &vy, &omega, &theta, &fx, &fy, &moment, &radius, &mass, &inertia,
-                  &inv_mass, &inv_inertia, &x_build, &y_build}) {
+                  &inv_mass, &inv_inertia, &x_build, &y_build, &ext_fx, &ext_fy, &ext_m}) {
     apply(*a, order, d);
   }
   std::vector<std::int32_t> i32;
@@ -25,6 +25,7 @@ void Discs::permute(const std::vector<std::int32_t>& order) {
   apply(fixed, order, u8);
   std::vector<std::int64_t> i64;
   apply(id, order, i64);
+  apply(grain, order, i64);
 }
 
 }  // namespace ts::dem

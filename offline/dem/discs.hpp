@@ -19,8 +19,12 @@ struct Discs {
   std::vector<std::uint8_t> fixed;  // 1: velocity and spin prescribed, forces not integrated
   std::vector<std::int64_t> id;     // user id from the scene
   std::vector<std::int32_t> tag;    // creation index; survives reordering
+  std::vector<std::int64_t> grain;  // grain (cluster or clump) id for output; -1 = none
   // Reference positions at the last neighbour-list build (displacement criterion).
   std::vector<double> x_build, y_build;
+  // External loads (N, N m) applied every step on top of contacts and gravity (loading plates,
+  // force histories, tip loads); ignored on fixed discs.
+  std::vector<double> ext_fx, ext_fy, ext_m;
 
   std::size_t size() const { return x.size(); }
 
@@ -45,8 +49,12 @@ struct Discs {
     fixed.push_back(is_fixed ? 1 : 0);
     id.push_back(user_id);
     tag.push_back(static_cast<std::int32_t>(i));
+    grain.push_back(-1);
     x_build.push_back(px);
     y_build.push_back(py);
+    ext_fx.push_back(0.0);
+    ext_fy.push_back(0.0);
+    ext_m.push_back(0.0);
     return i;
   }
 

@@ -6,19 +6,34 @@
 
 namespace ts::dem {
 
-OutputWriter::OutputWriter(const std::string& dir, bool vtk) : dir_(dir), vtk_(vtk) {
+namespace {
+const char* mode_name(BondBreak m) {
+  return m == BondBreak::Tension ? "tension" : (m == BondBreak::Shear ? "shear" : "intact");
+}
+}  // namespace
+
+OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds) : dir_(dir), vtk_(vtk) {
   std::filesystem::create_directories(dir);
   discs_ = io::CsvWriter(dir + "/discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
   walls_ = io::CsvWriter(dir + "/walls.csv",
                          "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
   energy_ = io::CsvWriter(dir + "/energy.csv",
                           "step,time_s,kinetic,strain,friction,viscous,local_damping,"
-                          "gravity_work,boundary_work,balance");
+                          "gravity_work,boundary_work,balance,bond_strain,bond_break");
+  if (bonds) {
+    bonds_ = io::CsvWriter(dir + "/bonds.csv",
+                           "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
+    breaks_ = io::CsvWriter(dir + "/bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau");
+  }
   if (vtk_) {
     std::filesystem::create_directories(dir + "/vtk");
     discs_pvd_ = io::PvdSeries(dir + "/vtk/discs.pvd");
     contacts_pvd_ = io::PvdSeries(dir + "/vtk/contacts.pvd");
     walls_pvd_ = io::PvdSeries(dir + "/vtk/walls.pvd");
+    if (bonds) {
+      bonds_pvd_ = io::PvdSeries(dir + "/vtk/bonds.pvd");
+      breaks_pvd_ = io::PvdSeries(dir + "/vtk/bond_breaks.pvd");
+    }
   }
 }
 
@@ -44,8 +59,32 @@ void OutputWriter::write_step(const World& w) {
   if (w.settings.track_energy) {
     const EnergyLedger e = w.energy();
     energy_ << step << t << e.kinetic << e.strain << e.friction << e.viscous << e.local_damping
-            << e.gravity_work << e.boundary_work << e.balance();
+            << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break;
     energy_.end_row();
+  }
+  if (bonds_.is_open()) {
+    const Bonds& b = w.bonds;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const std::size_t ia = w.index_of_tag(b.tag_a[k]), ib = w.index_of_tag(b.tag_b[k]);
+      const bool intact = b.state[k] == 0;
+      const double fn = intact ? b.fn[k] : 0.0, fs = intact ? b.fs[k] : 0.0;
+      const double m = intact ? b.moment[k] : 0.0;
+      bonds_ << step << t << d.id[ia] << d.id[ib]
+             << std::string_view(mode_name(static_cast<BondBreak>(b.state[k]))) << fn << fs << m
+             << fn / b.area[k] + std::fabs(m) * b.radius[k] / b.inertia[k]
+             << std::fabs(fs) / b.area[k] << b.grain[k];
+      bonds_.end_row();
+    }
+    write_breaks(w);
+  }
+}
+
+void OutputWriter::write_breaks(const World& w) {
+  for (; events_written_ < w.bond_events.size(); ++events_written_) {
+    const BondEvent& e = w.bond_events[events_written_];
+    breaks_ << e.step << e.time << e.disc_a << e.disc_b << std::string_view(mode_name(e.mode)) << e.x
+            << e.y << e.grain << e.sigma << e.tau;
+    breaks_.end_row();
   }
 }
 
@@ -60,7 +99,7 @@ void OutputWriter::write_vtk(const World& w) {
     io::VtkPolyData pd;
     pd.points.reserve(3 * n);
     io::VtkArray radius{"radius", 1, {}}, vel{"velocity", 3, {}}, force{"force", 3, {}},
-        id{"id", 1, {}}, spin{"omega", 1, {}}, fixed{"fixed", 1, {}};
+        id{"id", 1, {}}, spin{"omega", 1, {}}, fixed{"fixed", 1, {}}, grain{"grain", 1, {}};
     for (std::size_t tag = 0; tag < n; ++tag) {
       const std::size_t i = w.index_of_tag(static_cast<std::int32_t>(tag));
       double vx, vy, om;
@@ -72,8 +111,9 @@ void OutputWriter::write_vtk(const World& w) {
       id.values.push_back(static_cast<double>(d.id[i]));
       spin.values.push_back(om);
       fixed.values.push_back(d.fixed[i]);
+      grain.values.push_back(static_cast<double>(d.grain[i]));
     }
-    pd.point_data = {radius, vel, force, id, spin, fixed};
+    pd.point_data = {radius, vel, force, id, spin, fixed, grain};
     io::write_vtp(dir_ + "/vtk/discs_" + stem + ".vtp", pd);
     discs_pvd_.add(w.time(), "discs_" + stem + ".vtp");
   }
@@ -107,6 +147,40 @@ void OutputWriter::write_vtk(const World& w) {
     io::write_vtp(dir_ + "/vtk/walls_" + stem + ".vtp", pd);
     walls_pvd_.add(w.time(), "walls_" + stem + ".vtp");
   }
+  if (bonds_.is_open()) write_bonds_vtk(w, stem);
+}
+
+void OutputWriter::write_bonds_vtk(const World& w, const std::string& stem) {
+  const Bonds& b = w.bonds;
+  const Discs& d = w.discs;
+  io::VtkPolyData pd;
+  io::VtkArray ratio{"stress_ratio", 1, {}}, fn{"normal_force", 1, {}}, grain{"grain", 1, {}};
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (b.state[k]) continue;
+    const std::size_t ia = w.index_of_tag(b.tag_a[k]), ib = w.index_of_tag(b.tag_b[k]);
+    const auto base = static_cast<std::int64_t>(pd.points.size() / 3);
+    pd.points.insert(pd.points.end(), {d.x[ia], d.y[ia], 0.0, d.x[ib], d.y[ib], 0.0});
+    pd.lines.insert(pd.lines.end(), {base, base + 1});
+    const double sigma = b.fn[k] / b.area[k] + std::fabs(b.moment[k]) * b.radius[k] / b.inertia[k];
+    const double tau = std::fabs(b.fs[k]) / b.area[k];
+    ratio.values.push_back(std::max(sigma / b.tensile_strength[k], tau / b.shear_strength[k]));
+    fn.values.push_back(b.fn[k]);
+    grain.values.push_back(static_cast<double>(b.grain[k]));
+  }
+  pd.cell_data = {ratio, fn, grain};
+  if (pd.lines.empty()) pd.points.clear();
+  io::write_vtp(dir_ + "/vtk/bonds_" + stem + ".vtp", pd);
+  bonds_pvd_.add(w.time(), "bonds_" + stem + ".vtp");
+  io::VtkPolyData br;
+  io::VtkArray mode{"mode", 1, {}}, step{"step", 1, {}};
+  for (const BondEvent& e : w.bond_events) {
+    br.points.insert(br.points.end(), {e.x, e.y, 0.0});
+    mode.values.push_back(static_cast<double>(e.mode));
+    step.values.push_back(static_cast<double>(e.step));
+  }
+  br.point_data = {mode, step};
+  io::write_vtp(dir_ + "/vtk/bond_breaks_" + stem + ".vtp", br);
+  breaks_pvd_.add(w.time(), "bond_breaks_" + stem + ".vtp");
 }
 
 void OutputWriter::write_contacts(const World& w) {
@@ -118,6 +192,8 @@ void OutputWriter::write_contacts(const World& w) {
 }
 
 void OutputWriter::flush() {
+  if (breaks_.is_open()) breaks_.flush();
+  if (bonds_.is_open()) bonds_.flush();
   discs_.flush();
   walls_.flush();
   energy_.flush();

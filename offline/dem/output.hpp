@@ -4,6 +4,8 @@
 //   energy.csv    step,time_s,kinetic,strain,friction,viscous,local_damping,gravity_work,
 //                 boundary_work,balance
 //   contacts.csv  i,j,fn,fs,kind,cx,cy   (at the end; kind = disc | wall, j = wall id)
+//   bonds.csv     step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain   (scenes with bonds)
+//   bond_breaks.csv step,time_s,a,b,mode,x,y,grain,sigma,tau           (every break event)
 //   vtk/discs.pvd, vtk/contacts.pvd, vtk/walls.pvd and their per-step .vtp files
 #pragma once
 
@@ -17,7 +19,7 @@ namespace ts::dem {
 
 class OutputWriter {
  public:
-  OutputWriter(const std::string& dir, bool vtk);
+  OutputWriter(const std::string& dir, bool vtk, bool bonds = false);
   void write_step(const World& w);          // discs, walls, energy rows
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv
@@ -26,8 +28,11 @@ class OutputWriter {
  private:
   std::string dir_;
   bool vtk_;
-  io::CsvWriter discs_, walls_, energy_;
-  io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_;
+  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_;
+  io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_, bonds_pvd_, breaks_pvd_;
+  std::size_t events_written_ = 0;
+  void write_breaks(const World& w);
+  void write_bonds_vtk(const World& w, const std::string& stem);
 };
 
 }  // namespace ts::dem

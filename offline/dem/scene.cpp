@@ -1,5 +1,6 @@
 #include "dem/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -12,6 +13,8 @@ namespace {
 
 using io::InputError;
 using io::Table;
+
+bool toml_is_string(const Table& t, std::string_view key);
 
 void read_solver(const Table& t, Scene& s) {
   SolverSettings& st = s.world.settings;
@@ -104,6 +107,9 @@ std::int32_t material_index(const Table& t, const std::map<std::string, std::int
   return it->second;
 }
 
+// Disc ids to creation tags, for bonds and groups.
+using IdMap = std::map<std::int64_t, std::int32_t>;
+
 void add_disc(World& w, std::set<std::int64_t>& ids, const Table& t, std::int64_t id, double x,
               double y, double r, std::int32_t mat, bool fixed, double vx, double vy,
               double omega, const char* id_key) {
@@ -123,6 +129,7 @@ void read_disc(const Table& t, World& w, std::set<std::int64_t>& ids,
   const std::int32_t mat = material_index(t, names);
   add_disc(w, ids, t, id, x, y, r, mat, t.boolean_or("fixed", false), t.number_or("vx", 0.0),
            t.number_or("vy", 0.0), t.number_or("omega", 0.0), "id");
+  w.discs.grain.back() = t.integer_or("grain", -1);
   t.finish();
 }
 
@@ -168,6 +175,107 @@ void read_lattice(const Table& t, World& w, std::set<std::int64_t>& ids,
   t.finish();
 }
 
+struct BondParams {
+  double kn, ks, sigma_c, tau_c, lambda, phi;
+  std::int64_t grain;
+};
+
+BondParams read_bond_params(const Table& t) {
+  BondParams p;
+  p.kn = t.number("kn");
+  if (!(p.kn > 0.0)) t.fail("kn", "must be > 0 (N/m^3: bond stress per displacement)");
+  p.ks = t.number_or("ks", p.kn);
+  if (p.ks < 0.0) t.fail("ks", "must be >= 0 (N/m^3)");
+  p.sigma_c = t.number("tensile_strength");
+  if (!(p.sigma_c > 0.0)) t.fail("tensile_strength", "must be > 0 (Pa)");
+  p.tau_c = t.number("shear_strength");
+  if (!(p.tau_c > 0.0)) t.fail("shear_strength", "must be > 0 (Pa)");
+  p.lambda = t.number_or("radius_multiplier", 0.5);
+  if (!(p.lambda > 0.0 && p.lambda <= 1.0)) t.fail("radius_multiplier", "must be in (0, 1]");
+  p.phi = t.number_or("friction_deg", 0.0);
+  if (p.phi < 0.0 || p.phi >= 90.0) t.fail("friction_deg", "must be in [0, 90) degrees");
+  p.grain = t.integer_or("grain", -1);
+  return p;
+}
+
+std::int32_t disc_tag(const Table& t, const char* key, const IdMap& ids) {
+  const std::int64_t id = t.integer(key);
+  auto it = ids.find(id);
+  if (it == ids.end()) t.fail(key, "no disc has this id");
+  return it->second;
+}
+
+void read_bond(const Table& t, World& w, const IdMap& ids) {
+  const std::int32_t a = disc_tag(t, "a", ids), b = disc_tag(t, "b", ids);
+  if (a == b) t.fail("b", "a bond needs two different discs");
+  const BondParams p = read_bond_params(t);
+  t.finish();
+  w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
+}
+
+// [[bond_group]]: bonds every pair of the listed discs (or "all") whose gap
+// d - (rA + rB) is at most `gap` (m). A sweep along x keeps it O(N log N) for large groups.
+void read_bond_group(const Table& t, World& w, const IdMap& ids) {
+  std::vector<std::int32_t> members;
+  if (t.has("discs") && toml_is_string(t, "discs")) {
+    if (t.string("discs") != "all") t.fail("discs", "expected an array of disc ids or \"all\"");
+    for (const auto& [id, tag] : ids) members.push_back(tag);
+  } else {
+    for (std::int64_t id : t.integers("discs")) {
+      auto it = ids.find(id);
+      if (it == ids.end()) t.fail("discs", "disc id " + std::to_string(id) + " does not exist");
+      members.push_back(it->second);
+    }
+  }
+  const double gap = t.number_or("gap", 1e-9);
+  if (gap < 0.0) t.fail("gap", "must be >= 0 (m)");
+  const BondParams p = read_bond_params(t);
+  t.finish();
+  const Discs& d = w.discs;  // tags equal indices before initialization
+  double rmax = 0.0;
+  for (std::int32_t m : members) rmax = std::max(rmax, d.radius[static_cast<std::size_t>(m)]);
+  std::sort(members.begin(), members.end(), [&](std::int32_t a, std::int32_t b) {
+    return d.x[static_cast<std::size_t>(a)] < d.x[static_cast<std::size_t>(b)];
+  });
+  const PeriodicCell& cell = w.cell;
+  std::vector<std::pair<std::int32_t, std::int32_t>> found;
+  auto test = [&](std::size_t i, std::size_t j) {
+    double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
+    int kx, ky;
+    cell.minimum_image(dx, dy, kx, ky);
+    dx += kx * cell.lx();
+    dy += ky * cell.ly();
+    if (std::sqrt(dx * dx + dy * dy) - d.radius[i] - d.radius[j] <= gap) {
+      found.emplace_back(std::min(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j)),
+                         std::max(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j)));
+    }
+  };
+  const double reach = 2.0 * rmax + gap;
+  for (std::size_t u = 0; u < members.size(); ++u) {
+    const std::size_t i = static_cast<std::size_t>(members[u]);
+    for (std::size_t v = u + 1; v < members.size(); ++v) {
+      const std::size_t j = static_cast<std::size_t>(members[v]);
+      if (d.x[j] - d.x[i] > reach) break;
+      test(i, j);
+    }
+    if (cell.px) {  // partners across the x faces of a periodic cell
+      for (std::size_t v = members.size(); v-- > u + 1;) {
+        const std::size_t j = static_cast<std::size_t>(members[v]);
+        if (d.x[i] + cell.lx() - d.x[j] > reach) break;
+        if (d.x[j] - d.x[i] > reach) test(i, j);
+      }
+    }
+  }
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  for (auto [a, b] : found) {
+    w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
+  }
+  if (p.grain >= 0) {
+    for (std::int32_t m : members) w.discs.grain[static_cast<std::size_t>(m)] = p.grain;
+  }
+}
+
 void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   Wall wall;
   wall.id = t.integer("id");
@@ -196,6 +304,15 @@ void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   w.walls.push_back(wall);
 }
 
+bool toml_is_string(const Table& t, std::string_view key) {
+  try {
+    (void)t.string(key);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 Scene load_scene(const std::string& file) {
@@ -222,6 +339,12 @@ Scene load_scene(const std::string& file) {
   for (const Table& t : root.tables("disc")) read_disc(t, w, disc_ids, names);
   for (const Table& t : root.tables("lattice")) read_lattice(t, w, disc_ids, names);
   for (const Table& t : root.tables("wall")) read_wall(t, w, wall_ids);
+  IdMap id_to_tag;
+  for (std::size_t i = 0; i < w.discs.size(); ++i) {
+    id_to_tag[w.discs.id[i]] = static_cast<std::int32_t>(i);
+  }
+  for (const Table& t : root.tables("bond")) read_bond(t, w, id_to_tag);
+  for (const Table& t : root.tables("bond_group")) read_bond_group(t, w, id_to_tag);
   root.finish();
   if (w.discs.size() == 0) throw InputError(file + ": disc: the scene has no discs");
   return s;

@@ -151,6 +151,19 @@ void World::initialize() {
   index_of_tag_.resize(n);
   for (std::size_t i = 0; i < n; ++i) index_of_tag_[static_cast<std::size_t>(discs.tag[i])] =
       static_cast<std::int32_t>(i);
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    const std::int32_t ta = bonds.tag_a[b], tb = bonds.tag_b[b];
+    if (ta < 0 || tb < 0 || static_cast<std::size_t>(ta) >= n || static_cast<std::size_t>(tb) >= n ||
+        ta == tb) {
+      throw std::invalid_argument("bond " + std::to_string(b) + ": needs two different discs");
+    }
+    const std::size_t ia = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(ta)]);
+    const std::size_t ib = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tb)]);
+    const double R = bonds.radius_multiplier[b] * std::min(discs.radius[ia], discs.radius[ib]);
+    bonds.radius[b] = R;
+    bonds.area[b] = 2.0 * R;                 // unit thickness
+    bonds.inertia[b] = 2.0 / 3.0 * R * R * R;
+  }
   derive_parameters();
   step_ = 0;
   time_ = 0.0;
@@ -163,7 +176,7 @@ void World::initialize() {
   compute_forces();
   initialized_ = true;
   EnergyLedger e0 = energy();
-  ledger_.initial = e0.kinetic + e0.strain;
+  ledger_.initial = e0.kinetic + e0.strain + e0.bond_strain;
 }
 
 void World::estimate_dt(bool first) {
@@ -185,6 +198,18 @@ void World::estimate_dt(bool first) {
           wall_params(static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]), i);
       scratch_kt_[i] += std::max(cp.kn, cp.ks);
       scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
+    }
+  }
+  // Parallel bonds add translational k A and rotational kn I (+ ks A r^2 through the lever).
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    if (bonds.state[b]) continue;
+    const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
+    const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
+    const double kt = std::max(bonds.kn[b], bonds.ks[b]) * bonds.area[b];
+    for (std::size_t i : {ia, ib}) {
+      scratch_kt_[i] += kt;
+      scratch_kr_[i] += bonds.kn[b] * bonds.inertia[b] +
+                        bonds.ks[b] * bonds.area[b] * discs.radius[i] * discs.radius[i];
     }
   }
   // Stiffest partner each material can meet, for discs with few listed neighbours.
@@ -316,6 +341,7 @@ void World::rebuild() {
   }
   if (settings.reorder_every > 0 && rebuilds_ % settings.reorder_every == 0) reorder();
   ++rebuilds_;
+  index_bonds();
 
   search_.build(discs, walls, cell, skin_, pairs_, wall_pairs_);
 
@@ -599,6 +625,104 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   acc.wall_contacts += wall_contacts;
 }
 
+void World::index_bonds() {
+  const std::size_t n = discs.size(), nb = bonds.size();
+  bond_ia_.resize(nb);
+  bond_ib_.resize(nb);
+  bond_row_.assign(n + 1, 0);
+  for (std::size_t b = 0; b < nb; ++b) {
+    bond_ia_[b] = index_of_tag_[static_cast<std::size_t>(bonds.tag_a[b])];
+    bond_ib_[b] = index_of_tag_[static_cast<std::size_t>(bonds.tag_b[b])];
+    if (bonds.state[b]) continue;
+    ++bond_row_[static_cast<std::size_t>(bond_ia_[b]) + 1];
+    ++bond_row_[static_cast<std::size_t>(bond_ib_[b]) + 1];
+  }
+  std::partial_sum(bond_row_.begin(), bond_row_.end(), bond_row_.begin());
+  bond_entry_.resize(static_cast<std::size_t>(bond_row_.back()));
+  std::vector<std::int32_t> fill(bond_row_.begin(), bond_row_.end() - 1);
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (bonds.state[b]) continue;
+    const auto code = static_cast<std::int32_t>(2 * b);
+    bond_entry_[static_cast<std::size_t>(fill[static_cast<std::size_t>(bond_ia_[b])]++)] = code;
+    bond_entry_[static_cast<std::size_t>(fill[static_cast<std::size_t>(bond_ib_[b])]++)] = code + 1;
+  }
+  bfx_.resize(nb);
+  bfy_.resize(nb);
+  bma_.resize(nb);
+  bmb_.resize(nb);
+}
+
+// Parallel bonds (bonds.hpp): incremental forces, edge stresses, breakage.
+template <bool Energy>
+void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
+  const double dt = dt_;
+  const double* __restrict x = discs.x.data();
+  const double* __restrict y = discs.y.data();
+  const double* __restrict vx = discs.vx.data();
+  const double* __restrict vy = discs.vy.data();
+  const double* __restrict w = discs.omega.data();
+  const double* __restrict r = discs.radius.data();
+  double released = 0.0;
+  for (std::size_t b = begin; b < end; ++b) {
+    if (bonds.state[b]) {
+      bfx_[b] = bfy_[b] = bma_[b] = bmb_[b] = 0.0;
+      continue;
+    }
+    const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
+    const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
+    double dx = x[ib] - x[ia], dy = y[ib] - y[ia];
+    if (cell.any()) {
+      int kx, ky;
+      cell.minimum_image(dx, dy, kx, ky);
+      dx += kx * cell.lx();
+      dy += ky * cell.ly();
+    }
+    const double d = std::sqrt(dx * dx + dy * dy);
+    const double nx = d > 0.0 ? dx / d : 1.0, ny = d > 0.0 ? dy / d : 0.0;
+    const double gap_overlap = r[ia] + r[ib] - d;
+    const double aa = r[ia] - 0.5 * gap_overlap, ab = r[ib] - 0.5 * gap_overlap;
+    const double rvx = vx[ib] - vx[ia], rvy = vy[ib] - vy[ia];
+    const double vn = rvx * nx + rvy * ny;                              // separating > 0
+    const double vs = -rvx * ny + rvy * nx - (ab * w[ib] + aa * w[ia]);
+    const double A = bonds.area[b], I = bonds.inertia[b], R = bonds.radius[b];
+    const double knA = bonds.kn[b] * A, ksA = bonds.ks[b] * A, knI = bonds.kn[b] * I;
+    double fn = bonds.fn[b] + knA * vn * dt;
+    double fs = bonds.fs[b] - ksA * vs * dt;
+    double m = bonds.moment[b] - knI * (w[ib] - w[ia]) * dt;
+    bonds.fn[b] = fn;
+    bonds.fs[b] = fs;
+    bonds.moment[b] = m;
+    const double sigma = fn / A + std::fabs(m) * R / I;
+    const double tau = std::fabs(fs) / A;
+    const double phi = bonds.friction_deg[b];
+    const double tau_c = phi > 0.0 ? std::max(0.0, bonds.shear_strength[b] -
+                                                       fn / A * std::tan(phi * M_PI / 180.0))
+                                   : bonds.shear_strength[b];
+    BondBreak mode = BondBreak::Intact;
+    if (sigma >= bonds.tensile_strength[b]) {
+      mode = BondBreak::Tension;
+    } else if (tau >= tau_c) {
+      mode = BondBreak::Shear;
+    }
+    if (mode != BondBreak::Intact) {
+      if constexpr (Energy) {
+        released += fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) +
+                    m * m / (2.0 * knI);
+      }
+      bonds.state[b] = static_cast<std::uint8_t>(mode);
+      acc.broken.push_back(static_cast<std::int32_t>(b));
+      bfx_[b] = bfy_[b] = bma_[b] = bmb_[b] = 0.0;
+      continue;
+    }
+    // Force on B: -Fn n + Fs s (tension pulls B back towards A).
+    bfx_[b] = -fn * nx - fs * ny;
+    bfy_[b] = -fn * ny + fs * nx;
+    bmb_[b] = -ab * fs + m;
+    bma_[b] = -aa * fs - m;
+  }
+  acc.bond_break += released;
+}
+
 // The parallel part of the force pass, run by thread t of T inside a parallel region: pair and
 // wall kernels on a 1/T share each, a barrier, then the gather for a 1/T share of the discs.
 void World::force_part(std::size_t t, std::size_t T) {
@@ -638,8 +762,14 @@ void World::force_part(std::size_t t, std::size_t T) {
   ThreadAcc& acc = acc_[t];
   acc.friction = acc.viscous = acc.max_overlap = 0.0;
   acc.contacts = acc.wall_contacts = 0;
+  acc.bond_break = 0.0;
   (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
   if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
+  const std::size_t nb = bonds.size();
+  if (nb > 0) {
+    settings.track_energy ? bond_forces<true>(nb * t / T, nb * (t + 1) / T, acc)
+                          : bond_forces<false>(nb * t / T, nb * (t + 1) / T, acc);
+  }
 #pragma omp barrier
   for (std::size_t k = n * t / T; k < n * (t + 1) / T; ++k) {
     double sx = 0.0, sy = 0.0, sm = 0.0;
@@ -659,6 +789,19 @@ void World::force_part(std::size_t t, std::size_t T) {
       sy -= wfy[e];
       sm += wmd[e];
     }
+    for (std::int32_t q = bond_row_[k]; q < bond_row_[k + 1]; ++q) {
+      const std::int32_t code = bond_entry_[static_cast<std::size_t>(q)];
+      const std::size_t b = static_cast<std::size_t>(code >> 1);
+      if (code & 1) {  // k is end B
+        sx += bfx_[b];
+        sy += bfy_[b];
+        sm += bmb_[b];
+      } else {
+        sx -= bfx_[b];
+        sy -= bfy_[b];
+        sm += bma_[b];
+      }
+    }
     fx[k] = sx;
     fy[k] = sy;
     mz[k] = sm;
@@ -675,6 +818,36 @@ void World::compute_forces() {
 // Serial part after the force pass: totals, wall resultants, blow-up check.
 void World::finish_forces() {
   const std::size_t nw = wall_pairs_.size();
+  // Bond breaks of this pass, in bond order whatever the thread count.
+  std::vector<std::int32_t> broken;
+  for (ThreadAcc& a : acc_) {
+    broken.insert(broken.end(), a.broken.begin(), a.broken.end());
+    a.broken.clear();
+    if (settings.track_energy) ledger_.bond_break += a.bond_break;
+  }
+  if (!broken.empty()) {
+    std::sort(broken.begin(), broken.end());
+    for (std::int32_t bi : broken) {
+      const std::size_t b = static_cast<std::size_t>(bi);
+      const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
+      const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
+      BondEvent ev;
+      ev.step = step_;
+      ev.time = time_;
+      ev.disc_a = discs.id[ia];
+      ev.disc_b = discs.id[ib];
+      ev.mode = static_cast<BondBreak>(bonds.state[b]);
+      const double wa = discs.radius[ib] / (discs.radius[ia] + discs.radius[ib]);
+      ev.x = wa * discs.x[ia] + (1.0 - wa) * discs.x[ib];
+      ev.y = wa * discs.y[ia] + (1.0 - wa) * discs.y[ib];
+      ev.grain = bonds.grain[b];
+      ev.sigma = bonds.fn[b] / bonds.area[b] +
+                 std::fabs(bonds.moment[b]) * bonds.radius[b] / bonds.inertia[b];
+      ev.tau = std::fabs(bonds.fs[b]) / bonds.area[b];
+      bond_events.push_back(ev);
+    }
+    index_bonds();
+  }
   double max_overlap = 0.0;
   contacts_ = 0;
   wall_contacts_ = 0;
@@ -744,6 +917,9 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   const std::uint8_t* __restrict fixed = discs.fixed.data();
   const double* __restrict xb = discs.x_build.data();
   const double* __restrict yb = discs.y_build.data();
+  const double* __restrict ex = discs.ext_fx.data();
+  const double* __restrict ey = discs.ext_fy.data();
+  const double* __restrict em = discs.ext_m.data();
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   std::int64_t bad = 0;
   // Branch-free so it vectorizes: a fixed disc has zero acceleration (its velocity and spin are
@@ -751,9 +927,9 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
 #pragma omp simd reduction(+ : local, gravity, boundary, bad) reduction(max : max_d2)
   for (std::size_t i = begin; i < end; ++i) {
     const double free = fixed[i] ? 0.0 : 1.0;
-    const double Fx = fx[i] + mass[i] * gx;
-    const double Fy = fy[i] + mass[i] * gy;
-    const double M = mz[i];
+    const double Fx = fx[i] + mass[i] * gx + ex[i];
+    const double Fy = fy[i] + mass[i] * gy + ey[i];
+    const double M = mz[i] + em[i];
     // Local non-viscous damping (Cundall 1987; PFC): -alpha |F| sign(v) per component.
     const double Fdx = -alpha * std::fabs(Fx) * sign_of(vx[i]);
     const double Fdy = -alpha * std::fabs(Fy) * sign_of(vy[i]);
@@ -766,7 +942,9 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
       const double sy = first ? vy[i] : vy[i] + half_dt * ay;
       const double sw = first ? w[i] : w[i] + half_dt * aw;
       local -= free * dt * (Fdx * sx + Fdy * sy + Fdm * sw);
-      boundary -= (1.0 - free) * dt * (fx[i] * vx[i] + fy[i] * vy[i] + M * w[i]);
+      // Work by prescribed bodies (minus the work of their reactions) and by external loads.
+      boundary -= (1.0 - free) * dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
+      boundary += free * dt * (ex[i] * sx + ey[i] * sy + em[i] * sw);
     }
     const double nvx = vx[i] + h * ax, nvy = vy[i] + h * ay, nw = w[i] + h * aw;
     vx[i] = nvx;
@@ -875,9 +1053,9 @@ void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) c
   wo = discs.omega[i];
   if (first_kick_ || discs.fixed[i]) return;
   const double alpha = settings.local_damping;
-  const double Fx = discs.fx[i] + discs.mass[i] * settings.gravity.x;
-  const double Fy = discs.fy[i] + discs.mass[i] * settings.gravity.y;
-  const double M = discs.moment[i];
+  const double Fx = discs.fx[i] + discs.mass[i] * settings.gravity.x + discs.ext_fx[i];
+  const double Fy = discs.fy[i] + discs.mass[i] * settings.gravity.y + discs.ext_fy[i];
+  const double M = discs.moment[i] + discs.ext_m[i];
   const double ax = (Fx - alpha * std::fabs(Fx) * sign_of(vxo)) * discs.inv_mass[i];
   const double ay = (Fy - alpha * std::fabs(Fy) * sign_of(vyo)) * discs.inv_mass[i];
   const double aw = (M - alpha * std::fabs(M) * sign_of(wo)) * discs.inv_inertia[i];
@@ -916,6 +1094,13 @@ EnergyLedger World::energy() const {
       e.strain += 0.5 * cp.kn * wov_[qu] * wov_[qu];
       if (cp.ks > 0.0) e.strain += wall_fs_[qu] * wall_fs_[qu] / (2.0 * cp.ks);
     }
+  }
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    if (bonds.state[b]) continue;
+    const double A = bonds.area[b], I = bonds.inertia[b];
+    e.bond_strain += bonds.fn[b] * bonds.fn[b] / (2.0 * bonds.kn[b] * A) +
+                     (bonds.ks[b] > 0.0 ? bonds.fs[b] * bonds.fs[b] / (2.0 * bonds.ks[b] * A) : 0.0) +
+                     bonds.moment[b] * bonds.moment[b] / (2.0 * bonds.kn[b] * I);
   }
   return e;
 }

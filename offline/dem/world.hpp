@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/bonds.hpp"
 #include "dem/discs.hpp"
 #include "dem/material.hpp"
 #include "dem/neighbor.hpp"
@@ -53,10 +54,12 @@ struct EnergyLedger {
   double local_damping = 0.0;          // local non-viscous damping dissipation
   double gravity_work = 0.0;           // work done by gravity
   double boundary_work = 0.0;          // work done by walls and prescribed (fixed) discs
-  double initial = 0.0;                // kinetic + strain at t = 0
+  double bond_strain = 0.0;            // parallel bonds: Fn^2/(2 kn A) + Fs^2/(2 ks A) + M^2/(2 kn I)
+  double bond_break = 0.0;             // bond strain energy released when bonds broke
+  double initial = 0.0;                // kinetic + strain + bond strain at t = 0
   double balance() const {
-    return kinetic + strain + friction + viscous + local_damping - gravity_work - boundary_work -
-           initial;
+    return kinetic + strain + bond_strain + friction + viscous + local_damping + bond_break -
+           gravity_work - boundary_work - initial;
   }
   double scale() const;  // magnitude used to judge balance()
 };
@@ -80,8 +83,11 @@ class World {
   std::vector<Material> materials;
   Discs discs;
   std::vector<Wall> walls;
+  Bonds bonds;
   SolverSettings settings;
   PeriodicCell cell;
+  // Every bond break so far, in order (step, then bond index).
+  std::vector<BondEvent> bond_events;
 
   // Call once after setup: derives contact parameters, the time step and the first contact
   // forces. Throws std::invalid_argument for an unusable set-up.
@@ -117,8 +123,10 @@ class World {
   struct alignas(64) ThreadAcc {
     double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0;
     double local = 0.0, gravity = 0.0, boundary = 0.0, max_disp2 = 0.0;
+    double bond_break = 0.0;
     std::int64_t contacts = 0, wall_contacts = 0;
     bool bad = false;
+    std::vector<std::int32_t> broken;  // bonds broken in this thread's share this step
   };
 
   void derive_parameters();
@@ -135,6 +143,9 @@ class World {
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Dashpot, bool Energy>
   void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
+  template <bool Energy>
+  void bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
+  void index_bonds();  // disc indices of bond ends and the per-disc bond lists
   template <bool Energy, bool First>
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
@@ -165,6 +176,11 @@ class World {
   std::vector<double> wall_fs_, wall_fdn_, wall_fds_;
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
+  // Bonds: current disc indices of both ends, per-bond outputs (force on B, moments on A and
+  // B), and per-disc lists of (2 bond + side) entries for the gather.
+  std::vector<std::int32_t> bond_ia_, bond_ib_;
+  std::vector<double> bfx_, bfy_, bma_, bmb_;
+  std::vector<std::int32_t> bond_row_, bond_entry_;
 
   std::vector<ContactParams> pair_table_, wall_table_;
   std::vector<std::int32_t> index_of_tag_;
