@@ -21,6 +21,7 @@ void Discs::permute(const std::vector<std::int32_t>& order) {
   std::vector<std::int32_t> i32;
   apply(material, order, i32);
   apply(tag, order, i32);
+  apply(clump, order, i32);
   std::vector<std::uint8_t> u8;
   apply(fixed, order, u8);
   std::vector<std::int64_t> i64;

@@ -16,7 +16,10 @@ struct Discs {
   // Properties. `mass`/`inertia` are the physical values; inv_* may carry mass scaling.
   std::vector<double> radius, mass, inertia, inv_mass, inv_inertia;
   std::vector<std::int32_t> material;
-  std::vector<std::uint8_t> fixed;  // 1: velocity and spin prescribed, forces not integrated
+  // 0: free; 1: fixed (velocity and spin prescribed, forces not integrated); 2: member of a
+  // rigid clump (moved by the clump).
+  std::vector<std::uint8_t> fixed;
+  std::vector<std::int32_t> clump;  // clump index, -1 = none
   std::vector<std::int64_t> id;     // user id from the scene
   std::vector<std::int32_t> tag;    // creation index; survives reordering
   std::vector<std::int64_t> grain;  // grain (cluster or clump) id for output; -1 = none
@@ -50,6 +53,7 @@ struct Discs {
     id.push_back(user_id);
     tag.push_back(static_cast<std::int32_t>(i));
     grain.push_back(-1);
+    clump.push_back(-1);
     x_build.push_back(px);
     y_build.push_back(py);
     ext_fx.push_back(0.0);

@@ -153,7 +153,8 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
           for (std::int32_t q = L.cell_start[c]; q < L.cell_start[c + 1]; ++q) {
             const std::size_t j = static_cast<std::size_t>(L.items[static_cast<std::size_t>(q)]);
             if (static_cast<int>(b) == a && j <= i) continue;
-            if (d.fixed[i] && d.fixed[j]) continue;
+            if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;
+            if (d.clump[i] >= 0 && d.clump[i] == d.clump[j]) continue;  // one rigid body
             double dx = d.x[j] - xi, dy = d.y[j] - yi;
             int kx = 0, ky = 0;
             cell.minimum_image(dx, dy, kx, ky);
@@ -191,7 +192,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   wall_pairs.row_start.assign(n + 1, 0);
   wall_pairs.wall.clear();
   for (std::size_t i = 0; i < n; ++i) {
-    if (!d.fixed[i]) {
+    if (d.fixed[i] != 1) {
       for (std::size_t w = 0; w < walls.size(); ++w) {
         const double cut = d.radius[i] + skin;
         if (segment_distance2(d.x[i], d.y[i], walls[w]) < cut * cut) {

@@ -38,7 +38,8 @@ struct WallTopology {
 class NeighborSearch {
  public:
   // Lists every pair whose gap is below `skin` (and every disc-wall pair likewise).
-  // Fixed-fixed pairs are skipped: neither moves in response.
+  // Fixed-fixed pairs are skipped (neither moves in response), and so are pairs inside one
+  // rigid clump.
   void build(const Discs& discs, const std::vector<Wall>& walls, const PeriodicCell& cell,
              double skin, PairTopology& pairs, WallTopology& wall_pairs);
 

@@ -276,6 +276,31 @@ void read_bond_group(const Table& t, World& w, const IdMap& ids) {
   }
 }
 
+// [[clump]]: discs = [ids] move as one rigid body; optional initial vx, vy, omega.
+void read_clump(const Table& t, World& w, const IdMap& ids, std::set<std::int64_t>& clump_ids,
+                std::set<std::int32_t>& used) {
+  const std::int64_t id = t.integer("id");
+  if (!clump_ids.insert(id).second) t.fail("id", "duplicate clump id");
+  std::vector<std::int32_t> tags;
+  for (std::int64_t disc : t.integers("discs")) {
+    auto it = ids.find(disc);
+    if (it == ids.end()) t.fail("discs", "disc id " + std::to_string(disc) + " does not exist");
+    if (!used.insert(it->second).second) {
+      t.fail("discs", "disc id " + std::to_string(disc) + " is already in a clump");
+    }
+    if (w.discs.fixed[static_cast<std::size_t>(it->second)]) {
+      t.fail("discs", "disc id " + std::to_string(disc) + " is fixed; clump members must be free");
+    }
+    tags.push_back(it->second);
+  }
+  if (tags.empty()) t.fail("discs", "a clump needs at least one disc");
+  w.clumps.add(id, tags);
+  w.clumps.vx.back() = t.number_or("vx", 0.0);
+  w.clumps.vy.back() = t.number_or("vy", 0.0);
+  w.clumps.omega.back() = t.number_or("omega", 0.0);
+  t.finish();
+}
+
 void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   Wall wall;
   wall.id = t.integer("id");
@@ -345,6 +370,9 @@ Scene load_scene(const std::string& file) {
   }
   for (const Table& t : root.tables("bond")) read_bond(t, w, id_to_tag);
   for (const Table& t : root.tables("bond_group")) read_bond_group(t, w, id_to_tag);
+  std::set<std::int64_t> clump_ids;
+  std::set<std::int32_t> in_clump;
+  for (const Table& t : root.tables("clump")) read_clump(t, w, id_to_tag, clump_ids, in_clump);
   root.finish();
   if (w.discs.size() == 0) throw InputError(file + ": disc: the scene has no discs");
   return s;

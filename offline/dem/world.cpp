@@ -8,6 +8,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "dem/clumps.hpp"
 #include "dem/contact_linear.hpp"
 
 namespace ts::dem {
@@ -164,6 +165,7 @@ void World::initialize() {
     bonds.area[b] = 2.0 * R;                 // unit thickness
     bonds.inertia[b] = 2.0 / 3.0 * R * R * R;
   }
+  setup_clumps();
   derive_parameters();
   step_ = 0;
   time_ = 0.0;
@@ -234,13 +236,13 @@ void World::estimate_dt(bool first) {
   const double target = scale ? settings.mass_scaling_dt / (settings.dt_safety * damping_factor)
                               : 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (discs.fixed[i]) continue;
+    if (discs.fixed[i] == 1) continue;
     const std::size_t a = static_cast<std::size_t>(discs.material[i]);
     const double r2 = discs.radius[i] * discs.radius[i];
     const double kt = std::max(scratch_kt_[i], zmin * kmax[a]);
     const double kr = std::max(scratch_kr_[i], zmin * ksmax[a] * r2);
     double m_in = discs.mass[i], i_in = discs.inertia[i];
-    if (scale) {
+    if (scale && discs.fixed[i] == 0) {
       m_in = std::max(m_in, kt * target * target);
       i_in = std::max(i_in, kr * target * target);
       discs.inv_mass[i] = 1.0 / m_in;
@@ -337,7 +339,13 @@ void World::rebuild() {
   std::sort(wall_hist.begin(), wall_hist.end(), by_key);
 
   if (cell.any()) {
-    for (std::size_t i = 0; i < n; ++i) cell.wrap(discs.x[i], discs.y[i]);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (discs.fixed[i] != 2) cell.wrap(discs.x[i], discs.y[i]);
+    }
+    for (std::size_t c = 0; c < clumps.size(); ++c) {
+      cell.wrap(clumps.x[c], clumps.y[c]);
+      place_members(c);
+    }
   }
   if (settings.reorder_every > 0 && rebuilds_ % settings.reorder_every == 0) reorder();
   ++rebuilds_;
@@ -504,7 +512,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     if constexpr (Dashpot) {
       const double zn = SingleMaterial ? zn0 : table[k].normal_damping_ratio;
       const double zs = SingleMaterial ? zs0 : table[k].shear_damping_ratio;
-      const double inv_sum = (fixed[i] ? 0.0 : inv_m[i]) + (fixed[j] ? 0.0 : inv_m[j]);
+      const double inv_sum = (fixed[i] == 1 ? 0.0 : inv_m[i]) + (fixed[j] == 1 ? 0.0 : inv_m[j]);
       const double root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
       cn = 2.0 * zn * std::sqrt(kn) * root_mstar;
       cs = 2.0 * zs * std::sqrt(ks) * root_mstar;
@@ -591,7 +599,7 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     const ContactParams& cp = wall_params(wi_idx, i);
     double cn = 0.0, cs = 0.0;
     if constexpr (Dashpot) {
-      const double inv_mi = discs.fixed[i] ? 0.0 : discs.inv_mass[i];
+      const double inv_mi = discs.fixed[i] == 1 ? 0.0 : discs.inv_mass[i];
       const double mstar = inv_mi > 0.0 ? 1.0 / inv_mi : 0.0;
       cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
       cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
@@ -926,7 +934,8 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   // prescribed) and its reaction does boundary work.
 #pragma omp simd reduction(+ : local, gravity, boundary, bad) reduction(max : max_d2)
   for (std::size_t i = begin; i < end; ++i) {
-    const double free = fixed[i] ? 0.0 : 1.0;
+    const double free = fixed[i] == 0 ? 1.0 : 0.0;
+    const double presc = fixed[i] == 1 ? 1.0 : 0.0;  // clump members (2) are moved by the clump
     const double Fx = fx[i] + mass[i] * gx + ex[i];
     const double Fy = fy[i] + mass[i] * gy + ey[i];
     const double M = mz[i] + em[i];
@@ -943,7 +952,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
       const double sw = first ? w[i] : w[i] + half_dt * aw;
       local -= free * dt * (Fdx * sx + Fdy * sy + Fdm * sw);
       // Work by prescribed bodies (minus the work of their reactions) and by external loads.
-      boundary -= (1.0 - free) * dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
+      boundary -= presc * dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
       boundary += free * dt * (ex[i] * sx + ey[i] * sy + em[i] * sw);
     }
     const double nvx = vx[i] + h * ax, nvy = vy[i] + h * ay, nw = w[i] + h * aw;
@@ -986,6 +995,7 @@ bool World::finish_integrate() {
   const double dt = dt_;
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   bool bad = false;
+  if (clumps.size() > 0) integrate_clumps(local, gravity, boundary, max_d2);
   for (const ThreadAcc& a : acc_) {
     local += a.local;
     gravity += a.gravity;
@@ -1045,13 +1055,139 @@ void World::set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Rigid clumps
+
+void World::setup_clumps() {
+  const std::size_t nc = clumps.size();
+  for (std::size_t c = 0; c < nc; ++c) {
+    std::vector<Circle> circles;
+    double density = 0.0;
+    for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+      const std::int32_t tag = clumps.member_tag[static_cast<std::size_t>(k)];
+      if (tag < 0 || static_cast<std::size_t>(tag) >= discs.size()) {
+        throw std::invalid_argument("clump " + std::to_string(clumps.id[c]) + ": unknown disc");
+      }
+      const std::size_t i = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tag)]);
+      if (discs.fixed[i] == 1) {
+        throw std::invalid_argument("clump " + std::to_string(clumps.id[c]) + ": disc " +
+                                    std::to_string(discs.id[i]) + " is fixed");
+      }
+      if (discs.clump[i] >= 0 && discs.clump[i] != static_cast<std::int32_t>(c)) {
+        throw std::invalid_argument("clump " + std::to_string(clumps.id[c]) + ": disc " +
+                                    std::to_string(discs.id[i]) + " is already in another clump");
+      }
+      discs.clump[i] = static_cast<std::int32_t>(c);
+      circles.push_back({discs.x[i], discs.y[i], discs.radius[i]});
+      if (density == 0.0) density = materials[static_cast<std::size_t>(discs.material[i])].density;
+    }
+    if (circles.empty()) {
+      throw std::invalid_argument("clump " + std::to_string(clumps.id[c]) + ": has no discs");
+    }
+    // Union of the member discs (overlaps counted once), density of the first member.
+    const AreaProperties ap = union_properties(circles);
+    clumps.mass[c] = density * ap.area;
+    clumps.inertia[c] = density * ap.polar;
+    clumps.x[c] = ap.cx;
+    clumps.y[c] = ap.cy;
+    clumps.theta[c] = 0.0;
+    for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+      const std::size_t ku = static_cast<std::size_t>(k);
+      const std::size_t i = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(clumps.member_tag[ku])]);
+      clumps.rx[ku] = discs.x[i] - ap.cx;
+      clumps.ry[ku] = discs.y[i] - ap.cy;
+      discs.fixed[i] = 2;
+      discs.grain[i] = clumps.id[c];
+      discs.inv_mass[i] = 1.0 / clumps.mass[c];  // dashpots see the body's mass
+      discs.inv_inertia[i] = 1.0 / clumps.inertia[c];
+    }
+    place_members(c);
+  }
+}
+
+// Member positions and velocities from the body: x = x_G + R(theta) r, v = v_G + omega z x (x - x_G).
+void World::place_members(std::size_t c) {
+  const double ct = std::cos(clumps.theta[c]), st = std::sin(clumps.theta[c]);
+  for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+    const std::size_t ku = static_cast<std::size_t>(k);
+    const std::size_t i = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(clumps.member_tag[ku])]);
+    const double ox = ct * clumps.rx[ku] - st * clumps.ry[ku];
+    const double oy = st * clumps.rx[ku] + ct * clumps.ry[ku];
+    discs.x[i] = clumps.x[c] + ox;
+    discs.y[i] = clumps.y[c] + oy;
+    discs.vx[i] = clumps.vx[c] - clumps.omega[c] * oy;
+    discs.vy[i] = clumps.vy[c] + clumps.omega[c] * ox;
+    discs.omega[i] = clumps.omega[c];
+    discs.theta[i] = clumps.theta[c];
+  }
+}
+
+// Resultant force (with gravity and external loads) and moment about the centroid.
+void World::clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const {
+  Fx = clumps.mass[c] * settings.gravity.x;
+  Fy = clumps.mass[c] * settings.gravity.y;
+  M = 0.0;
+  for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+    const std::size_t i = static_cast<std::size_t>(
+        index_of_tag_[static_cast<std::size_t>(clumps.member_tag[static_cast<std::size_t>(k)])]);
+    const double fx = discs.fx[i] + discs.ext_fx[i], fy = discs.fy[i] + discs.ext_fy[i];
+    Fx += fx;
+    Fy += fy;
+    M += discs.moment[i] + discs.ext_m[i] + (discs.x[i] - clumps.x[c]) * fy -
+         (discs.y[i] - clumps.y[c]) * fx;
+  }
+}
+
+void World::integrate_clumps(double& local, double& gravity, double& boundary, double& max_d2) {
+  (void)boundary;
+  const double dt = dt_, h = first_kick_ ? 0.5 * dt : dt;
+  const double alpha = settings.local_damping;
+  const bool energy = settings.track_energy;
+  for (std::size_t c = 0; c < clumps.size(); ++c) {
+    double Fx, Fy, M;
+    clump_resultant(c, Fx, Fy, M);
+    clumps.fx[c] = Fx;
+    clumps.fy[c] = Fy;
+    clumps.moment[c] = M;
+    const double Fdx = -alpha * std::fabs(Fx) * sign_of(clumps.vx[c]);
+    const double Fdy = -alpha * std::fabs(Fy) * sign_of(clumps.vy[c]);
+    const double Fdm = -alpha * std::fabs(M) * sign_of(clumps.omega[c]);
+    const double ax = (Fx + Fdx) / clumps.mass[c], ay = (Fy + Fdy) / clumps.mass[c];
+    const double aw = (M + Fdm) / clumps.inertia[c];
+    if (energy) {
+      const double sx = first_kick_ ? clumps.vx[c] : clumps.vx[c] + 0.5 * dt * ax;
+      const double sy = first_kick_ ? clumps.vy[c] : clumps.vy[c] + 0.5 * dt * ay;
+      const double sw = first_kick_ ? clumps.omega[c] : clumps.omega[c] + 0.5 * dt * aw;
+      local -= dt * (Fdx * sx + Fdy * sy + Fdm * sw);
+    }
+    clumps.vx[c] += h * ax;
+    clumps.vy[c] += h * ay;
+    clumps.omega[c] += h * aw;
+    if (energy) {
+      gravity += dt * clumps.mass[c] *
+                 (settings.gravity.x * clumps.vx[c] + settings.gravity.y * clumps.vy[c]);
+      // External loads on members do work through the members' rigid-body velocities.
+    }
+    clumps.x[c] += dt * clumps.vx[c];
+    clumps.y[c] += dt * clumps.vy[c];
+    clumps.theta[c] += dt * clumps.omega[c];
+    place_members(c);
+    for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+      const std::size_t i = static_cast<std::size_t>(
+          index_of_tag_[static_cast<std::size_t>(clumps.member_tag[static_cast<std::size_t>(k)])]);
+      const double ddx = discs.x[i] - discs.x_build[i], ddy = discs.y[i] - discs.y_build[i];
+      max_d2 = std::max(max_d2, ddx * ddx + ddy * ddy);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Diagnostics
 
 void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) const {
   vxo = discs.vx[i];
   vyo = discs.vy[i];
   wo = discs.omega[i];
-  if (first_kick_ || discs.fixed[i]) return;
+  if (first_kick_ || discs.fixed[i]) return;  // prescribed, or moved with its clump
   const double alpha = settings.local_damping;
   const double Fx = discs.fx[i] + discs.mass[i] * settings.gravity.x + discs.ext_fx[i];
   const double Fy = discs.fy[i] + discs.mass[i] * settings.gravity.y + discs.ext_fy[i];
@@ -1074,6 +1210,18 @@ EnergyLedger World::energy() const {
     double vx, vy, w;
     sync_velocity(i, vx, vy, w);
     e.kinetic += 0.5 * (vx * vx + vy * vy) / discs.inv_mass[i] + 0.5 * w * w / discs.inv_inertia[i];
+  }
+  for (std::size_t c = 0; c < clumps.size(); ++c) {
+    double vx = clumps.vx[c], vy = clumps.vy[c], w = clumps.omega[c];
+    if (!first_kick_) {
+      double Fx, Fy, M;
+      clump_resultant(c, Fx, Fy, M);
+      const double alpha = settings.local_damping;
+      vx += 0.5 * dt_ * (Fx - alpha * std::fabs(Fx) * sign_of(vx)) / clumps.mass[c];
+      vy += 0.5 * dt_ * (Fy - alpha * std::fabs(Fy) * sign_of(vy)) / clumps.mass[c];
+      w += 0.5 * dt_ * (M - alpha * std::fabs(M) * sign_of(w)) / clumps.inertia[c];
+    }
+    e.kinetic += 0.5 * clumps.mass[c] * (vx * vx + vy * vy) + 0.5 * clumps.inertia[c] * w * w;
   }
   for (std::size_t i = 0; i < n; ++i) {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "dem/bonds.hpp"
+#include "dem/clumps.hpp"
 #include "dem/discs.hpp"
 #include "dem/material.hpp"
 #include "dem/neighbor.hpp"
@@ -84,6 +85,7 @@ class World {
   Discs discs;
   std::vector<Wall> walls;
   Bonds bonds;
+  Clumps clumps;
   SolverSettings settings;
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
@@ -139,6 +141,10 @@ class World {
   void finish_forces();
   void integrate_part(std::size_t t, std::size_t T);
   bool finish_integrate();
+  void setup_clumps();
+  void integrate_clumps(double& local, double& gravity, double& boundary, double& max_d2);
+  void clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const;
+  void place_members(std::size_t c);
   template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Dashpot, bool Energy>
