@@ -12,7 +12,9 @@ const char* mode_name(BondBreak m) {
 }
 }  // namespace
 
-OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds) : dir_(dir), vtk_(vtk) {
+OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool servos,
+                           std::vector<MeasureRegion> measures)
+    : dir_(dir), vtk_(vtk), measures_(std::move(measures)) {
   std::filesystem::create_directories(dir);
   discs_ = io::CsvWriter(dir + "/discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
   walls_ = io::CsvWriter(dir + "/walls.csv",
@@ -20,6 +22,13 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds) : dir_(
   energy_ = io::CsvWriter(dir + "/energy.csv",
                           "step,time_s,kinetic,strain,friction,viscous,local_damping,"
                           "gravity_work,boundary_work,balance,bond_strain,bond_break");
+  if (servos) {
+    servo_ = io::CsvWriter(dir + "/servo.csv",
+                           "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
+  }
+  if (!measures_.empty()) {
+    stress_ = io::CsvWriter(dir + "/stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
+  }
   if (bonds) {
     bonds_ = io::CsvWriter(dir + "/bonds.csv",
                            "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
@@ -61,6 +70,18 @@ void OutputWriter::write_step(const World& w) {
     energy_ << step << t << e.kinetic << e.strain << e.friction << e.viscous << e.local_damping
             << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break;
     energy_.end_row();
+  }
+  if (servo_.is_open()) {
+    for (const Servo& s : w.servos) {
+      servo_ << step << t << w.walls[s.wall].id << s.target << s.measured << s.velocity
+             << s.displacement;
+      servo_.end_row();
+    }
+  }
+  for (const MeasureRegion& m : measures_) {
+    const Stress2 st = love_weber(w, m.xmin, m.xmax, m.ymin, m.ymax);
+    stress_ << step << t << std::string_view(m.name) << st.xx << st.yy << st.xy << st.yx;
+    stress_.end_row();
   }
   if (bonds_.is_open()) {
     const Bonds& b = w.bonds;
@@ -192,6 +213,8 @@ void OutputWriter::write_contacts(const World& w) {
 }
 
 void OutputWriter::flush() {
+  if (servo_.is_open()) servo_.flush();
+  if (stress_.is_open()) stress_.flush();
   if (breaks_.is_open()) breaks_.flush();
   if (bonds_.is_open()) bonds_.flush();
   discs_.flush();

@@ -6,6 +6,8 @@
 //   contacts.csv  i,j,fn,fs,kind,cx,cy   (at the end; kind = disc | wall, j = wall id)
 //   bonds.csv     step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain   (scenes with bonds)
 //   bond_breaks.csv step,time_s,a,b,mode,x,y,grain,sigma,tau           (every break event)
+//   servo.csv     step,time_s,wall,target_pa,measured_pa,velocity,displacement  (servos)
+//   stress.csv    step,time_s,region,sxx,syy,sxy,syx  (Love-Weber, compression positive)
 //   vtk/discs.pvd, vtk/contacts.pvd, vtk/walls.pvd and their per-step .vtp files
 #pragma once
 
@@ -13,13 +15,15 @@
 
 #include "common/csv.hpp"
 #include "common/vtk.hpp"
+#include "dem/scene.hpp"
 #include "dem/world.hpp"
 
 namespace ts::dem {
 
 class OutputWriter {
  public:
-  OutputWriter(const std::string& dir, bool vtk, bool bonds = false);
+  OutputWriter(const std::string& dir, bool vtk, bool bonds = false, bool servos = false,
+               std::vector<MeasureRegion> measures = {});
   void write_step(const World& w);          // discs, walls, energy rows
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv
@@ -28,7 +32,8 @@ class OutputWriter {
  private:
   std::string dir_;
   bool vtk_;
-  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_;
+  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_;
+  std::vector<MeasureRegion> measures_;
   io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_, bonds_pvd_, breaks_pvd_;
   std::size_t events_written_ = 0;
   void write_breaks(const World& w);

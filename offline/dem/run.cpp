@@ -26,7 +26,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   const RunSettings& rs = scene.run;
   const std::int64_t vtk_every = rs.vtk_every == 0 ? rs.output_every : rs.vtk_every;
   const bool vtk = options.vtk && vtk_every > 0;
-  OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0);
+  OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures);
   if (options.progress) {
     std::fprintf(stderr,
                  "dem: %zu discs, %zu walls, dt = %.4g s (stable-step estimate %.4g s), "

@@ -338,6 +338,73 @@ bool toml_is_string(const Table& t, std::string_view key) {
   }
 }
 
+// [[servo]]: a controller on a wall (servo.hpp).
+void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size_t>& walls) {
+  auto wall_index = [&](std::int64_t id, const char* key) {
+    auto it = walls.find(id);
+    if (it == walls.end()) t.fail(key, "no wall has this id");
+    return it->second;
+  };
+  Servo s;
+  s.wall = wall_index(t.integer("wall"), "wall");
+  const std::string mode = t.string_or("mode", "stress");
+  auto dir = t.vec2("direction");
+  const double len = std::hypot(dir[0], dir[1]);
+  if (!(len > 0.0)) t.fail("direction", "must be a non-zero vector (into the sample)");
+  s.direction = {dir[0] / len, dir[1] / len};
+  s.gain = t.number_or("gain", 0.5);
+  if (!(s.gain > 0.0 && s.gain <= 1.0)) t.fail("gain", "must be in (0, 1]");
+  s.max_speed = t.number_or("max_speed", 1.0);
+  if (!(s.max_speed > 0.0)) t.fail("max_speed", "must be > 0 (m/s)");
+  if (mode == "stress") {
+    s.mode = Servo::Mode::Stress;
+    s.stress = t.number("stress");
+  } else if (mode == "haversine") {
+    s.mode = Servo::Mode::Haversine;
+    s.stress_min = t.number_or("stress_min", 0.0);
+    s.stress_max = t.number_or("stress_max", 420e3);
+    s.frequency = t.number_or("frequency", 15.0);
+    if (!(s.frequency > 0.0)) t.fail("frequency", "must be > 0 (Hz)");
+    if (s.stress_max < s.stress_min) t.fail("stress_max", "must be >= stress_min");
+  } else if (mode == "force") {
+    s.mode = Servo::Mode::Force;
+    s.mass = t.number("mass");
+    if (!(s.mass > 0.0)) t.fail("mass", "must be > 0 (kg per metre of thickness)");
+    std::vector<double> flat = t.numbers("force_history");
+    if (flat.size() < 2 || flat.size() % 2 != 0) {
+      t.fail("force_history", "expected a flat list [t0, F0, t1, F1, ...] (s, N/m)");
+    }
+    for (std::size_t k = 0; k < flat.size(); k += 2) {
+      if (k > 0 && !(flat[k] > flat[k - 2])) t.fail("force_history", "times must increase");
+      s.history_t.push_back(flat[k]);
+      s.history_f.push_back(flat[k + 1]);
+    }
+  } else {
+    t.fail("mode", "must be \"stress\", \"haversine\" or \"force\"");
+  }
+  if (t.has("span")) {
+    auto span = t.integers("span");
+    if (span.size() != 2) t.fail("span", "expected two wall ids [a, b]");
+    s.span_a = static_cast<std::int64_t>(wall_index(span[0], "span"));
+    s.span_b = static_cast<std::int64_t>(wall_index(span[1], "span"));
+  }
+  t.finish();
+  w.servos.push_back(s);
+}
+
+MeasureRegion read_measure(const Table& t) {
+  MeasureRegion m;
+  m.name = t.string("name");
+  m.xmin = t.number("x0");
+  m.xmax = t.number("x1");
+  m.ymin = t.number("y0");
+  m.ymax = t.number("y1");
+  if (!(m.xmax > m.xmin)) t.fail("x1", "must be > x0");
+  if (!(m.ymax > m.ymin)) t.fail("y1", "must be > y0");
+  t.finish();
+  return m;
+}
+
 }  // namespace
 
 Scene load_scene(const std::string& file) {
@@ -373,6 +440,10 @@ Scene load_scene(const std::string& file) {
   std::set<std::int64_t> clump_ids;
   std::set<std::int32_t> in_clump;
   for (const Table& t : root.tables("clump")) read_clump(t, w, id_to_tag, clump_ids, in_clump);
+  std::map<std::int64_t, std::size_t> wall_index;
+  for (std::size_t k = 0; k < w.walls.size(); ++k) wall_index[w.walls[k].id] = k;
+  for (const Table& t : root.tables("servo")) read_servo(t, w, wall_index);
+  for (const Table& t : root.tables("measure")) s.measures.push_back(read_measure(t));
   root.finish();
   if (w.discs.size() == 0) throw InputError(file + ": disc: the scene has no discs");
   return s;

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "dem/world.hpp"
 
@@ -14,9 +15,16 @@ struct RunSettings {
   std::int64_t vtk_every = 0;  // 0 = same as output_every; < 0 = no ParaView output
 };
 
+// A Love-Weber measurement rectangle written to stress.csv at output steps.
+struct MeasureRegion {
+  std::string name;
+  double xmin = 0.0, xmax = 0.0, ymin = 0.0, ymax = 0.0;
+};
+
 struct Scene {
   World world;
   RunSettings run;
+  std::vector<MeasureRegion> measures;
   std::string file;
 };
 

@@ -1026,6 +1026,7 @@ bool World::finish_integrate() {
 // One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
 // force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
 void World::step() {
+  if (!servos.empty()) update_servos(*this, servos);
   bool finite = true;
 #pragma omp parallel num_threads(threads_)
   {
@@ -1270,6 +1271,8 @@ std::vector<ContactView> World::contacts() const {
       c.j = discs.id[j];
       c.fn = pair_params(i, j).kn * overlap;
       c.fs = pair_fs_[pu];
+      c.fx = out_fx_[pu];
+      c.fy = out_fy_[pu];
       const double a = discs.radius[i] - 0.5 * overlap;
       c.xi = discs.x[i];
       c.yi = discs.y[i];
@@ -1289,6 +1292,8 @@ std::vector<ContactView> World::contacts() const {
       c.j = walls[wi].id;
       c.fn = wall_params(wi, i).kn * wov_[qu];
       c.fs = wall_fs_[qu];
+      c.fx = -wfx_[qu];
+      c.fy = -wfy_[qu];
       c.cx = wcx_[qu];
       c.cy = wcy_[qu];
       c.xi = discs.x[i];
@@ -1297,6 +1302,39 @@ std::vector<ContactView> World::contacts() const {
       c.yj = c.cy;
       out.push_back(c);
     }
+  }
+  return out;
+}
+
+std::vector<ContactView> World::bond_contacts() const {
+  std::vector<ContactView> out;
+  for (std::size_t b = 0; b < bonds.size(); ++b) {
+    if (bonds.state[b]) continue;
+    const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
+    const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
+    double dx = discs.x[ib] - discs.x[ia], dy = discs.y[ib] - discs.y[ia];
+    if (cell.any()) {
+      int kx, ky;
+      cell.minimum_image(dx, dy, kx, ky);
+      dx += kx * cell.lx();
+      dy += ky * cell.ly();
+    }
+    const double d = std::sqrt(dx * dx + dy * dy);
+    const double a = discs.radius[ia] - 0.5 * (discs.radius[ia] + discs.radius[ib] - d);
+    ContactView c;
+    c.i = discs.id[ia];
+    c.j = discs.id[ib];
+    c.fn = bonds.fn[b];
+    c.fs = bonds.fs[b];
+    c.fx = bfx_[b];
+    c.fy = bfy_[b];
+    c.xi = discs.x[ia];
+    c.yi = discs.y[ia];
+    c.xj = discs.x[ia] + dx;
+    c.yj = discs.y[ia] + dy;
+    c.cx = d > 0 ? discs.x[ia] + a * dx / d : discs.x[ia];
+    c.cy = d > 0 ? discs.y[ia] + a * dy / d : discs.y[ia];
+    out.push_back(c);
   }
   return out;
 }

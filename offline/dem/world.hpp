@@ -21,6 +21,7 @@
 #include "dem/material.hpp"
 #include "dem/neighbor.hpp"
 #include "dem/periodic.hpp"
+#include "dem/servo.hpp"
 #include "dem/vec2.hpp"
 #include "dem/walls.hpp"
 
@@ -75,6 +76,7 @@ struct ContactView {
   std::int64_t i = 0, j = 0;  // user ids (j = wall id for wall contacts)
   bool wall = false;
   double fn = 0.0, fs = 0.0;  // elastic normal and shear force (N)
+  double fx = 0.0, fy = 0.0;  // total contact force on the second body (the disc, for walls)
   double cx = 0.0, cy = 0.0;  // contact point
   double xi = 0.0, yi = 0.0, xj = 0.0, yj = 0.0;  // centres (j: contact point for walls)
 };
@@ -86,6 +88,7 @@ class World {
   std::vector<Wall> walls;
   Bonds bonds;
   Clumps clumps;
+  std::vector<Servo> servos;  // wall controllers, updated at the start of every step
   SolverSettings settings;
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
@@ -115,6 +118,9 @@ class World {
     return static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tag)]);
   }
   std::vector<ContactView> contacts() const;
+  // Intact parallel bonds as contacts: force of the bond on disc b (second body) and the
+  // bond's contact point.
+  std::vector<ContactView> bond_contacts() const;
 
   // FE coupling: moves a wall's end points and sets their velocities (call between steps).
   void set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2);

@@ -1,0 +1,95 @@
+#include "dem/servo.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "dem/world.hpp"
+
+namespace ts::dem {
+
+double Servo::target_at(double t) const {
+  switch (mode) {
+    case Mode::Stress:
+      return stress;
+    case Mode::Haversine:
+      return stress_min + (stress_max - stress_min) * 0.5 * (1.0 - std::cos(2.0 * M_PI * frequency * t));
+    case Mode::Force: {
+      if (history_t.empty()) return 0.0;
+      if (t <= history_t.front()) return history_f.front();
+      if (t >= history_t.back()) return history_f.back();
+      const auto it = std::upper_bound(history_t.begin(), history_t.end(), t);
+      const std::size_t k = static_cast<std::size_t>(it - history_t.begin());
+      const double u = (t - history_t[k - 1]) / (history_t[k] - history_t[k - 1]);
+      return (1.0 - u) * history_f[k - 1] + u * history_f[k];
+    }
+  }
+  return 0.0;
+}
+
+void update_servos(World& w, std::vector<Servo>& servos) {
+  const double dt = w.dt();
+  for (Servo& s : servos) {
+    Wall& wall = w.walls[s.wall];
+    double length = norm(wall.p2 - wall.p1);
+    if (s.span_a >= 0 && s.span_b >= 0) {
+      const Wall& a = w.walls[static_cast<std::size_t>(s.span_a)];
+      const Wall& b = w.walls[static_cast<std::size_t>(s.span_b)];
+      const Vec2 tangent{-s.direction.y, s.direction.x};
+      length = std::fabs(dot(0.5 * (b.p1 + b.p2) - 0.5 * (a.p1 + a.p2), tangent));
+    }
+    // The discs push the wall out of the sample: along -direction.
+    const double push = -dot(wall.force, s.direction);
+    s.measured = push / length;
+    double v = 0.0;
+    if (s.mode == Servo::Mode::Force) {
+      const double f = s.target_at(w.time());
+      s.target = f / length;
+      v = s.velocity + dt * (f - push) / s.mass;
+    } else {
+      s.target = s.target_at(w.time());
+      const double contacts = std::max<double>(1.0, wall.contacts);
+      const double k = std::max(wall.kn, 1e-300);
+      const double G = s.gain * length / (k * contacts * dt);
+      v = std::clamp(G * (s.target - s.measured), -s.max_speed, s.max_speed);
+    }
+    s.velocity = v;
+    s.displacement += v * dt;
+    const Vec2 vel = v * s.direction;
+    w.set_wall_nodes(s.wall, wall.p1, wall.p2, vel, vel);
+  }
+}
+
+Stress2 love_weber(const World& w, double xmin, double xmax, double ymin, double ymax) {
+  Stress2 s;
+  const Discs& d = w.discs;
+  auto in = [&](double x, double y) { return x >= xmin && x < xmax && y >= ymin && y < ymax; };
+  std::vector<ContactView> all = w.contacts();
+  const std::vector<ContactView> bonded = w.bond_contacts();
+  all.insert(all.end(), bonded.begin(), bonded.end());
+  for (const ContactView& c : all) {
+    // Force on the second body (disc j or the disc at a wall contact) is (fx, fy); the first
+    // disc feels the opposite.
+    if (!c.wall && in(c.xi, c.yi)) {
+      s.xx -= (c.cx - c.xi) * -c.fx;
+      s.yy -= (c.cy - c.yi) * -c.fy;
+      s.xy -= (c.cx - c.xi) * -c.fy;
+      s.yx -= (c.cy - c.yi) * -c.fx;
+    }
+    const double px = c.wall ? c.xi : c.xj, py = c.wall ? c.yi : c.yj;
+    if (in(px, py)) {
+      s.xx -= (c.cx - px) * c.fx;
+      s.yy -= (c.cy - py) * c.fy;
+      s.xy -= (c.cx - px) * c.fy;
+      s.yx -= (c.cy - py) * c.fx;
+    }
+  }
+  (void)d;
+  const double area = (xmax - xmin) * (ymax - ymin);
+  s.xx /= area;
+  s.yy /= area;
+  s.xy /= area;
+  s.yx /= area;
+  return s;
+}
+
+}  // namespace ts::dem

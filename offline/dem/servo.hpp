@@ -1,0 +1,60 @@
+// Boundary controllers acting on walls.
+//
+// Stress servo (PFC practice, numerics.md section 3.5): the wall moves along `direction` (unit
+// vector pointing into the sample) with v = G (sigma_target - sigma_measured), where
+// sigma_measured is the discs' push on the wall per unit length (compression positive) and
+// G = gain * L / (k_n N_c dt), which bounds each step's stress change to `gain` of the error.
+// |v| <= max_speed. The target is constant or a haversine
+// sigma(t) = sigma_min + (sigma_max - sigma_min) (1 - cos 2 pi f t) / 2 (cyclic plate load).
+//
+// Force-driven plate: the wall is a rigid plate of `mass` (kg per metre) moving along
+// `direction` under a prescribed force history F(t) (N/m, piecewise linear) minus the discs'
+// push: m a = F(t) - F_discs. This keeps the plate's inertia, as the dynamic actuator has.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/vec2.hpp"
+
+namespace ts::dem {
+
+class World;
+
+struct Servo {
+  enum class Mode { Stress, Haversine, Force };
+  std::size_t wall = 0;           // index into World::walls
+  Mode mode = Mode::Stress;
+  Vec2 direction{0.0, -1.0};      // unit vector into the sample
+  double stress = 0.0;            // Pa, constant target (Stress)
+  double stress_min = 0.0, stress_max = 0.0, frequency = 0.0;  // Haversine
+  double gain = 0.5;
+  double max_speed = 1.0;         // m/s
+  double mass = 0.0;              // kg/m (Force)
+  std::vector<double> history_t, history_f;  // s, N/m (Force)
+  // Loaded length for the stress: the wall's length, or, when set, the current distance
+  // between two other walls (e.g. the side walls of a box whose top is servo-controlled).
+  std::int64_t span_a = -1, span_b = -1;
+  // State and outputs.
+  double velocity = 0.0;          // along direction (m/s)
+  double displacement = 0.0;      // along direction since t = 0 (m)
+  double measured = 0.0;          // Pa
+  double target = 0.0;            // Pa (Force: applied force per length / length)
+
+  double target_at(double t) const;
+};
+
+// Measures every servo's wall stress from the last force evaluation and sets the wall's
+// end-point velocities for the next step. Called by World::step before integration.
+void update_servos(World& w, std::vector<Servo>& servos);
+
+// Average stress tensor (Love-Weber) of the discs whose centres lie in a rectangle:
+// sigma_ij = -(1/A) sum_p sum_c (x_c - x_p)_i F_j, with F the contact force on disc p at
+// contact point x_c and A the rectangle's area (per unit thickness). Compression positive.
+struct Stress2 {
+  double xx = 0.0, yy = 0.0, xy = 0.0, yx = 0.0;
+};
+Stress2 love_weber(const World& w, double xmin, double xmax, double ymin, double ymax);
+
+}  // namespace ts::dem

@@ -1,0 +1,135 @@
+// Servo-controlled walls and the Love-Weber average stress.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "dem/servo.hpp"
+#include "dem/world.hpp"
+#include "helpers.hpp"
+
+using namespace ts;
+using namespace ts::test;
+
+namespace {
+
+// A loose polydisperse packing in a box: left (0) and bottom (1) walls fixed, right (2) and
+// top (3) walls servo-controlled to `stress` (their loaded length is the box's current size).
+dem::World servo_box(double stress) {
+  dem::World w;
+  const double k = 1e7;
+  auto mat = add_material(w, 2700, k, k, 0.5);
+  const double L = 0.2;
+  // Frictionless platens: wall friction would carry part of the load and make the stress
+  // in the sample non-uniform.
+  add_wall(w, {0.0, -0.1}, {0.0, 0.3}, k, k, 0.0);   // left
+  add_wall(w, {-0.1, 0.0}, {0.3, 0.0}, k, k, 0.0);   // bottom
+  add_wall(w, {L, -0.1}, {L, 0.3}, k, k, 0.0);       // right
+  add_wall(w, {-0.1, L}, {0.3, L}, k, k, 0.0);       // top
+  for (int a = 0; a < 15; ++a) {
+    for (int b = 0; b < 15; ++b) {
+      const double r = 0.0045 + 0.0015 * ((a * 7 + b * 3) % 5) / 4.0;
+      add_disc(w, 0.0067 + 0.0128 * b, 0.0067 + 0.0128 * a, r, mat);
+    }
+  }
+  for (std::size_t wall : {std::size_t{2}, std::size_t{3}}) {
+    dem::Servo s;
+    s.wall = wall;
+    s.mode = dem::Servo::Mode::Stress;
+    s.direction = wall == 2 ? dem::Vec2{-1.0, 0.0} : dem::Vec2{0.0, -1.0};
+    s.stress = stress;
+    s.max_speed = 0.2;
+    s.span_a = wall == 2 ? 1 : 0;  // right wall: distance bottom..top; top: left..right
+    s.span_b = wall == 2 ? 3 : 2;
+    w.servos.push_back(s);
+  }
+  w.settings.local_damping = 0.7;
+  w.initialize();
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("servo walls hold 10 kPa on a confined packing", "[dem][servo]") {
+  // Numerics.md 3.5: gain 0.5 keeps the loop stable; the target must be met within 1 %.
+  const double target = 10e3;
+  dem::World w = servo_box(target);
+  w.run(40000);
+  REQUIRE(w.active_contacts() > 200);  // a packed sample (coordination > 1.8)
+  for (const dem::Servo& s : w.servos) {
+    INFO("servo on wall " << s.wall << ": " << s.measured << " Pa");
+    CHECK(s.measured == Approx(target).epsilon(1e-2));
+  }
+  SECTION("Love-Weber stress of the whole packing equals the wall stress within 2 %") {
+    // sigma_ij = -(1/A) sum_p sum_c (x_c - x_p)_i F_j (Love 1927; Weber 1966): for the whole
+    // assembly in equilibrium it reduces to the boundary tractions.
+    const double xr = w.walls[2].p1.x, yt = w.walls[3].p1.y;
+    const dem::Stress2 s = dem::love_weber(w, 0.0, xr, 0.0, yt);
+    CHECK(s.xx == Approx(w.servos[0].measured).epsilon(2e-2));
+    CHECK(s.yy == Approx(w.servos[1].measured).epsilon(2e-2));
+    // Moment equilibrium of the packing: the average stress is symmetric. (sigma_xy itself
+    // need not vanish: frictionless platens only zero it on the boundary.)
+    CHECK(std::fabs(s.xy - s.yx) < 0.02 * target);
+  }
+}
+
+TEST_CASE("haversine servo target", "[dem][servo]") {
+  // sigma(t) = smin + (smax - smin)(1 - cos 2 pi f t)/2: 420 kPa peak at 15 Hz by default.
+  dem::Servo s;
+  s.mode = dem::Servo::Mode::Haversine;
+  s.stress_min = 10e3;
+  s.stress_max = 420e3;
+  s.frequency = 15.0;
+  CHECK(s.target_at(0.0) == Approx(10e3));
+  CHECK(s.target_at(1.0 / 30.0) == Approx(420e3));
+  CHECK(s.target_at(1.0 / 60.0) == Approx(215e3));
+  CHECK(s.target_at(1.0 / 15.0) == Approx(10e3));
+}
+
+TEST_CASE("servo follows a cyclic target on a packing", "[dem][servo]") {
+  // The top servo cycles between 5 and 20 kPa at 5 Hz. The loop corrects half the error each
+  // step and the target moves < 10 Pa per step, so the tracking error is the packing's own
+  // dynamic noise (rearrangements): RMS within 3 % of the 15 kPa range after the first cycle.
+  dem::World w = servo_box(5e3);
+  w.run(30000);  // consolidate at 5 kPa
+  dem::Servo& top = w.servos[1];
+  top.mode = dem::Servo::Mode::Haversine;
+  top.stress_min = 5e3;
+  top.stress_max = 20e3;
+  top.frequency = 5.0;
+  const double t0 = w.time();
+  double sum2 = 0.0;
+  int count = 0;
+  while (w.time() < t0 + 0.4) {
+    w.step();
+    if (w.time() > t0 + 0.2) {
+      // measured is read at the start of the step, against the target of that time.
+      const double e = top.measured - top.target;
+      sum2 += e * e;
+      ++count;
+    }
+  }
+  CHECK(std::sqrt(sum2 / count) < 0.03 * 15e3);
+}
+
+TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
+  // A plate of mass m with no discs in reach under a constant force: x = F t^2 / (2 m).
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e7, 1e7, 0.5);
+  add_disc(w, 0.0, -1.0, 0.01, mat, 0.0, 0.0, true);  // far away
+  add_wall(w, {-0.1, 0.0}, {0.1, 0.0}, 1e7, 1e7, 0.5);
+  dem::Servo s;
+  s.wall = 0;
+  s.mode = dem::Servo::Mode::Force;
+  s.direction = {0.0, -1.0};
+  s.mass = 5.0;
+  s.history_t = {0.0, 1.0};
+  s.history_f = {10.0, 10.0};
+  w.servos.push_back(s);
+  w.settings.dt = 1e-4;
+  w.initialize();
+  w.run(1000);
+  // Plate velocity is updated before the move (explicit Euler in v, then x): x_n = a dt^2 n(n+1)/2.
+  const double a = 10.0 / 5.0, n = 1000, dt = 1e-4;
+  CHECK(w.servos[0].displacement == Approx(a * dt * dt * n * (n + 1) / 2).epsilon(1e-9));
+  CHECK(-w.walls[0].p1.y == Approx(a * dt * dt * n * (n + 1) / 2).epsilon(1e-9));
+}
