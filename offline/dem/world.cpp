@@ -658,9 +658,17 @@ void World::index_bonds() {
   bfy_.resize(nb);
   bma_.resize(nb);
   bmb_.resize(nb);
+  bond_flag_.resize(nb);
+  bond_tan_phi_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    bond_tan_phi_[b] = bonds.friction_deg[b] > 0.0 ? std::tan(bonds.friction_deg[b] * M_PI / 180.0)
+                                                   : 0.0;
+  }
 }
 
 // Parallel bonds (bonds.hpp): incremental forces, edge stresses, breakage.
+// Written without branches (alive and breaking are masks) so the loop vectorizes; the few
+// bonds that break are collected in a second, scalar pass over a flag array.
 template <bool Energy>
 void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double dt = dt_;
@@ -670,63 +678,78 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double* __restrict vy = discs.vy.data();
   const double* __restrict w = discs.omega.data();
   const double* __restrict r = discs.radius.data();
+  const std::int32_t* __restrict ia_of = bond_ia_.data();
+  const std::int32_t* __restrict ib_of = bond_ib_.data();
+  const double* __restrict kn = bonds.kn.data();
+  const double* __restrict ks = bonds.ks.data();
+  const double* __restrict area = bonds.area.data();
+  const double* __restrict inertia = bonds.inertia.data();
+  const double* __restrict radius = bonds.radius.data();
+  const double* __restrict sigma_c = bonds.tensile_strength.data();
+  const double* __restrict tau_c = bonds.shear_strength.data();
+  const double* __restrict tan_phi = bond_tan_phi_.data();
+  double* __restrict bfn = bonds.fn.data();
+  double* __restrict bfs = bonds.fs.data();
+  double* __restrict bm = bonds.moment.data();
+  std::uint8_t* __restrict state = bonds.state.data();
+  std::uint8_t* __restrict flag = bond_flag_.data();
+  double* __restrict ofx = bfx_.data();
+  double* __restrict ofy = bfy_.data();
+  double* __restrict oma = bma_.data();
+  double* __restrict omb = bmb_.data();
+  const bool px = cell.px, py = cell.py;
+  const double lx = px ? cell.lx() : 0.0, ly = py ? cell.ly() : 0.0;
+  const double inv_lx = px ? 1.0 / lx : 0.0, inv_ly = py ? 1.0 / ly : 0.0;
   double released = 0.0;
+  std::int64_t breaks = 0;
+#pragma omp simd reduction(+ : released, breaks)
   for (std::size_t b = begin; b < end; ++b) {
-    if (bonds.state[b]) {
-      bfx_[b] = bfy_[b] = bma_[b] = bmb_[b] = 0.0;
-      continue;
-    }
-    const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
-    const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
+    const bool alive = state[b] == 0;
+    const std::size_t ia = static_cast<std::size_t>(ia_of[b]);
+    const std::size_t ib = static_cast<std::size_t>(ib_of[b]);
     double dx = x[ib] - x[ia], dy = y[ib] - y[ia];
-    if (cell.any()) {
-      int kx, ky;
-      cell.minimum_image(dx, dy, kx, ky);
-      dx += kx * cell.lx();
-      dy += ky * cell.ly();
-    }
+    dx -= lx * std::nearbyint(dx * inv_lx);  // minimum image (no-op without a periodic cell)
+    dy -= ly * std::nearbyint(dy * inv_ly);
     const double d = std::sqrt(dx * dx + dy * dy);
-    const double nx = d > 0.0 ? dx / d : 1.0, ny = d > 0.0 ? dy / d : 0.0;
+    const double inv_d = 1.0 / std::max(d, 1e-300);
+    const double nx = dx * inv_d, ny = dy * inv_d;
     const double gap_overlap = r[ia] + r[ib] - d;
     const double aa = r[ia] - 0.5 * gap_overlap, ab = r[ib] - 0.5 * gap_overlap;
     const double rvx = vx[ib] - vx[ia], rvy = vy[ib] - vy[ia];
-    const double vn = rvx * nx + rvy * ny;                              // separating > 0
+    const double vn = rvx * nx + rvy * ny;  // separating > 0
     const double vs = -rvx * ny + rvy * nx - (ab * w[ib] + aa * w[ia]);
-    const double A = bonds.area[b], I = bonds.inertia[b], R = bonds.radius[b];
-    const double knA = bonds.kn[b] * A, ksA = bonds.ks[b] * A, knI = bonds.kn[b] * I;
-    double fn = bonds.fn[b] + knA * vn * dt;
-    double fs = bonds.fs[b] - ksA * vs * dt;
-    double m = bonds.moment[b] - knI * (w[ib] - w[ia]) * dt;
-    bonds.fn[b] = fn;
-    bonds.fs[b] = fs;
-    bonds.moment[b] = m;
-    const double sigma = fn / A + std::fabs(m) * R / I;
-    const double tau = std::fabs(fs) / A;
-    const double phi = bonds.friction_deg[b];
-    const double tau_c = phi > 0.0 ? std::max(0.0, bonds.shear_strength[b] -
-                                                       fn / A * std::tan(phi * M_PI / 180.0))
-                                   : bonds.shear_strength[b];
-    BondBreak mode = BondBreak::Intact;
-    if (sigma >= bonds.tensile_strength[b]) {
-      mode = BondBreak::Tension;
-    } else if (tau >= tau_c) {
-      mode = BondBreak::Shear;
-    }
-    if (mode != BondBreak::Intact) {
-      if constexpr (Energy) {
-        released += fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) +
-                    m * m / (2.0 * knI);
-      }
-      bonds.state[b] = static_cast<std::uint8_t>(mode);
-      acc.broken.push_back(static_cast<std::int32_t>(b));
-      bfx_[b] = bfy_[b] = bma_[b] = bmb_[b] = 0.0;
-      continue;
+    const double A = area[b], I = inertia[b];
+    const double knA = kn[b] * A, ksA = ks[b] * A, knI = kn[b] * I;
+    const double fn = alive ? bfn[b] + knA * vn * dt : bfn[b];
+    const double fs = alive ? bfs[b] - ksA * vs * dt : bfs[b];
+    const double m = alive ? bm[b] - knI * (w[ib] - w[ia]) * dt : bm[b];
+    bfn[b] = fn;
+    bfs[b] = fs;
+    bm[b] = m;
+    // sigma >= sigma_c  <=>  Fn + |M| R A / I >= sigma_c A;  tau >= tau_c  <=>
+    // |Fs| >= max(0, tau_c A - Fn tan(phi)) (tan(phi) = 0: constant shear strength).
+    const bool tension = fn + std::fabs(m) * radius[b] * A / I >= sigma_c[b] * A;
+    const bool shear = std::fabs(fs) >= std::max(0.0, tau_c[b] * A - fn * tan_phi[b]);
+    const bool breaking = alive && (tension || shear);
+    const bool carries = alive && !breaking;
+    state[b] = breaking ? static_cast<std::uint8_t>(tension ? 1 : 2) : state[b];
+    flag[b] = breaking ? 1 : 0;
+    breaks += breaking ? 1 : 0;
+    if constexpr (Energy) {
+      const double stored = fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) +
+                            m * m / (2.0 * knI);
+      released += breaking ? stored : 0.0;
     }
     // Force on B: -Fn n + Fs s (tension pulls B back towards A).
-    bfx_[b] = -fn * nx - fs * ny;
-    bfy_[b] = -fn * ny + fs * nx;
-    bmb_[b] = -ab * fs + m;
-    bma_[b] = -aa * fs - m;
+    ofx[b] = carries ? -fn * nx - fs * ny : 0.0;
+    ofy[b] = carries ? -fn * ny + fs * nx : 0.0;
+    omb[b] = carries ? -ab * fs + m : 0.0;
+    oma[b] = carries ? -aa * fs - m : 0.0;
+  }
+  if (breaks > 0) {
+    for (std::size_t b = begin; b < end; ++b) {
+      if (flag[b]) acc.broken.push_back(static_cast<std::int32_t>(b));
+    }
   }
   acc.bond_break += released;
 }

@@ -193,6 +193,8 @@ class World {
   std::vector<std::int32_t> bond_ia_, bond_ib_;
   std::vector<double> bfx_, bfy_, bma_, bmb_;
   std::vector<std::int32_t> bond_row_, bond_entry_;
+  std::vector<std::uint8_t> bond_flag_;  // broken in this pass
+  std::vector<double> bond_tan_phi_;
 
   std::vector<ContactParams> pair_table_, wall_table_;
   std::vector<std::int32_t> index_of_tag_;

@@ -48,6 +48,20 @@ TOML
 }
 scene false > "$work/lattice.toml"
 scene true > "$work/lattice_energy.toml"
+# The same lattice with every contact bonded (seed paper's bond parameters, strong enough
+# that nothing breaks): the cost of parallel bonds per step.
+{ scene false; cat <<TOML
+
+[[bond_group]]
+discs = "all"
+gap = 1e-6
+kn = 6.25e10
+ks = 6.25e10
+tensile_strength = 5.78e9
+shear_strength = 5.78e9
+radius_multiplier = 0.5
+TOML
+} > "$work/lattice_bonded.toml"
 
 repeats=${REPEATS:-3}  # best of N: this machine's timings are noisy (shared cores)
 run_ts() {  # $1 threads, $2 scene -> "disc_steps_per_s contacts" (best of $repeats)
@@ -93,6 +107,7 @@ lmp_contacts=$(awk '/^ *Step/ { getline; getline; c = $3 } END { printf "%d", c 
 read -r ts1 c1 < <(run_ts 1 "$work/lattice.toml")
 read -r ts2 c2 < <(run_ts 2 "$work/lattice.toml")
 read -r ts1e _ < <(run_ts 1 "$work/lattice_energy.toml")
+read -r ts1b _ < <(run_ts 1 "$work/lattice_bonded.toml")
 
 echo "dem_vs_lammps: 7360 discs, $steps steps, dt 2e-6 s, periodic hexagonal lattice"
 printf "  %-44s %12s %10s\n" "run" "disc-steps/s" "contacts"
@@ -100,7 +115,9 @@ printf "  %-44s %12.4g %10s\n" "LAMMPS gran/hooke/history, 1 core" "$lmp_rate" "
 printf "  %-44s %12.4g %10s\n" "tracksettle, 1 thread" "$ts1" "$c1"
 printf "  %-44s %12.4g %10s\n" "tracksettle, 2 threads" "$ts2" "$c2"
 printf "  %-44s %12.4g\n" "tracksettle, 1 thread, energy ledger on" "$ts1e"
-awk -v a="$ts1" -v b="$lmp_rate" -v c="$ts2" -v e="$ts1e" 'BEGIN {
+printf "  %-44s %12.4g\n" "tracksettle, 1 thread, every contact bonded" "$ts1b"
+awk -v a="$ts1" -v b="$lmp_rate" -v c="$ts2" -v e="$ts1e" -v f="$ts1b" 'BEGIN {
+  printf "  cost of bonds per step (plain / bonded):  %.2f  (target < 2)\n", a / f
   printf "  ratio tracksettle/LAMMPS (1 thread):     %.2f  (target >= 3, aim 5)\n", a / b
   printf "  ratio with the energy ledger on:         %.2f\n", e / b
   printf "  speed-up 1 -> 2 threads:                 %.2f  (target >= 1.7)\n", c / a }'
