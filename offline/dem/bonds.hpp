@@ -36,6 +36,9 @@ struct Bonds {
   std::vector<double> friction_deg;           // Mohr-Coulomb bond friction angle; 0 = constant
   std::vector<double> radius_multiplier;
   std::vector<std::int64_t> grain;
+  // 1: kn, ks were given as the bond's own stiffness (N/m, the other reading of the seed
+  // paper's value); World::initialize divides them by the bond area to get N/m^3.
+  std::vector<std::uint8_t> per_bond_stiffness;
   // State.
   std::vector<double> fn, fs, moment;         // tension-positive normal force, shear, moment
   std::vector<std::uint8_t> state;            // BondBreak
@@ -54,6 +57,7 @@ struct Bonds {
     friction_deg.push_back(phi_deg);
     radius_multiplier.push_back(lambda);
     grain.push_back(grain_id);
+    per_bond_stiffness.push_back(0);
     fn.push_back(0.0);
     fs.push_back(0.0);
     moment.push_back(0.0);

@@ -178,6 +178,7 @@ void read_lattice(const Table& t, World& w, std::set<std::int64_t>& ids,
 struct BondParams {
   double kn, ks, sigma_c, tau_c, lambda, phi;
   std::int64_t grain;
+  bool per_bond;  // stiffness given in N/m (per bond) rather than N/m^3
 };
 
 BondParams read_bond_params(const Table& t) {
@@ -195,6 +196,11 @@ BondParams read_bond_params(const Table& t) {
   p.phi = t.number_or("friction_deg", 0.0);
   if (p.phi < 0.0 || p.phi >= 90.0) t.fail("friction_deg", "must be in [0, 90) degrees");
   p.grain = t.integer_or("grain", -1);
+  const std::string unit = t.string_or("stiffness_unit", "N/m^3");
+  if (unit != "N/m^3" && unit != "N/m") {
+    t.fail("stiffness_unit", "must be \"N/m^3\" (stress per displacement, PFC) or \"N/m\"");
+  }
+  p.per_bond = unit == "N/m";
   return p;
 }
 
@@ -211,6 +217,7 @@ void read_bond(const Table& t, World& w, const IdMap& ids) {
   const BondParams p = read_bond_params(t);
   t.finish();
   w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
+  w.bonds.per_bond_stiffness.back() = p.per_bond ? 1 : 0;
 }
 
 // [[bond_group]]: bonds every pair of the listed discs (or "all") whose gap
@@ -270,6 +277,7 @@ void read_bond_group(const Table& t, World& w, const IdMap& ids) {
   found.erase(std::unique(found.begin(), found.end()), found.end());
   for (auto [a, b] : found) {
     w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
+    w.bonds.per_bond_stiffness.back() = p.per_bond ? 1 : 0;
   }
   if (p.grain >= 0) {
     for (std::int32_t m : members) w.discs.grain[static_cast<std::size_t>(m)] = p.grain;

@@ -164,6 +164,11 @@ void World::initialize() {
     bonds.radius[b] = R;
     bonds.area[b] = 2.0 * R;                 // unit thickness
     bonds.inertia[b] = 2.0 / 3.0 * R * R * R;
+    if (bonds.per_bond_stiffness[b]) {
+      bonds.kn[b] /= bonds.area[b];
+      bonds.ks[b] /= bonds.area[b];
+      bonds.per_bond_stiffness[b] = 0;
+    }
   }
   setup_clumps();
   derive_parameters();

@@ -134,3 +134,54 @@ velocity_noise = 0.001
   // half list.
   CHECK(s.world.active_contacts() == 3 * 64);
 }
+
+TEST_CASE("bond scene keys and the two readings of the bond stiffness", "[dem][scene][bonds]") {
+  const std::string text = R"(
+[solver]
+steps = 0
+[[material]]
+name = "b"
+density = 2700.0
+kn = 1e6
+[[disc]]
+id = 1
+x = 0.0
+y = 0.0
+r = 0.01
+material = "b"
+[[disc]]
+id = 2
+x = 0.02
+y = 0.0
+r = 0.01
+material = "b"
+[[disc]]
+id = 3
+x = 0.04
+y = 0.0
+r = 0.01
+material = "b"
+[[bond]]
+a = 1
+b = 2
+kn = 6.25e10
+tensile_strength = 5.78e6
+shear_strength = 5.78e6
+[[bond_group]]
+discs = [2, 3]
+kn = 6.25e10
+tensile_strength = 5.78e6
+shear_strength = 5.78e6
+stiffness_unit = "N/m"
+)";
+  dem::Scene s = dem::load_scene(write_scene("bonds.toml", text));
+  REQUIRE(s.world.bonds.size() == 2);
+  dem::initialize_scene(s);
+  // R = 0.5 r = 5 mm, A = 2 R = 0.01 m^2 per metre: N/m^3 kept, N/m divided by A.
+  CHECK(s.world.bonds.kn[0] == Approx(6.25e10));
+  CHECK(s.world.bonds.kn[1] == Approx(6.25e10 / 0.01));
+  CHECK_THAT(error_of(replace(text, "a = 1\nb = 2", "a = 1\nb = 9")),
+             Catch::Contains("bond[0].b = 9: no disc has this id"));
+  CHECK_THAT(error_of(replace(text, "stiffness_unit = \"N/m\"", "stiffness_unit = \"psi\"")),
+             Catch::Contains("bond_group[0].stiffness_unit"));
+}
