@@ -4,6 +4,10 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_link_libraries(test_dem PRIVATE ts_dem Catch2::Catch2 ts_warnings ts_native)
   catch_discover_tests(test_dem TEST_PREFIX "dem:")
 
+  add_executable(test_track main.cpp track/test_grains.cpp track/test_sample.cpp)
+  target_link_libraries(test_track PRIVATE ts_track Catch2::Catch2 ts_warnings ts_native)
+  catch_discover_tests(test_track TEST_PREFIX "track:")
+
   # The command line on scene files, checked through its CSV output.
   add_test(NAME cli:dem_scenes
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:tracksettle-offline>

@@ -11,5 +11,6 @@ namespace ts::cli {
 using Runner = std::function<int()>;
 
 Runner add_dem_command(CLI::App& app);
+Runner add_sample_command(CLI::App& app);
 
 }  // namespace ts::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<ts::cli::Runner> runners;
   runners.push_back(ts::cli::add_dem_command(app));
+  runners.push_back(ts::cli::add_sample_command(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

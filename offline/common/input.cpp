@@ -131,6 +131,19 @@ std::vector<double> Table::numbers(std::string_view key) const {
   return out;
 }
 
+std::vector<std::string> Table::strings(std::string_view key) const {
+  const toml::node& n = required(key);
+  const toml::array* a = n.as_array();
+  if (!a) fail(key, "expected an array of strings");
+  std::vector<std::string> out;
+  for (const toml::node& e : *a) {
+    auto v = e.as_string();
+    if (!v) fail(key, "expected an array of strings");
+    out.push_back(v->get());
+  }
+  return out;
+}
+
 std::vector<std::int64_t> Table::integers(std::string_view key) const {
   const toml::node& n = required(key);
   const toml::array* a = n.as_array();

@@ -43,6 +43,7 @@ class Table {
   std::array<double, 2> vec2_or(std::string_view key, std::array<double, 2> fallback) const;
   std::vector<double> numbers(std::string_view key) const;
   std::vector<std::int64_t> integers(std::string_view key) const;
+  std::vector<std::string> strings(std::string_view key) const;
   // A number or the literal string `word` (e.g. dt = "auto"); nullopt means the word.
   std::optional<double> number_or_word(std::string_view key, std::string_view word,
                                        double fallback) const;

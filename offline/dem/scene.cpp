@@ -130,6 +130,17 @@ void read_disc(const Table& t, World& w, std::set<std::int64_t>& ids,
   add_disc(w, ids, t, id, x, y, r, mat, t.boolean_or("fixed", false), t.number_or("vx", 0.0),
            t.number_or("vy", 0.0), t.number_or("omega", 0.0), "id");
   w.discs.grain.back() = t.integer_or("grain", -1);
+  // Optional mass (kg per metre of thickness) overriding density * pi r^2: the sample
+  // generator gives a grain's discs the mass of the outline they represent.
+  if (auto m = t.optional_number("mass")) {
+    if (!(*m > 0.0) || !std::isfinite(*m)) t.fail("mass", "must be > 0 (kg/m)");
+    Discs& d = w.discs;
+    const std::size_t i = d.size() - 1;
+    d.mass[i] = *m;
+    d.inertia[i] = 0.5 * *m * r * r;
+    d.inv_mass[i] = 1.0 / *m;
+    d.inv_inertia[i] = 1.0 / d.inertia[i];
+  }
   t.finish();
 }
 

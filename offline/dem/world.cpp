@@ -1107,7 +1107,8 @@ void World::setup_clumps() {
       }
       discs.clump[i] = static_cast<std::int32_t>(c);
       circles.push_back({discs.x[i], discs.y[i], discs.radius[i]});
-      if (density == 0.0) density = materials[static_cast<std::size_t>(discs.material[i])].density;
+      // The members' own density (mass / area), so a per-disc mass given by the scene holds.
+      if (density == 0.0) density = discs.mass[i] / (M_PI * discs.radius[i] * discs.radius[i]);
     }
     if (circles.empty()) {
       throw std::invalid_argument("clump " + std::to_string(clumps.id[c]) + ": has no discs");
