@@ -13,3 +13,8 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:tracksettle-offline>
             ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
 endif()
+
+# The runtime's tests build in the embedded configuration too.
+add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp)
+target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
+catch_discover_tests(test_runtime TEST_PREFIX "runtime:")

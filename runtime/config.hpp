@@ -1,0 +1,33 @@
+// runtime.toml: see runtime/README.md. Unknown keys are errors (a typo is never ignored).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "engine.hpp"
+
+namespace ts::runtime {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RuntimeConfig {
+  std::string database = "tracksettle.sqlite";
+  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string load_channel = "TRACK_LOAD";
+  std::string prediction_channel = "TRACK_SETTLEMENT";
+  std::string maintenance_channel = "TRACK_MAINTENANCE";
+  std::string status_channel = "TRACKSETTLE_STATUS";
+  std::int64_t calibration_id = 0;  // 0 = newest
+  double publish_interval_s = 1.0;
+  double commit_interval_s = 1.0;
+  double status_interval_s = 1.0;
+  Settings model;
+};
+
+// Throws ConfigError "FILE: key: problem".
+RuntimeConfig load_runtime_config(const std::string& file);
+
+}  // namespace ts::runtime

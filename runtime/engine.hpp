@@ -1,0 +1,150 @@
+// The settlement runtime's state machine: validates load counts, turns cumulative axle counts
+// into cycle increments, accumulates settlement per segment by strain hardening, and produces
+// predictions. No I/O here (the daemon owns LCM and SQLite), and no heap allocation on the
+// per-message path once the segments and sources are known.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "laws/laws.hpp"
+
+namespace ts::runtime {
+
+constexpr int kMaxBins = 32;
+constexpr std::size_t kMaxIdLength = 63;
+
+struct Calibration {
+  std::int64_t id = 0;
+  std::array<laws::Law, 3> settlement;  // P10, P50, P90 curves (mm at the reference load)
+  bool has_breakage = false;
+  laws::Law breakage;
+  double load_exponent = 1.0;  // F = (q / q_ref)^n
+};
+
+struct Settings {
+  double cycles_per_axle = 1.0;
+  double reference_axle_t = 30.0;        // tonnes, maps to reference_stress_pa
+  double reference_stress_pa = 420e3;    // the seed paper's freight case (30 t, 420 kPa)
+  double max_axle_t = 80.0;              // heavier bins are rejected as absurd
+  std::int64_t max_axles_per_message = 100000;  // a larger jump is rejected as absurd
+  double rate_time_constant_s = 86400.0;  // traffic-rate moving average
+  double horizon_s = 50.0 * 365.25 * 86400.0;  // time-to-limit beyond this is -1
+  double stale_after_s = 600.0;           // wall-clock silence before a source is stale
+  std::int64_t max_future_us = 86400LL * 1000000LL;  // utime further ahead of the newest is absurd
+};
+
+struct Segment {
+  std::string id, line;
+  double chainage_from_m = 0.0, chainage_to_m = 0.0;
+  double warning_mm = 0.0, limit_mm = 0.0;
+  // State.
+  std::int64_t axles_total = 0;
+  double equivalent_cycles = 0.0;          // at the reference load, on the P50 curve
+  std::array<double, 3> settlement_mm{};   // since the last tamping, P10/P50/P90 curves
+  double breakage_cycles = 0.0;            // sum n F since the last renewal
+  double rate_cycles_per_s = 0.0;
+  double mean_factor = 1.0;                // traffic-weighted load factor (moving average)
+  double factor_weight = 0.0;
+  std::int64_t last_utime = 0;             // message time of the last applied count
+  std::int64_t rate_utime = 0;             // message time the rate was last updated
+  double pending_cycles = 0.0;             // cycles not yet in the rate (same utime)
+  std::int64_t last_maintenance_utime = 0;
+  double last_receipt_wall_s = -1.0;
+  bool dirty = false;                      // changed since the last commit
+  bool publish = false;                    // changed since the last prediction
+};
+
+struct Cursor {  // one per (source_id, segment_id)
+  std::string source_id, segment_id;
+  std::int64_t boot_id = 0, seq = 0;
+  std::int32_t n_bins = 0;
+  std::array<float, kMaxBins> axle_load_t{};
+  std::array<std::int64_t, kMaxBins> axles{};
+  double last_receipt_wall_s = -1.0;
+  bool dirty = false;
+};
+
+struct Counters {
+  std::int64_t received = 0, applied = 0, duplicate = 0, out_of_order = 0, malformed = 0,
+               unknown_segment = 0, rejected = 0;
+};
+
+// A decoded load count with fixed storage (no heap): ids as views into the receive buffer.
+struct LoadCount {
+  std::int64_t utime = 0;
+  std::string_view source_id, segment_id;
+  std::int64_t boot_id = 0, seq = 0;
+  std::int32_t n_bins = 0;
+  std::array<float, kMaxBins> axle_load_t{};
+  std::array<std::int64_t, kMaxBins> axles{};
+  float speed_kmh = 0.0f;
+};
+
+enum class Outcome { Applied, Duplicate, OutOfOrder, Malformed, UnknownSegment, Rejected };
+
+struct Prediction {
+  std::int64_t utime = 0;
+  const Segment* segment = nullptr;
+  double settlement_mm = 0.0, p10_mm = 0.0, p90_mm = 0.0, breakage = 0.0;
+  std::int64_t limit_p10_utime = -1, limit_p50_utime = -1, limit_p90_utime = -1;
+  std::int8_t status = 0;
+};
+
+struct TransparentHash {
+  using is_transparent = void;
+  std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+};
+
+class Engine {
+ public:
+  Engine(Calibration calibration, Settings settings);
+
+  // Set-up (not on the per-message path).
+  Segment& add_segment(const Segment& s);
+  Cursor& add_cursor(const Cursor& c);  // restored from the store
+  void reserve_cursors(std::size_t n);
+
+  // One message. now_wall_s: the receipt time on the wall clock (staleness only).
+  Outcome apply(const LoadCount& m, double now_wall_s);
+  // Counts a message that could not be decoded.
+  void count_malformed() {
+    ++counters_.received;
+    ++counters_.malformed;
+  }
+  // Tamping resets the settlement since tamping; renewal also resets breakage. Returns false
+  // for an unknown segment or kind.
+  bool maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime);
+
+  Prediction predict(const Segment& s, double now_wall_s) const;
+  // Settlement increment for n cycles at load factor F on curve b (strain hardening).
+  static double harden(const laws::Law& law, double s_mm, double factor, double cycles);
+
+  const Counters& counters() const { return counters_; }
+  Counters& counters() { return counters_; }
+  std::vector<Segment>& segments() { return segments_; }
+  const std::vector<Segment>& segments() const { return segments_; }
+  std::vector<Cursor>& cursors() { return cursors_; }
+  const Calibration& calibration() const { return cal_; }
+  const Settings& settings() const { return set_; }
+  int stale_sources(double now_wall_s) const;
+  Segment* find_segment(std::string_view id);
+
+ private:
+  Calibration cal_;
+  Settings set_;
+  std::vector<Segment> segments_;
+  std::vector<Cursor> cursors_;
+  std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> seg_index_;
+  // Cursor key: source_id + '\n' + segment_id, built in a reused buffer.
+  std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> cur_index_;
+  std::string key_;
+  std::int64_t newest_utime_ = 0;
+  Counters counters_;
+};
+
+}  // namespace ts::runtime

@@ -1,0 +1,246 @@
+// tracksettle-runtime: the embedded settlement daemon. One thread: poll() on the LCM file
+// descriptor plus three timers (publish predictions, commit to SQLite, status), a watchdog for
+// stale sources, clean shutdown on SIGTERM/SIGINT (flush, checkpoint, exit 0).
+//
+//   tracksettle-runtime --config runtime.toml [--replay LOGFILE] [--quiet]
+//
+// Exit codes: 0 clean stop (signal, or end of a replayed log); 2 usage, config or database
+// set-up error (message names the input); 1 any other failure.
+#include <poll.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <algorithm>
+#include <string>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "config.hpp"
+#include "decode.hpp"
+#include "engine.hpp"
+#include "store.hpp"
+#include "tracksettle/runtime_status_t.hpp"
+#include "tracksettle/settlement_prediction_t.hpp"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+double wall_s() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+std::int64_t unix_us() {
+  using namespace std::chrono;
+  return duration_cast<microseconds>(system_clock::now().time_since_epoch()).count();
+}
+
+struct Daemon {
+  ts::runtime::RuntimeConfig cfg;
+  ts::runtime::Engine& engine;
+  ts::runtime::Store& store;
+  lcm::LCM& out;
+  bool quiet = false;
+  bool replay = false;
+  tracksettle::settlement_prediction_t pred;
+  ts::runtime::LoadCount msg;
+
+  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    if (ts::runtime::decode_load_count(rbuf->data, rbuf->data_size, msg)) {
+      engine.apply(msg, wall_s());
+    } else {
+      engine.count_malformed();
+    }
+  }
+  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    ts::runtime::MaintenanceEvent e;
+    if (!ts::runtime::decode_maintenance(rbuf->data, rbuf->data_size, e) || !engine.maintenance(e.segment_id, e.kind, e.utime)) {
+      engine.count_malformed();
+      return;
+    }
+    // Not cumulative like the counts, so it is made durable at once.
+    store.record_maintenance(e.segment_id, e.kind, e.utime);
+    store.commit(engine);
+  }
+  void publish_predictions() {
+    const double now = wall_s();
+    for (ts::runtime::Segment& s : engine.segments()) {
+      if (!s.publish) continue;
+      const ts::runtime::Prediction p = engine.predict(s, now);
+      pred.utime = p.utime;
+      pred.segment_id.assign(s.id);
+      pred.calibration_id = engine.calibration().id;
+      pred.axles_total = s.axles_total;
+      pred.equivalent_cycles = s.equivalent_cycles;
+      pred.settlement_mm = p.settlement_mm;
+      pred.settlement_p10_mm = p.p10_mm;
+      pred.settlement_p90_mm = p.p90_mm;
+      pred.breakage = p.breakage;
+      pred.limit_mm = s.limit_mm;
+      pred.limit_p10_utime = p.limit_p10_utime;
+      pred.limit_p50_utime = p.limit_p50_utime;
+      pred.limit_p90_utime = p.limit_p90_utime;
+      pred.status = p.status;
+      out.publish(cfg.prediction_channel, &pred);
+      s.publish = false;
+    }
+  }
+  void publish_status() {
+    const ts::runtime::Counters& c = engine.counters();
+    tracksettle::runtime_status_t st;
+    st.utime = unix_us();
+    st.received = c.received;
+    st.applied = c.applied;
+    st.duplicate = c.duplicate;
+    st.out_of_order = c.out_of_order;
+    st.malformed = c.malformed;
+    st.unknown_segment = c.unknown_segment;
+    st.rejected = c.rejected;
+    st.segments = static_cast<std::int32_t>(engine.segments().size());
+    st.stale_sources = engine.stale_sources(wall_s());
+    out.publish(cfg.status_channel, &st);
+  }
+  void report(const char* why) const {
+    if (quiet) return;
+    const ts::runtime::Counters& c = engine.counters();
+    std::fprintf(stderr,
+                 "tracksettle-runtime: %s: received %lld, applied %lld, duplicate %lld, out of order %lld, "
+                 "malformed %lld, unknown segment %lld, rejected %lld\n",
+                 why, static_cast<long long>(c.received), static_cast<long long>(c.applied),
+                 static_cast<long long>(c.duplicate), static_cast<long long>(c.out_of_order),
+                 static_cast<long long>(c.malformed), static_cast<long long>(c.unknown_segment),
+                 static_cast<long long>(c.rejected));
+  }
+};
+
+int usage(const char* why) {
+  if (why) std::fprintf(stderr, "error: %s\n", why);
+  std::fprintf(why ? stderr : stdout,
+               "usage: tracksettle-runtime --config runtime.toml [--replay LOGFILE] [--quiet]\n"
+               "  Subscribes to load counts over LCM, predicts settlement per segment with the\n"
+               "  calibrated laws, persists state in SQLite, publishes predictions and status.\n"
+               "  --replay LOGFILE  run over an lcm-logger log as fast as possible, then exit\n");
+  return why ? 2 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_file, replay_file;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") return usage(nullptr);
+    if (a == "--quiet") {
+      quiet = true;
+    } else if ((a == "--config" || a == "--replay") && i + 1 < argc) {
+      (a == "--config" ? config_file : replay_file) = argv[++i];
+    } else {
+      return usage(("unknown or incomplete argument \"" + a + "\"").c_str());
+    }
+  }
+  if (config_file.empty()) return usage("--config is required");
+  try {
+    ts::runtime::RuntimeConfig cfg = ts::runtime::load_runtime_config(config_file);
+    std::unique_ptr<ts::runtime::Store> store;
+    ts::runtime::Calibration cal;
+    try {
+      store = std::make_unique<ts::runtime::Store>(cfg.database);
+      cal = store->load_calibration(cfg.calibration_id);
+    } catch (const ts::runtime::StoreError& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+    ts::runtime::Engine engine(cal, cfg.model);
+    store->load(engine);
+    if (engine.segments().empty()) {
+      std::fprintf(stderr, "error: %s: table `segments` is empty; add the track segments and their limits first\n",
+                   cfg.database.c_str());
+      return 2;
+    }
+    engine.reserve_cursors(2 * engine.segments().size() + 64);
+    lcm::LCM out(cfg.lcm_url);
+    if (!out.good()) {
+      std::fprintf(stderr, "error: %s: lcm_url \"%s\": cannot open LCM\n", config_file.c_str(), cfg.lcm_url.c_str());
+      return 2;
+    }
+    std::unique_ptr<lcm::LCM> replay_in;
+    if (!replay_file.empty()) {
+      replay_in = std::make_unique<lcm::LCM>("file://" + replay_file + "?speed=0&mode=r");
+      if (!replay_in->good()) {
+        std::fprintf(stderr, "error: --replay %s: cannot open the log\n", replay_file.c_str());
+        return 2;
+      }
+    }
+    lcm::LCM& in = replay_in ? *replay_in : out;
+    Daemon d{cfg, engine, *store, out, quiet, static_cast<bool>(replay_in), {}, {}};
+    lcm::Subscription* sub = in.subscribe(cfg.load_channel, &Daemon::on_load, &d);
+    sub->setQueueCapacity(100000);
+    in.subscribe(cfg.maintenance_channel, &Daemon::on_maintenance, &d)->setQueueCapacity(1000);
+    if (!quiet) {
+      std::fprintf(stderr, "tracksettle-runtime: %zu segments, calibration %lld (%s), %s %s\n",
+                   engine.segments().size(), static_cast<long long>(cal.id),
+                   ts::laws::info(cal.settlement[1].family).name, replay_in ? "replaying" : "listening on",
+                   replay_in ? replay_file.c_str() : cfg.lcm_url.c_str());
+    }
+    if (replay_in) {
+      while (in.handle() == 0) {
+      }
+      d.publish_predictions();
+      store->commit(engine);
+      d.publish_status();
+      store->checkpoint();
+      d.report("replay done");
+      return 0;
+    }
+    struct sigaction sa;
+    std::memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGTERM, &sa, nullptr);
+    sigaction(SIGINT, &sa, nullptr);
+    double next_pub = wall_s() + cfg.publish_interval_s, next_commit = wall_s() + cfg.commit_interval_s,
+           next_status = wall_s() + cfg.status_interval_s;
+    pollfd pfd{in.getFileno(), POLLIN, 0};
+    while (!g_stop) {
+      const double now = wall_s();
+      const double next = std::min({next_pub, next_commit, next_status});
+      const int timeout_ms = std::max(0, static_cast<int>(std::ceil((next - now) * 1e3)));
+      const int rc = poll(&pfd, 1, timeout_ms);
+      if (rc > 0 && (pfd.revents & POLLIN)) {
+        for (int k = 0; k < 4096; ++k) {
+          if (in.handleTimeout(0) <= 0) break;
+        }
+      }
+      const double t = wall_s();
+      if (t >= next_pub) {
+        d.publish_predictions();
+        next_pub = t + cfg.publish_interval_s;
+      }
+      if (t >= next_commit) {
+        store->commit(engine);
+        next_commit = t + cfg.commit_interval_s;
+      }
+      if (t >= next_status) {
+        d.publish_status();
+        next_status = t + cfg.status_interval_s;
+      }
+    }
+    d.publish_predictions();
+    store->commit(engine);
+    store->checkpoint();
+    d.report("stopped");
+    return 0;
+  } catch (const ts::runtime::ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}

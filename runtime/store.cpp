@@ -1,0 +1,293 @@
+#include "store.hpp"
+
+#include <sqlite3.h>
+
+#include <cstring>
+
+namespace ts::runtime {
+namespace {
+
+const char* kSchemaV1 = R"sql(
+CREATE TABLE IF NOT EXISTS calibration(
+  calibration_id INTEGER PRIMARY KEY,
+  created_utc TEXT NOT NULL,
+  law TEXT NOT NULL,
+  params_p10 TEXT NOT NULL,
+  params_p50 TEXT NOT NULL,
+  params_p90 TEXT NOT NULL,
+  load_exponent REAL NOT NULL DEFAULT 1.0,
+  breakage_law TEXT,
+  breakage_params TEXT,
+  data TEXT,
+  code_version TEXT,
+  record_json TEXT);
+CREATE TABLE IF NOT EXISTS segments(
+  segment_id TEXT PRIMARY KEY,
+  line TEXT NOT NULL DEFAULT '',
+  chainage_from_m REAL NOT NULL DEFAULT 0,
+  chainage_to_m REAL NOT NULL DEFAULT 0,
+  warning_mm REAL NOT NULL,
+  limit_mm REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS segment_state(
+  segment_id TEXT PRIMARY KEY,
+  calibration_id INTEGER NOT NULL,
+  axles_total INTEGER NOT NULL,
+  equivalent_cycles REAL NOT NULL,
+  settlement_p10_mm REAL NOT NULL,
+  settlement_mm REAL NOT NULL,
+  settlement_p90_mm REAL NOT NULL,
+  breakage_cycles REAL NOT NULL,
+  rate_cycles_per_s REAL NOT NULL,
+  mean_factor REAL NOT NULL,
+  factor_weight REAL NOT NULL,
+  last_utime INTEGER NOT NULL,
+  rate_utime INTEGER NOT NULL,
+  pending_cycles REAL NOT NULL,
+  last_maintenance_utime INTEGER NOT NULL) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS source_cursor(
+  source_id TEXT NOT NULL,
+  segment_id TEXT NOT NULL,
+  boot_id INTEGER NOT NULL,
+  seq INTEGER NOT NULL,
+  n_bins INTEGER NOT NULL,
+  axle_load_t BLOB NOT NULL,
+  axles BLOB NOT NULL,
+  PRIMARY KEY(source_id, segment_id)) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS maintenance(
+  segment_id TEXT NOT NULL,
+  utime INTEGER NOT NULL,
+  kind TEXT NOT NULL);
+)sql";
+
+}  // namespace
+
+void Store::fail(const std::string& what) const {
+  throw StoreError(path_ + ": " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "cannot open"));
+}
+
+Store::Store(const std::string& path) : path_(path) {
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
+    fail("cannot open database");
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  exec("PRAGMA journal_mode=WAL");
+  exec("PRAGMA synchronous=NORMAL");
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_, "PRAGMA user_version", -1, &st, nullptr) != SQLITE_OK) fail("reading user_version");
+  int version = 0;
+  if (sqlite3_step(st) == SQLITE_ROW) version = sqlite3_column_int(st, 0);
+  sqlite3_finalize(st);
+  if (version > kSchemaVersion) {
+    throw StoreError(path + ": schema version " + std::to_string(version) + " is newer than this runtime (" +
+                     std::to_string(kSchemaVersion) + "); upgrade tracksettle-runtime");
+  }
+  if (version < 1) {  // migrations by user_version: 0 -> 1 creates the tables
+    exec("BEGIN IMMEDIATE");
+    exec(kSchemaV1);
+    exec("PRAGMA user_version=1");
+    exec("COMMIT");
+  }
+  auto prep = [&](const char* sql, sqlite3_stmt** out) {
+    if (sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, out, nullptr) != SQLITE_OK) fail("preparing statements");
+  };
+  prep("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(segment_id) DO UPDATE SET "
+       "calibration_id=excluded.calibration_id, axles_total=excluded.axles_total, "
+       "equivalent_cycles=excluded.equivalent_cycles, settlement_p10_mm=excluded.settlement_p10_mm, "
+       "settlement_mm=excluded.settlement_mm, settlement_p90_mm=excluded.settlement_p90_mm, "
+       "breakage_cycles=excluded.breakage_cycles, rate_cycles_per_s=excluded.rate_cycles_per_s, "
+       "mean_factor=excluded.mean_factor, factor_weight=excluded.factor_weight, last_utime=excluded.last_utime, "
+       "rate_utime=excluded.rate_utime, pending_cycles=excluded.pending_cycles, "
+       "last_maintenance_utime=excluded.last_maintenance_utime",
+       &put_state_);
+  prep("INSERT INTO source_cursor VALUES(?,?,?,?,?,?,?) ON CONFLICT(source_id, segment_id) DO UPDATE SET "
+       "boot_id=excluded.boot_id, seq=excluded.seq, n_bins=excluded.n_bins, axle_load_t=excluded.axle_load_t, "
+       "axles=excluded.axles",
+       &put_cursor_);
+  prep("INSERT INTO maintenance VALUES(?,?,?)", &put_maint_);
+}
+
+Store::~Store() {
+  sqlite3_finalize(put_state_);
+  sqlite3_finalize(put_cursor_);
+  sqlite3_finalize(put_maint_);
+  sqlite3_close(db_);
+}
+
+void Store::exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw StoreError(path_ + ": " + msg + " (in: " + sql.substr(0, 60) + ")");
+  }
+}
+
+Calibration Store::load_calibration(std::int64_t id) {
+  sqlite3_stmt* st = nullptr;
+  const char* sql = id > 0 ? "SELECT calibration_id, law, params_p10, params_p50, params_p90, load_exponent, "
+                             "breakage_law, breakage_params FROM calibration WHERE calibration_id=?"
+                           : "SELECT calibration_id, law, params_p10, params_p50, params_p90, load_exponent, "
+                             "breakage_law, breakage_params FROM calibration ORDER BY calibration_id DESC LIMIT 1";
+  if (sqlite3_prepare_v2(db_, sql, -1, &st, nullptr) != SQLITE_OK) fail("reading the calibration table");
+  if (id > 0) sqlite3_bind_int64(st, 1, id);
+  if (sqlite3_step(st) != SQLITE_ROW) {
+    sqlite3_finalize(st);
+    throw StoreError(path_ + ": no calibration" + (id > 0 ? " with calibration_id " + std::to_string(id) : "") +
+                     " in table `calibration`; run `tracksettle-offline fit --store " + path_ +
+                     "` (or insert one) before starting the runtime");
+  }
+  auto text = [&](int col) {
+    const unsigned char* t = sqlite3_column_text(st, col);
+    return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+  };
+  Calibration c;
+  c.id = sqlite3_column_int64(st, 0);
+  const std::string law = text(1);
+  laws::Family f;
+  std::string err;
+  if (!laws::parse_family(law, f) || f == laws::Family::BreakageHyperbolic || f == laws::Family::BreakageLog) {
+    err = "unknown settlement law \"" + law + "\"";
+  }
+  for (int b = 0; b < 3 && err.empty(); ++b) err = laws::Law::parse(f, text(2 + b), c.settlement[static_cast<std::size_t>(b)]);
+  c.load_exponent = sqlite3_column_double(st, 5);
+  if (err.empty() && !(c.load_exponent >= 0.0 && c.load_exponent < 20.0)) err = "load_exponent out of range";
+  const std::string blaw = text(6);
+  if (err.empty() && !blaw.empty()) {
+    laws::Family bf;
+    if (!laws::parse_family(blaw, bf) || (bf != laws::Family::BreakageHyperbolic && bf != laws::Family::BreakageLog)) {
+      err = "unknown breakage law \"" + blaw + "\"";
+    } else {
+      err = laws::Law::parse(bf, text(7), c.breakage);
+      c.has_breakage = err.empty();
+    }
+  }
+  sqlite3_finalize(st);
+  if (!err.empty()) throw StoreError(path_ + ": calibration " + std::to_string(c.id) + ": " + err);
+  return c;
+}
+
+void Store::load(Engine& engine) {
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_,
+                         "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
+                         "t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
+                         "t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.factor_weight, t.last_utime, "
+                         "t.rate_utime, t.pending_cycles, t.last_maintenance_utime, t.calibration_id "
+                         "FROM segments s LEFT JOIN segment_state t USING(segment_id) ORDER BY s.segment_id",
+                         -1, &st, nullptr) != SQLITE_OK) {
+    fail("reading segments");
+  }
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    Segment s;
+    s.id = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+    if (s.id.empty() || s.id.size() > kMaxIdLength) {
+      sqlite3_finalize(st);
+      throw StoreError(path_ + ": segments: segment_id \"" + s.id + "\" must have 1-63 characters");
+    }
+    const unsigned char* line = sqlite3_column_text(st, 1);
+    s.line = line ? reinterpret_cast<const char*>(line) : "";
+    s.chainage_from_m = sqlite3_column_double(st, 2);
+    s.chainage_to_m = sqlite3_column_double(st, 3);
+    s.warning_mm = sqlite3_column_double(st, 4);
+    s.limit_mm = sqlite3_column_double(st, 5);
+    if (sqlite3_column_type(st, 6) != SQLITE_NULL) {
+      s.axles_total = sqlite3_column_int64(st, 6);
+      s.equivalent_cycles = sqlite3_column_double(st, 7);
+      for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = sqlite3_column_double(st, 8 + b);
+      s.breakage_cycles = sqlite3_column_double(st, 11);
+      s.rate_cycles_per_s = sqlite3_column_double(st, 12);
+      s.mean_factor = sqlite3_column_double(st, 13);
+      s.factor_weight = sqlite3_column_double(st, 14);
+      s.last_utime = sqlite3_column_int64(st, 15);
+      s.rate_utime = sqlite3_column_int64(st, 16);
+      s.pending_cycles = sqlite3_column_double(st, 17);
+      s.last_maintenance_utime = sqlite3_column_int64(st, 18);
+    }
+    engine.add_segment(s);
+  }
+  sqlite3_finalize(st);
+  if (sqlite3_prepare_v2(db_, "SELECT source_id, segment_id, boot_id, seq, n_bins, axle_load_t, axles FROM source_cursor",
+                         -1, &st, nullptr) != SQLITE_OK) {
+    fail("reading source cursors");
+  }
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    Cursor c;
+    c.source_id = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+    c.segment_id = reinterpret_cast<const char*>(sqlite3_column_text(st, 1));
+    c.boot_id = sqlite3_column_int64(st, 2);
+    c.seq = sqlite3_column_int64(st, 3);
+    c.n_bins = sqlite3_column_int(st, 4);
+    const int nl = sqlite3_column_bytes(st, 5), na = sqlite3_column_bytes(st, 6);
+    if (c.n_bins < 0 || c.n_bins > kMaxBins || nl != c.n_bins * 4 || na != c.n_bins * 8) {
+      sqlite3_finalize(st);
+      throw StoreError(path_ + ": source_cursor: corrupt row for source " + c.source_id);
+    }
+    if (c.n_bins > 0) {
+      std::memcpy(c.axle_load_t.data(), sqlite3_column_blob(st, 5), static_cast<std::size_t>(nl));
+      std::memcpy(c.axles.data(), sqlite3_column_blob(st, 6), static_cast<std::size_t>(na));
+    }
+    engine.add_cursor(c);
+  }
+  sqlite3_finalize(st);
+}
+
+void Store::commit(Engine& engine) {
+  exec("BEGIN IMMEDIATE");
+  for (Segment& s : engine.segments()) {
+    if (!s.dirty) continue;
+    sqlite3_stmt* st = put_state_;
+    sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, engine.calibration().id);
+    sqlite3_bind_int64(st, 3, s.axles_total);
+    sqlite3_bind_double(st, 4, s.equivalent_cycles);
+    for (int b = 0; b < 3; ++b) sqlite3_bind_double(st, 5 + b, s.settlement_mm[static_cast<std::size_t>(b)]);
+    sqlite3_bind_double(st, 8, s.breakage_cycles);
+    sqlite3_bind_double(st, 9, s.rate_cycles_per_s);
+    sqlite3_bind_double(st, 10, s.mean_factor);
+    sqlite3_bind_double(st, 11, s.factor_weight);
+    sqlite3_bind_int64(st, 12, s.last_utime);
+    sqlite3_bind_int64(st, 13, s.rate_utime);
+    sqlite3_bind_double(st, 14, s.pending_cycles);
+    sqlite3_bind_int64(st, 15, s.last_maintenance_utime);
+    if (sqlite3_step(st) != SQLITE_DONE) {
+      sqlite3_reset(st);
+      exec("ROLLBACK");
+      fail("writing segment state");
+    }
+    sqlite3_reset(st);
+  }
+  for (Cursor& c : engine.cursors()) {
+    if (!c.dirty) continue;
+    sqlite3_stmt* st = put_cursor_;
+    sqlite3_bind_text(st, 1, c.source_id.data(), static_cast<int>(c.source_id.size()), SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, c.segment_id.data(), static_cast<int>(c.segment_id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(st, 3, c.boot_id);
+    sqlite3_bind_int64(st, 4, c.seq);
+    sqlite3_bind_int(st, 5, c.n_bins);
+    sqlite3_bind_blob(st, 6, c.axle_load_t.data(), c.n_bins * 4, SQLITE_STATIC);
+    sqlite3_bind_blob(st, 7, c.axles.data(), c.n_bins * 8, SQLITE_STATIC);
+    if (sqlite3_step(st) != SQLITE_DONE) {
+      sqlite3_reset(st);
+      exec("ROLLBACK");
+      fail("writing source cursors");
+    }
+    sqlite3_reset(st);
+  }
+  exec("COMMIT");
+  for (Segment& s : engine.segments()) s.dirty = false;
+  for (Cursor& c : engine.cursors()) c.dirty = false;
+}
+
+void Store::record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime) {
+  sqlite3_stmt* st = put_maint_;
+  sqlite3_bind_text(st, 1, segment.data(), static_cast<int>(segment.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st, 2, utime);
+  sqlite3_bind_text(st, 3, kind.data(), static_cast<int>(kind.size()), SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(st);
+  sqlite3_reset(st);
+  if (rc != SQLITE_DONE) fail("writing maintenance");
+}
+
+void Store::checkpoint() { exec("PRAGMA wal_checkpoint(TRUNCATE)"); }
+
+}  // namespace ts::runtime

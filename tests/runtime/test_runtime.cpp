@@ -1,0 +1,319 @@
+// The runtime: message fingerprints, validation and counting, strain hardening, decoding of
+// hostile bytes, LCM (memq) round trip, SQLite persistence, no allocation per message.
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
+#include <random>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "decode.hpp"
+#include "engine.hpp"
+#include "store.hpp"
+#include "tracksettle/load_count_t.hpp"
+#include "tracksettle/maintenance_event_t.hpp"
+#include "tracksettle/runtime_status_t.hpp"
+#include "tracksettle/settlement_prediction_t.hpp"
+
+// Counting allocator: every operator new in this binary bumps the counter. (GCC cannot see
+// that this operator new is malloc-based, hence the pragma.)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+static std::atomic<long long> g_allocs{0};
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace ts::runtime;
+
+namespace {
+
+Calibration log_calibration(double exponent = 1.0) {
+  Calibration c;
+  c.id = 7;
+  c.settlement[0] = {ts::laws::Family::Log, {1.5, 1.2, 0.0}};
+  c.settlement[1] = {ts::laws::Family::Log, {2.0, 1.5, 0.0}};
+  c.settlement[2] = {ts::laws::Family::Log, {2.5, 1.8, 0.0}};
+  c.has_breakage = true;
+  c.breakage = {ts::laws::Family::BreakageHyperbolic, {0.1, 1e4, 0.0}};
+  c.load_exponent = exponent;
+  return c;
+}
+
+Engine make_engine(double exponent = 1.0) {
+  Engine e(log_calibration(exponent), Settings{});
+  Segment s;
+  s.id = "seg-0";
+  s.warning_mm = 20.0;
+  s.limit_mm = 30.0;
+  e.add_segment(s);
+  s.id = "seg-1";
+  e.add_segment(s);
+  return e;
+}
+
+tracksettle::load_count_t message(const char* seg, std::int64_t seq, std::vector<std::int64_t> counts,
+                                  std::int64_t boot = 1, std::vector<float> loads = {20.0f, 30.0f, 36.0f}) {
+  tracksettle::load_count_t m;
+  m.utime = 1767225600000000LL + seq * 3600000000LL;
+  m.source_id = "src-a";
+  m.boot_id = boot;
+  m.seq = seq;
+  m.segment_id = seg;
+  m.n_bins = static_cast<std::int32_t>(loads.size());
+  m.axle_load_t = loads;
+  m.axles_cumulative = counts;
+  m.speed_kmh = 80.0f;
+  return m;
+}
+
+std::vector<unsigned char> encode(const tracksettle::load_count_t& m) {
+  std::vector<unsigned char> buf(static_cast<std::size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  return buf;
+}
+
+Outcome feed(Engine& e, const tracksettle::load_count_t& m) {
+  const auto buf = encode(m);
+  LoadCount lc;
+  REQUIRE(decode_load_count(buf.data(), buf.size(), lc));
+  return e.apply(lc, 0.0);
+}
+
+}  // namespace
+
+TEST_CASE("message fingerprints are pinned", "[runtime][msgs]") {
+  // A change here breaks every publisher in the field: add a new type instead.
+  CHECK(static_cast<std::uint64_t>(tracksettle::load_count_t::getHash()) == 0x5e107e75086d77dbULL);
+  CHECK(static_cast<std::uint64_t>(tracksettle::settlement_prediction_t::getHash()) == 0xcc620eb9be6184f9ULL);
+  CHECK(static_cast<std::uint64_t>(tracksettle::maintenance_event_t::getHash()) == 0xd19c46835c1c7a87ULL);
+  CHECK(static_cast<std::uint64_t>(tracksettle::runtime_status_t::getHash()) == 0x9d524de969ae1b77ULL);
+}
+
+TEST_CASE("the hand decoder agrees with lcm-gen and rejects hostile bytes", "[runtime][decode]") {
+  const auto m = message("seg-0", 3, {5, 6, 7});
+  const auto buf = encode(m);
+  LoadCount lc;
+  REQUIRE(decode_load_count(buf.data(), buf.size(), lc));
+  CHECK(lc.utime == m.utime);
+  CHECK(lc.source_id == "src-a");
+  CHECK(lc.segment_id == "seg-0");
+  CHECK(lc.n_bins == 3);
+  CHECK(lc.axles[2] == 7);
+  CHECK(lc.axle_load_t[1] == 30.0f);
+  // Every truncation fails, as does a trailing byte.
+  for (std::size_t n = 0; n < buf.size(); ++n) CHECK_FALSE(decode_load_count(buf.data(), n, lc));
+  auto longer = buf;
+  longer.push_back(0);
+  CHECK_FALSE(decode_load_count(longer.data(), longer.size(), lc));
+  // Random bytes and random corruptions never crash and (almost surely) fail; counted malformed.
+  Engine e = make_engine();
+  std::mt19937_64 rng(42);
+  int decoded = 0;
+  for (int t = 0; t < 20000; ++t) {
+    std::vector<unsigned char> junk = buf;
+    if (t % 2) {
+      junk.resize(rng() % 200);
+      for (auto& b : junk) b = static_cast<unsigned char>(rng());
+    } else {
+      for (int k = 0; k < 3; ++k) junk[rng() % junk.size()] = static_cast<unsigned char>(rng());
+    }
+    if (decode_load_count(junk.data(), junk.size(), lc)) {
+      ++decoded;
+      e.apply(lc, 0.0);  // a corrupted count that still decodes must be validated, not crash
+    }
+  }
+  CHECK(e.counters().received == decoded);
+  // Negative n_bins, an unterminated string, a huge string length.
+  auto bad = buf;
+  bad[8 + 8 + 3] = 0xff;  // source_id length low byte
+  CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
+}
+
+TEST_CASE("duplicates, out-of-order, resets, unknown segments and bad values change nothing", "[runtime]") {
+  Engine e = make_engine();
+  CHECK(feed(e, message("seg-0", 1, {10, 0, 0})) == Outcome::Applied);
+  const Segment s1 = *e.find_segment("seg-0");
+  CHECK(s1.axles_total == 10);
+  CHECK(feed(e, message("seg-0", 1, {10, 0, 0})) == Outcome::Duplicate);
+  CHECK(feed(e, message("seg-0", 3, {10, 5, 0})) == Outcome::Applied);
+  CHECK(feed(e, message("seg-0", 2, {10, 2, 0})) == Outcome::OutOfOrder);  // older: ignored
+  CHECK(e.find_segment("seg-0")->axles_total == 15);
+  // A lost message loses nothing: seq 4 skipped, seq 5 carries the cumulative count.
+  CHECK(feed(e, message("seg-0", 5, {12, 5, 1})) == Outcome::Applied);
+  CHECK(e.find_segment("seg-0")->axles_total == 18);
+  // Counter reset: a new boot_id starts from zero; an older boot_id is out of order.
+  CHECK(feed(e, message("seg-0", 1, {3, 0, 0}, 2)) == Outcome::Applied);
+  CHECK(e.find_segment("seg-0")->axles_total == 21);
+  CHECK(feed(e, message("seg-0", 9, {99, 0, 0}, 1)) == Outcome::OutOfOrder);
+  // Counts going down within a boot, or changed bins, are rejected.
+  CHECK(feed(e, message("seg-0", 2, {2, 0, 0}, 2)) == Outcome::Rejected);
+  CHECK(feed(e, message("seg-0", 3, {4, 0, 0}, 2, {20.0f, 31.0f, 36.0f})) == Outcome::Rejected);
+  CHECK(feed(e, message("seg-9", 1, {1, 0, 0})) == Outcome::UnknownSegment);
+  const double before = e.find_segment("seg-0")->settlement_mm[1];
+  CHECK(feed(e, message("seg-0", 4, {4, 0, 0}, 2, {20.0f, NAN, 36.0f})) == Outcome::Malformed);
+  CHECK(feed(e, message("seg-0", 4, {4, 0, 0}, 2, {20.0f, 30.0f, 500.0f})) == Outcome::Malformed);
+  CHECK(feed(e, message("seg-0", 4, {4, -1, 0}, 2)) == Outcome::Malformed);
+  CHECK(feed(e, message("seg-0", 4, {4, 0, 1000000000}, 2)) == Outcome::Rejected);  // absurd jump
+  auto nan_speed = message("seg-0", 4, {4, 0, 0}, 2);
+  nan_speed.speed_kmh = NAN;
+  CHECK(feed(e, nan_speed) == Outcome::Malformed);
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == before);
+  CHECK(e.find_segment("seg-0")->axles_total == 21);
+  const Counters& c = e.counters();
+  CHECK(c.received == 15);
+  CHECK(c.applied == 4);
+  CHECK(c.duplicate == 1);
+  CHECK(c.out_of_order == 2);
+  CHECK(c.rejected == 3);
+  CHECK(c.unknown_segment == 1);
+  CHECK(c.malformed == 4);
+}
+
+TEST_CASE("strain hardening matches a hand-computed two-load sequence", "[runtime]") {
+  // Log law s(N) = 2 + 1.5 ln N (mm), F = (q/q_ref)^1 with q proportional to the axle load
+  // (30 t <-> 420 kPa). 100 axles at 30 t (F = 1) from S = 0: S1 = 2 + 1.5 ln 100.
+  // Then 100 axles at 36 t (F = 1.2): N* = exp((S1/1.2 - 2)/1.5), S2 = 1.2 (2 + 1.5 ln(N* + 100)).
+  Engine e = make_engine(1.0);
+  REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
+  const double S1 = 2.0 + 1.5 * std::log(100.0);
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == Approx(S1).epsilon(1e-12));
+  REQUIRE(feed(e, message("seg-0", 2, {0, 100, 100})) == Outcome::Applied);
+  const double n_star = std::exp((S1 / 1.2 - 2.0) / 1.5);
+  const double S2 = 1.2 * (2.0 + 1.5 * std::log(n_star + 100.0));
+  const Segment& s = *e.find_segment("seg-0");
+  CHECK(s.settlement_mm[1] == Approx(S2).epsilon(1e-12));
+  // Equivalent cycles at the reference load: s(N_eq) = S2.
+  CHECK(s.equivalent_cycles == Approx(std::exp((S2 - 2.0) / 1.5)).epsilon(1e-12));
+  // Breakage on cycles weighted by the load factor: 100 + 1.2 x 100.
+  CHECK(e.predict(s, 0.0).breakage == Approx(0.1 * 220.0 / (1e4 + 220.0)).epsilon(1e-12));
+  // Band ordering.
+  CHECK(s.settlement_mm[0] < s.settlement_mm[1]);
+  CHECK(s.settlement_mm[2] > s.settlement_mm[1]);
+  // Tamping resets the settlement since tamping, not the breakage.
+  REQUIRE(e.maintenance("seg-0", "tamping", 1));
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == 0.0);
+  CHECK(e.predict(*e.find_segment("seg-0"), 0.0).breakage > 0.0);
+  CHECK_FALSE(e.maintenance("seg-0", "painting", 1));
+}
+
+TEST_CASE("time to the limit follows the traffic rate in message time", "[runtime]") {
+  Engine e = make_engine(1.0);
+  // 1000 axles per hour at 30 t on seg-1, for 10 hours of message time.
+  for (int k = 1; k <= 10; ++k) REQUIRE(feed(e, message("seg-1", k, {0, 1000 * k, 0})) == Outcome::Applied);
+  const Segment& s = *e.find_segment("seg-1");
+  CHECK(s.rate_cycles_per_s == Approx(1000.0 / 3600.0).epsilon(1e-9));
+  const Prediction p = e.predict(s, 0.0);
+  // P50: s(N_lim) = 30 mm -> N_lim = exp((30 - 2)/1.5); remaining / rate.
+  const double n_lim = std::exp(28.0 / 1.5);
+  const double secs = (n_lim - 10000.0) / (1000.0 / 3600.0);
+  CHECK(static_cast<double>(p.limit_p50_utime - s.last_utime) == Approx(secs * 1e6).epsilon(1e-9));
+  CHECK(p.limit_p10_utime < p.limit_p50_utime);  // the P90 settlement curve gets there first
+  // P10 curve: N_lim = exp((30 - 1.5)/1.2) = 2.1e10 cycles, ~2,400 years at this rate: beyond
+  // the 50-year horizon, so -1.
+  CHECK(p.limit_p90_utime == -1);
+  CHECK(p.status == 0);
+}
+
+TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
+  Engine e = make_engine();
+  e.reserve_cursors(16);
+  std::vector<std::vector<unsigned char>> bufs;
+  for (int k = 1; k <= 200; ++k) bufs.push_back(encode(message(k % 2 ? "seg-0" : "seg-1", k, {k, 2 * k, 0})));
+  LoadCount lc;
+  // Warm-up: the first message of each (source, segment) creates its cursor.
+  for (int k = 0; k < 2; ++k) {
+    REQUIRE(decode_load_count(bufs[static_cast<std::size_t>(k)].data(), bufs[static_cast<std::size_t>(k)].size(), lc));
+    e.apply(lc, 0.0);
+  }
+  const long long before = g_allocs.load();
+  for (std::size_t k = 2; k < bufs.size(); ++k) {
+    REQUIRE(decode_load_count(bufs[k].data(), bufs[k].size(), lc));
+    CHECK(e.apply(lc, 0.0) == Outcome::Applied);
+  }
+  CHECK(g_allocs.load() - before == 0);
+}
+
+namespace {
+struct Sink {
+  Engine* e;
+  void on_load(const lcm::ReceiveBuffer* rb, const std::string&) {
+    LoadCount lc;
+    if (decode_load_count(rb->data, rb->data_size, lc)) e->apply(lc, 0.0); else e->count_malformed();
+  }
+};
+}  // namespace
+
+TEST_CASE("load counts over LCM memq:// reach the engine", "[runtime][lcm]") {
+  lcm::LCM lc("memq://");
+  REQUIRE(lc.good());
+  Engine e = make_engine();
+  Sink sink{&e};
+  lc.subscribe("TRACK_LOAD", &Sink::on_load, &sink);
+  for (int k = 1; k <= 5; ++k) {
+    auto m = message("seg-0", k, {k, 0, 0});
+    lc.publish("TRACK_LOAD", &m);
+  }
+  lc.publish("TRACK_LOAD", "garbage", 7);
+  while (lc.handleTimeout(0) > 0) {
+  }
+  CHECK(e.counters().applied == 5);
+  CHECK(e.counters().malformed == 1);
+  CHECK(e.find_segment("seg-0")->axles_total == 5);
+}
+
+TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_store.sqlite").string();
+  std::filesystem::remove(db);
+  {
+    Store st(db);
+    CHECK_THROWS_WITH(st.load_calibration(0), Catch::Contains("no calibration"));
+    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, "
+            "load_exponent, breakage_law, breakage_params) VALUES(7, '2026-12-13T00:00:00Z', 'log', "
+            "'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0, 'breakage_hyperbolic', 'B_inf=0.1 N_h=1e4')");
+    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), "
+            "('seg-1', 'L1', 20, 30)");
+  }
+  Engine live = make_engine();
+  {
+    Store st(db);
+    const Calibration cal = st.load_calibration(0);
+    CHECK(cal.id == 7);
+    CHECK(cal.settlement[1].p[1] == 1.5);
+    Engine e(cal, Settings{});
+    st.load(e);
+    REQUIRE(e.segments().size() == 2);
+    for (int k = 1; k <= 4; ++k) {
+      feed(e, message("seg-0", k, {k, 3 * k, 0}));
+      feed(live, message("seg-0", k, {k, 3 * k, 0}));
+    }
+    st.commit(e);
+    // Applied after the last commit: lost by a crash here...
+    feed(e, message("seg-0", 5, {9, 20, 1}));
+  }
+  // ...and recovered exactly, because counts are cumulative: the restarted runtime sees the
+  // next message's full increment.
+  Store st(db);
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  CHECK(e.find_segment("seg-0")->axles_total == 16);
+  CHECK(feed(e, message("seg-0", 4, {4, 12, 0})) == Outcome::Duplicate);
+  feed(e, message("seg-0", 6, {10, 21, 1}));
+  feed(live, message("seg-0", 5, {9, 20, 1}));
+  feed(live, message("seg-0", 6, {10, 21, 1}));
+  CHECK(e.find_segment("seg-0")->axles_total == live.find_segment("seg-0")->axles_total);
+  // One load level per bin and message order kept: the recovered state equals the live one to
+  // round-off of the law's inverse (mixed bins merged over a crash are hardened in bin order).
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == Approx(live.find_segment("seg-0")->settlement_mm[1]).epsilon(1e-3));
+  // A schema from the future is refused.
+  st.exec("PRAGMA user_version=99");
+  CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
+}
