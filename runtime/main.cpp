@@ -122,10 +122,11 @@ struct Daemon {
 int usage(const char* why) {
   if (why) std::fprintf(stderr, "error: %s\n", why);
   std::fprintf(why ? stderr : stdout,
-               "usage: tracksettle-runtime --config runtime.toml [--replay LOGFILE] [--quiet]\n"
+               "usage: tracksettle-runtime --config runtime.toml [--replay LOGFILE] [--init] [--quiet]\n"
                "  Subscribes to load counts over LCM, predicts settlement per segment with the\n"
                "  calibrated laws, persists state in SQLite, publishes predictions and status.\n"
-               "  --replay LOGFILE  run over an lcm-logger log as fast as possible, then exit\n");
+               "  --replay LOGFILE  run over an lcm-logger log as fast as possible, then exit\n"
+               "  --init            create or migrate the database, then exit\n");
   return why ? 2 : 0;
 }
 
@@ -133,12 +134,14 @@ int usage(const char* why) {
 
 int main(int argc, char** argv) {
   std::string config_file, replay_file;
-  bool quiet = false;
+  bool quiet = false, init = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") return usage(nullptr);
     if (a == "--quiet") {
       quiet = true;
+    } else if (a == "--init") {
+      init = true;
     } else if ((a == "--config" || a == "--replay") && i + 1 < argc) {
       (a == "--config" ? config_file : replay_file) = argv[++i];
     } else {
@@ -152,6 +155,11 @@ int main(int argc, char** argv) {
     ts::runtime::Calibration cal;
     try {
       store = std::make_unique<ts::runtime::Store>(cfg.database);
+      if (init) {
+        std::printf("tracksettle-runtime: %s: schema version %d ready (fill `segments` and `calibration`)\n",
+                    cfg.database.c_str(), ts::runtime::Store::kSchemaVersion);
+        return 0;
+      }
       cal = store->load_calibration(cfg.calibration_id);
     } catch (const ts::runtime::StoreError& e) {
       std::fprintf(stderr, "error: %s\n", e.what());

@@ -18,3 +18,7 @@ endif()
 add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp)
 target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
 catch_discover_tests(test_runtime TEST_PREFIX "runtime:")
+add_test(NAME runtime:e2e_udpm
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
+          $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
+set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -79,6 +79,7 @@ void validate(const SampleConfig& c) {
   need(c.bond_radius_multiplier > 0.0 && c.bond_radius_multiplier <= 1.0, "bonds.radius_multiplier",
        "must be in (0, 1]");
   need(c.preparation_friction >= 0.0, "preparation.friction", "must be >= 0");
+  need(c.deposition_friction >= 0.0, "preparation.deposition_friction", "must be >= 0");
   need(c.local_damping >= 0.0 && c.local_damping < 1.0, "preparation.local_damping", "must be in [0, 1)");
   need(c.compaction_speed > 0.0, "preparation.compaction_speed", "must be > 0 (m/s)");
   need(c.max_compaction_stress > 0.0, "preparation.max_compaction_stress", "must be > 0 (Pa)");
@@ -235,12 +236,14 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
     w.walls[kPlate].p1 = {0.0, side_top};
     w.walls[kPlate].p2 = {c.width, side_top};
     w.walls[kPlate].v1 = w.walls[kPlate].v2 = {0.0, 0.0};
-    w.materials[0].friction = c.preparation_friction;
+    w.materials[0].friction = c.deposition_friction;
     w.initialize();
     r.dt = w.dt();
 
     // 1. Deposit under gravity.
     bool settled = settle(w, c, L.steps);
+    w.materials[0].friction = c.preparation_friction;
+    w.initialize();
     // 2. Compact: the plate comes down onto the lift until the stack has the target unit weight.
     // From the grains' actual mass (a sample cannot hold a fraction of a grain).
     L.target_top = mass_so_far / (rho_b * c.width);

@@ -51,6 +51,9 @@ struct SampleConfig {
   // reach a dense state, as the lab's vibrating compaction does); the material friction is
   // restored for the final settling and in the written scene.
   double preparation_friction = 0.2;
+  // Friction while the grains rain in: higher than the compaction friction so that a lift lands
+  // looser than the target and the plate, not the fall, sets its density.
+  double deposition_friction = 0.5;
   double compaction_speed = 0.02;          // m/s, plate speed
   double max_compaction_stress = 100e3;    // Pa: the plate stops if the lift resists more
   int compaction_cycles = 6;               // presses per lift when the plate stalls (vibration)

@@ -105,6 +105,7 @@ SampleConfig load_sample_config(const std::string& file) {
   if (auto t = root.table("preparation")) {
     c.local_damping = t->number_or("local_damping", c.local_damping);
     c.preparation_friction = t->number_or("friction", c.preparation_friction);
+    c.deposition_friction = t->number_or("deposition_friction", c.deposition_friction);
     c.compaction_speed = t->number_or("compaction_speed", c.compaction_speed);
     c.max_compaction_stress = t->number_or("max_compaction_stress", c.max_compaction_stress);
     c.compaction_cycles = static_cast<int>(t->integer_or("compaction_cycles", c.compaction_cycles));

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# End to end over udpm:// on loopback: the daemon in one process, the traffic publisher in
+# another, lcm-logger recording; then (1) the stored state is checked against the published
+# cumulative counts, (2) replaying the log into a fresh database gives the same state, and
+# (3) crash test: a daemon killed with SIGKILL at random moments and restarted ends with the
+# state of an uninterrupted daemon that listened to the same stream.
+# Exit 77 (skipped) when multicast is not available here.
+set -uo pipefail
+rt=$1; pub=$2; dir=$3
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
+port=$((7700 + RANDOM % 200))
+url="udpm://239.255.76.67:$port?ttl=0"
+mkconf() {  # name
+  cat > "$1.toml" <<EOC
+database = "$dir/$1.sqlite"
+lcm_url = "$url"
+[timing]
+publish_interval_s = 0.2
+commit_interval_s = 0.2
+EOC
+  "$rt" --config "$1.toml" --init > /dev/null || exit 1
+  sqlite3 "$1.sqlite" "INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent)
+    VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 4.0);" || exit 1
+  for k in $(seq 0 9); do sqlite3 "$1.sqlite" "INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-$k', 'L1', 20, 30);"; done
+}
+state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles) FROM segment_state ORDER BY segment_id;"; }
+fail() { echo "FAIL: $*"; exit 1; }
+
+mkconf live; mkconf replay; mkconf ref; mkconf crash
+lcm-logger --lcm-url="$url" -q "$dir/traffic.log" & logger=$!
+"$rt" --config live.toml --quiet & live=$!
+sleep 1.5
+"$pub" --url "$url" --segments 10 --messages 2000 --axles 4 --rate 4000 2> /dev/null
+sleep 1
+kill -TERM $live; wait $live; rc=$?
+kill -INT $logger; wait $logger 2> /dev/null
+[ $rc -eq 0 ] || fail "daemon exit code $rc after SIGTERM"
+n=$(sqlite3 live.sqlite "SELECT COALESCE(SUM(axles_total), 0) FROM segment_state;")
+if [ "$n" = "0" ]; then echo "SKIP: nothing received over $url (multicast unavailable?)"; exit 77; fi
+# 2000 messages over 10 segments = 200 rounds of cumulative counts 4 x round: 800 axles each.
+[ "$n" = "8000" ] || fail "live: $n axles stored, expected 8000 (lost or doubled counts)"
+echo "live: 8000 axles over 10 segments stored"
+
+"$rt" --config replay.toml --replay "$dir/traffic.log" --quiet || fail "replay exit code $?"
+[ "$(state live)" = "$(state replay)" ] || { diff <(state live) <(state replay); fail "replay differs from live"; }
+echo "replay: identical to live"
+
+# Crash test: the reference listens throughout; the other is killed and restarted.
+"$rt" --config ref.toml --quiet & ref=$!
+"$rt" --config crash.toml --quiet & crash=$!
+sleep 1.5
+"$pub" --url "$url" --segments 10 --messages 6000 --axles 3 --boot 5 --rate 2000 2> /dev/null & p=$!
+kills=0
+while kill -0 $p 2> /dev/null; do
+  sleep 0.$((2 + RANDOM % 6))
+  kill -0 $p 2> /dev/null || break
+  kill -KILL $crash; wait $crash 2> /dev/null; kills=$((kills + 1))
+  sleep 0.$((1 + RANDOM % 3))
+  "$rt" --config crash.toml --quiet & crash=$!
+done
+sleep 1.5
+# Re-send the last round (duplicates where it arrived), so both hold the final counts.
+"$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq 600 2> /dev/null
+sleep 1
+kill -TERM $ref $crash; wait $ref; wait $crash
+[ "$(state ref)" = "$(state crash)" ] || { diff <(state ref) <(state crash); fail "state after $kills SIGKILLs differs from the uninterrupted run"; }
+m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")
+[ "$m" = "18000" ] || fail "crash: $m axles, expected 18000"
+[ $kills -gt 0 ] || fail "the crash test never killed the daemon"
+echo "crash: $kills SIGKILLs, final state identical to the uninterrupted daemon (18000 axles)"
