@@ -2,11 +2,13 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_executable(test_dem main.cpp dem/test_contact.cpp dem/test_neighbor.cpp
     dem/test_energy.cpp dem/test_threads.cpp dem/test_scene.cpp dem/test_bonds.cpp dem/test_clumps.cpp dem/test_servo.cpp)
   target_link_libraries(test_dem PRIVATE ts_dem Catch2::Catch2 ts_warnings ts_native)
-  catch_discover_tests(test_dem TEST_PREFIX "dem:")
+  # Tests run two at a time on a 2-core machine: OpenMP threads must not spin while waiting, or
+# two oversubscribed tests slow each other down many times over.
+  catch_discover_tests(test_dem TEST_PREFIX "dem:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
   add_executable(test_track main.cpp track/test_grains.cpp track/test_sample.cpp)
   target_link_libraries(test_track PRIVATE ts_track Catch2::Catch2 ts_warnings ts_native)
-  catch_discover_tests(test_track TEST_PREFIX "track:")
+  catch_discover_tests(test_track TEST_PREFIX "track:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
 
   # The command line on scene files, checked through its CSV output.
   add_test(NAME cli:dem_scenes

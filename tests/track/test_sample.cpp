@@ -15,6 +15,7 @@ SampleConfig small_box() {
   c.width = 0.3;  // two 50 mm lifts in a 300 mm box keep the test short
   c.height = 0.1;
   c.seed = 3;
+  c.threads = 1;  // results do not depend on it; keeps parallel ctest runs from oversubscribing
   return c;
 }
 }  // namespace
