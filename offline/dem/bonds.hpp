@@ -9,10 +9,15 @@
 // paper's 6.25e10 (numerics.md section 0).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
 namespace ts::dem {
+
+// Bond cross-section per unit thickness: A = 2 R t, R = lambda min(RA, RB), t = 1 m. A bond
+// stiffness given per bond (N/m, the other reading of the seed paper's value) is k / A in N/m^3.
+inline double bond_area(double lambda, double ra, double rb) { return 2.0 * lambda * std::min(ra, rb); }
 
 enum class BondBreak : std::uint8_t { Intact = 0, Tension = 1, Shear = 2 };
 
@@ -36,9 +41,6 @@ struct Bonds {
   std::vector<double> friction_deg;           // Mohr-Coulomb bond friction angle; 0 = constant
   std::vector<double> radius_multiplier;
   std::vector<std::int64_t> grain;
-  // 1: kn, ks were given as the bond's own stiffness (N/m, the other reading of the seed
-  // paper's value); World::initialize divides them by the bond area to get N/m^3.
-  std::vector<std::uint8_t> per_bond_stiffness;
   // State.
   std::vector<double> fn, fs, moment;         // tension-positive normal force, shear, moment
   std::vector<std::uint8_t> state;            // BondBreak
@@ -57,7 +59,6 @@ struct Bonds {
     friction_deg.push_back(phi_deg);
     radius_multiplier.push_back(lambda);
     grain.push_back(grain_id);
-    per_bond_stiffness.push_back(0);
     fn.push_back(0.0);
     fs.push_back(0.0);
     moment.push_back(0.0);

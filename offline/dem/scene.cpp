@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -30,14 +31,7 @@ void read_solver(const Table& t, Scene& s) {
   if (st.local_damping < 0.0 || st.local_damping >= 1.0) {
     t.fail("local_damping", "must be in [0, 1)");
   }
-  const std::string mode = t.string_or("stiffness_mode", "contact");
-  if (mode == "contact") {
-    st.stiffness_mode = StiffnessMode::Contact;
-  } else if (mode == "ball") {
-    st.stiffness_mode = StiffnessMode::Ball;
-  } else {
-    t.fail("stiffness_mode", "must be \"contact\" or \"ball\"");
-  }
+  st.stiffness_mode = read_stiffness_mode(t, "contact");
   s.run.output_every = t.integer_or("output_every", 1000);
   if (s.run.output_every <= 0) t.fail("output_every", "must be > 0");
   s.run.vtk_every = t.integer_or("vtk_every", 0);
@@ -110,11 +104,12 @@ std::int32_t material_index(const Table& t, const std::map<std::string, std::int
 // Disc ids to creation tags, for bonds and groups.
 using IdMap = std::map<std::int64_t, std::int32_t>;
 
+// mass <= 0: density * pi r^2 of the disc's material.
 void add_disc(World& w, std::set<std::int64_t>& ids, const Table& t, std::int64_t id, double x,
               double y, double r, std::int32_t mat, bool fixed, double vx, double vy,
-              double omega, const char* id_key) {
+              double omega, const char* id_key, double mass = 0.0) {
   if (!ids.insert(id).second) t.fail(id_key, "duplicate disc id");
-  const double mass = w.materials[static_cast<std::size_t>(mat)].density * M_PI * r * r;
+  if (mass <= 0.0) mass = w.materials[static_cast<std::size_t>(mat)].density * M_PI * r * r;
   const std::size_t i = w.discs.add(id, x, y, r, mass, mat, fixed);
   w.discs.vx[i] = vx;
   w.discs.vy[i] = vy;
@@ -127,20 +122,13 @@ void read_disc(const Table& t, World& w, std::set<std::int64_t>& ids,
   const double x = t.number("x"), y = t.number("y"), r = t.number("r");
   if (!(r > 0.0)) t.fail("r", "radius must be > 0");
   const std::int32_t mat = material_index(t, names);
-  add_disc(w, ids, t, id, x, y, r, mat, t.boolean_or("fixed", false), t.number_or("vx", 0.0),
-           t.number_or("vy", 0.0), t.number_or("omega", 0.0), "id");
-  w.discs.grain.back() = t.integer_or("grain", -1);
-  // Optional mass (kg per metre of thickness) overriding density * pi r^2: the sample
+  // Optional mass (kg per metre of thickness) instead of density * pi r^2: the sample
   // generator gives a grain's discs the mass of the outline they represent.
-  if (auto m = t.optional_number("mass")) {
-    if (!(*m > 0.0) || !std::isfinite(*m)) t.fail("mass", "must be > 0 (kg/m)");
-    Discs& d = w.discs;
-    const std::size_t i = d.size() - 1;
-    d.mass[i] = *m;
-    d.inertia[i] = 0.5 * *m * r * r;
-    d.inv_mass[i] = 1.0 / *m;
-    d.inv_inertia[i] = 1.0 / d.inertia[i];
-  }
+  const std::optional<double> mass = t.optional_number("mass");
+  if (mass && !(*mass > 0.0)) t.fail("mass", "must be > 0 (kg/m)");
+  add_disc(w, ids, t, id, x, y, r, mat, t.boolean_or("fixed", false), t.number_or("vx", 0.0),
+           t.number_or("vy", 0.0), t.number_or("omega", 0.0), "id", mass.value_or(0.0));
+  w.discs.grain.back() = t.integer_or("grain", -1);
   t.finish();
 }
 
@@ -207,12 +195,17 @@ BondParams read_bond_params(const Table& t) {
   p.phi = t.number_or("friction_deg", 0.0);
   if (p.phi < 0.0 || p.phi >= 90.0) t.fail("friction_deg", "must be in [0, 90) degrees");
   p.grain = t.integer_or("grain", -1);
-  const std::string unit = t.string_or("stiffness_unit", "N/m^3");
-  if (unit != "N/m^3" && unit != "N/m") {
-    t.fail("stiffness_unit", "must be \"N/m^3\" (stress per displacement, PFC) or \"N/m\"");
-  }
-  p.per_bond = unit == "N/m";
+  p.per_bond = read_bond_stiffness_per_bond(t);
   return p;
+}
+
+// Adds a bond between two discs (tags equal indices before initialization), converting a
+// per-bond stiffness (N/m) to stress per displacement (N/m^3) with the bond's area.
+void add_bond(World& w, std::int32_t a, std::int32_t b, const BondParams& p) {
+  const double area = p.per_bond ? bond_area(p.lambda, w.discs.radius[static_cast<std::size_t>(a)],
+                                             w.discs.radius[static_cast<std::size_t>(b)])
+                                 : 1.0;
+  w.bonds.add(a, b, p.kn / area, p.ks / area, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
 }
 
 std::int32_t disc_tag(const Table& t, const char* key, const IdMap& ids) {
@@ -227,8 +220,7 @@ void read_bond(const Table& t, World& w, const IdMap& ids) {
   if (a == b) t.fail("b", "a bond needs two different discs");
   const BondParams p = read_bond_params(t);
   t.finish();
-  w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
-  w.bonds.per_bond_stiffness.back() = p.per_bond ? 1 : 0;
+  add_bond(w, a, b, p);
 }
 
 // [[bond_group]]: bonds every pair of the listed discs (or "all") whose gap
@@ -286,10 +278,7 @@ void read_bond_group(const Table& t, World& w, const IdMap& ids) {
   }
   std::sort(found.begin(), found.end());
   found.erase(std::unique(found.begin(), found.end()), found.end());
-  for (auto [a, b] : found) {
-    w.bonds.add(a, b, p.kn, p.ks, p.sigma_c, p.tau_c, p.lambda, p.grain, p.phi);
-    w.bonds.per_bond_stiffness.back() = p.per_bond ? 1 : 0;
-  }
+  for (auto [a, b] : found) add_bond(w, a, b, p);
   if (p.grain >= 0) {
     for (std::int32_t m : members) w.discs.grain[static_cast<std::size_t>(m)] = p.grain;
   }
@@ -425,6 +414,21 @@ MeasureRegion read_measure(const Table& t) {
 }
 
 }  // namespace
+
+StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback) {
+  const std::string mode = t.string_or("stiffness_mode", fallback);
+  if (mode == "contact") return StiffnessMode::Contact;
+  if (mode == "ball") return StiffnessMode::Ball;
+  t.fail("stiffness_mode", "must be \"contact\" or \"ball\"");
+}
+
+bool read_bond_stiffness_per_bond(const io::Table& t) {
+  const std::string unit = t.string_or("stiffness_unit", "N/m^3");
+  if (unit != "N/m^3" && unit != "N/m") {
+    t.fail("stiffness_unit", "must be \"N/m^3\" (stress per displacement, PFC) or \"N/m\" (per bond)");
+  }
+  return unit == "N/m";
+}
 
 Scene load_scene(const std::string& file) {
   const toml::table root_table = io::parse_toml_file(file);

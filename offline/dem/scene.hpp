@@ -5,7 +5,13 @@
 #include <string>
 #include <vector>
 
+#include <string_view>
+
 #include "dem/world.hpp"
+
+namespace ts::io {
+class Table;
+}
 
 namespace ts::dem {
 
@@ -27,6 +33,12 @@ struct Scene {
   std::vector<MeasureRegion> measures;
   std::string file;
 };
+
+// Readers shared by every file that builds a world (scenes, sample configs); they throw
+// io::InputError naming the key. `stiffness_mode` = "contact" | "ball"; `stiffness_unit` =
+// "N/m^3" (default) | "N/m", true for the per-bond reading.
+StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback);
+bool read_bond_stiffness_per_bond(const io::Table& t);
 
 // Parses and validates a scene file. Throws io::InputError naming the key path on bad input.
 // The returned world is not yet initialized.

@@ -162,13 +162,8 @@ void World::initialize() {
     const std::size_t ib = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tb)]);
     const double R = bonds.radius_multiplier[b] * std::min(discs.radius[ia], discs.radius[ib]);
     bonds.radius[b] = R;
-    bonds.area[b] = 2.0 * R;                 // unit thickness
+    bonds.area[b] = bond_area(bonds.radius_multiplier[b], discs.radius[ia], discs.radius[ib]);
     bonds.inertia[b] = 2.0 / 3.0 * R * R * R;
-    if (bonds.per_bond_stiffness[b]) {
-      bonds.kn[b] /= bonds.area[b];
-      bonds.ks[b] /= bonds.area[b];
-      bonds.per_bond_stiffness[b] = 0;
-    }
   }
   setup_clumps();
   derive_parameters();

@@ -45,7 +45,7 @@ Polygon normalised(std::vector<Vec2> raw) {
   if (a2 < 0.0) std::reverse(p.v.begin(), p.v.end());
   const Vec2 c = p.centroid();
   const double w = p.min_width();
-  return p.transformed(1.0 / w, 0.0, {0.0, 0.0}).transformed(1.0, 0.0, {-c.x / w, -c.y / w});
+  return p.transformed(1.0 / w, 0.0, {-c.x / w, -c.y / w});
 }
 
 }  // namespace

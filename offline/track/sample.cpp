@@ -7,7 +7,6 @@
 #include <fstream>
 #include <numeric>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 #include "common/csv.hpp"
@@ -18,7 +17,8 @@ namespace {
 using dem::Vec2;
 using dem::World;
 
-constexpr std::size_t kBase = 0, kLeft = 1, kRight = 2, kPlate = 3;
+// Walls, in creation order: base 0, left 1, right 2, plate 3.
+constexpr std::size_t kLeft = 1, kRight = 2, kPlate = 3;
 
 void need(bool ok, const std::string& key, const std::string& what) {
   if (!ok) throw std::invalid_argument(key + ": " + what);
@@ -40,7 +40,7 @@ double rms_speed(const World& w) {
 double plate_stress(const World& w, double width) { return std::fabs(w.walls[kPlate].force.y) / width; }
 
 void place_plate(World& w, double y, double vy, double width) {
-  w.set_wall_nodes(kPlate, {-0.0, y}, {width, y}, {0.0, vy}, {0.0, vy});
+  w.set_wall_nodes(kPlate, {0.0, y}, {width, y}, {0.0, vy}, {0.0, vy});
 }
 
 // Runs until the rms disc speed is below settle_speed (after settle_min_time) or until
@@ -53,6 +53,36 @@ bool settle(World& w, const SampleConfig& c, std::int64_t& steps) {
     if (w.time() - t0 >= c.settle_min_time && rms_speed(w) < c.settle_speed) return true;
   }
   return false;
+}
+
+// Adds one filled grain centred at `at`: its discs (carrying the outline's mass), and its
+// bonds (every pair within the fill's touch tolerance) or its clump. Returns the disc count.
+int add_grain(World& w, const SampleConfig& c, const FilledGrain& f, Vec2 at, std::int64_t grain_id,
+              double grain_density, std::int64_t& next_disc_id) {
+  const double scale = f.outline_area / f.disc_area;
+  std::vector<std::int32_t> tags;
+  tags.reserve(f.discs.size());
+  for (const Circle& d : f.discs) {
+    const double mass = grain_density * scale * M_PI * d.r * d.r;
+    const std::size_t i = w.discs.add(next_disc_id++, at.x + d.x, at.y + d.y, d.r, mass, 0, false);
+    w.discs.grain[i] = grain_id;
+    tags.push_back(w.discs.tag[i]);
+  }
+  if (c.kind == GrainKind::Clumped) {
+    w.clumps.add(grain_id, tags);
+    return static_cast<int>(f.discs.size());
+  }
+  for (std::size_t a = 0; a < f.discs.size(); ++a) {
+    for (std::size_t b = a + 1; b < f.discs.size(); ++b) {
+      const Circle &da = f.discs[a], &db = f.discs[b];
+      if (std::hypot(da.x - db.x, da.y - db.y) - da.r - db.r > 1.01 * f.touch_tolerance) continue;
+      // A per-bond stiffness (N/m) becomes stress per displacement with the bond's area.
+      const double area = c.bond_stiffness_per_bond ? dem::bond_area(c.bond_radius_multiplier, da.r, db.r) : 1.0;
+      w.bonds.add(tags[a], tags[b], c.bond_kn / area, c.bond_ks / area, c.bond_tensile, c.bond_shear,
+                  c.bond_radius_multiplier, grain_id);
+    }
+  }
+  return static_cast<int>(f.discs.size());
 }
 
 }  // namespace
@@ -204,30 +234,7 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
       radius.push_back(R);
       rain_top = std::max(rain_top, y + R);
       r.grain_position[g] = {x, y};
-      const FilledGrain& f = r.filled[g];
-      const double scale = f.outline_area / f.disc_area;  // discs carry the outline's mass
-      std::vector<std::int32_t> tags;
-      for (const Circle& d : f.discs) {
-        const double mass = r.grain_density * scale * M_PI * d.r * d.r;
-        const std::size_t i = w.discs.add(disc_id++, x + d.x, y + d.y, d.r, mass, 0, false);
-        w.discs.grain[i] = static_cast<std::int64_t>(g) + 1;
-        tags.push_back(w.discs.tag[i]);
-      }
-      if (c.kind == GrainKind::Clumped) {
-        w.clumps.add(static_cast<std::int64_t>(g) + 1, tags);
-      } else {
-        for (std::size_t a = 0; a < f.discs.size(); ++a) {
-          for (std::size_t b = a + 1; b < f.discs.size(); ++b) {
-            const Circle &da = f.discs[a], &db = f.discs[b];
-            if (std::hypot(da.x - db.x, da.y - db.y) - da.r - db.r > 1.01 * f.touch_tolerance) continue;
-            const std::size_t bi = w.bonds.add(tags[a], tags[b], c.bond_kn, c.bond_ks, c.bond_tensile,
-                                               c.bond_shear, c.bond_radius_multiplier,
-                                               static_cast<std::int64_t>(g) + 1);
-            w.bonds.per_bond_stiffness[bi] = c.bond_stiffness_per_bond ? 1 : 0;
-          }
-        }
-      }
-      L.discs += static_cast<int>(f.discs.size());
+      L.discs += add_grain(w, c, r.filled[g], {x, y}, static_cast<std::int64_t>(g) + 1, r.grain_density, disc_id);
     }
     L.grains = static_cast<int>(lift.size());
     side_top = std::max(side_top, rain_top + 0.1);
@@ -242,8 +249,10 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
 
     // 1. Deposit under gravity.
     bool settled = settle(w, c, L.steps);
-    w.materials[0].friction = c.preparation_friction;
-    w.initialize();
+    if (c.preparation_friction != c.deposition_friction) {
+      w.materials[0].friction = c.preparation_friction;
+      w.initialize();
+    }
     // 2. Compact: the plate comes down onto the lift until the stack has the target unit weight.
     // From the grains' actual mass (a sample cannot hold a fraction of a grain).
     L.target_top = mass_so_far / (rho_b * c.width);
@@ -272,7 +281,6 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
       L.steps += relax;
       y = side_top;
     }
-    L.presses = std::min(L.presses, c.compaction_cycles);
     L.compacted_top = y;
     L.unit_weight = c.gravity * mass_so_far / (c.width * y);
     place_plate(w, y, 0.0, c.width);
@@ -397,7 +405,7 @@ void write_sample(const std::string& dir, const SampleConfig& c, const World& w,
   const auto& b = w.bonds;
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (b.state[k]) continue;
-    // Stiffness as stored (N/m^3, already converted from a per-bond reading).
+    // Stiffness as stored: N/m^3 (a per-bond reading was converted when the bond was made).
     s << "\n[[bond]]\na = " << id_of_tag[static_cast<std::size_t>(b.tag_a[k])]
       << "\nb = " << id_of_tag[static_cast<std::size_t>(b.tag_b[k])] << "\nkn = " << b.kn[k] << "\nks = " << b.ks[k]
       << "\ntensile_strength = " << b.tensile_strength[k] << "\nshear_strength = " << b.shear_strength[k]

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "common/input.hpp"
+#include "dem/scene.hpp"
 
 namespace ts::track {
 
@@ -72,14 +73,7 @@ SampleConfig load_sample_config(const std::string& file) {
     c.kn = t->number_or("kn", c.kn);
     c.ks = t->number_or("ks", c.ks);
     c.friction = t->number_or("friction", c.friction);
-    const std::string mode = t->string_or("stiffness_mode", "ball");
-    if (mode == "ball") {
-      c.stiffness_mode = dem::StiffnessMode::Ball;
-    } else if (mode == "contact") {
-      c.stiffness_mode = dem::StiffnessMode::Contact;
-    } else {
-      t->fail("stiffness_mode", "must be \"ball\" or \"contact\"");
-    }
+    c.stiffness_mode = dem::read_stiffness_mode(*t, "ball");
     t->finish();
   }
   if (auto t = root.table("walls")) {
@@ -91,12 +85,7 @@ SampleConfig load_sample_config(const std::string& file) {
   if (auto t = root.table("bonds")) {
     c.bond_kn = t->number_or("kn", c.bond_kn);
     c.bond_ks = t->number_or("ks", c.bond_ks);
-    const std::string unit = t->string_or("stiffness_unit", "N/m^3");
-    if (unit == "N/m") {
-      c.bond_stiffness_per_bond = true;
-    } else if (unit != "N/m^3") {
-      t->fail("stiffness_unit", "must be \"N/m^3\" (stress per displacement) or \"N/m\" (per bond)");
-    }
+    c.bond_stiffness_per_bond = dem::read_bond_stiffness_per_bond(*t);
     c.bond_tensile = t->number_or("tensile_strength", c.bond_tensile);
     c.bond_shear = t->number_or("shear_strength", c.bond_shear);
     c.bond_radius_multiplier = t->number_or("radius_multiplier", c.bond_radius_multiplier);

@@ -1,6 +1,7 @@
 // Grain outlines, disc filling and the sieve-table size distribution.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -37,9 +38,11 @@ TEST_CASE("the template library: unit width, centred, angular and elongated", "[
     CHECK(std::fabs(g.outline.centroid().x) < 1e-9);
     CHECK(std::fabs(g.outline.centroid().y) < 1e-9);
     CHECK(g.outline.area() > 0.0);  // counter-clockwise
+    // Feret length / width: the library's documented range is 1.25-2.4 (offline/track/README.md),
+    // inside AS 2758.7's 3:1 limit on misshapen particles.
     const double elongation = g.outline.max_length() / g.outline.min_width();
-    CHECK(elongation >= 1.1);
-    CHECK(elongation <= 2.5);
+    CHECK(elongation >= 1.25);
+    CHECK(elongation <= 2.4);
   }
   CHECK(template_index("wedge") == 1);
   CHECK_THROWS_WITH(template_index("sphere"), Catch::Contains("unknown grain template"));
@@ -67,6 +70,8 @@ TEST_CASE("disc filling: inside, disjoint, connected, within the radius range", 
         }
       }
       CHECK(area == Approx(f.disc_area).epsilon(1e-12));
+      // The coverage the README states for these templates (55-80 %): a fill that leaves
+      // corners or edges empty drops below it.
       CHECK(f.disc_area / f.outline_area > 0.55);
       // Connected: every disc reachable through gaps within the touch tolerance.
       std::vector<int> seen(f.discs.size(), 0);
@@ -123,12 +128,21 @@ TEST_CASE("drawn grains reproduce the sieve table: d50 within 5 %", "[grains]") 
       double total = 0.0;
       for (const GrainSpec& g : grains) total += g.mass;
       INFO("mass " << mass << " seed " << seed << " grains " << grains.size());
-      CHECK(total == Approx(mass).epsilon(0.05));
+      // draw_grains takes a grain only while that leaves its interval nearer its share and
+      // carries the remainder on, so the total misses the target by at most half the heaviest
+      // possible grain of the last interval: rho * max template area * d_max^2 / 2.
+      double area_max = 0.0;
+      for (const GrainTemplate& g : grain_library()) area_max = std::max(area_max, g.outline.area());
+      auto heaviest = [&](double d) { return 2650.0 * area_max * d * d; };
+      CHECK(std::fabs(total - mass) <= 0.5 * heaviest(t.size.back()));
       // Issue 3: a generated sample matches its target d50 within 5 %.
       CHECK(mass_median_size(grains) == Approx(t.size_at(0.5)).epsilon(0.05));
       if (mass > 1000.0) {
+        // Below sieve k the drawn mass misses its share by the carried remainder (at most half
+        // the heaviest grain of size size[k]); the fraction also divides by the drawn total.
         for (std::size_t k = 0; k < t.size.size(); ++k) {
-          CHECK(std::fabs(mass_passing(grains, t.size[k]) - t.passing[k]) < 0.02);
+          const double bound = (0.5 * heaviest(t.size[k]) + std::fabs(total - mass)) / total;
+          CHECK(std::fabs(mass_passing(grains, t.size[k]) - t.passing[k]) <= bound + 1e-12);
         }
       }
     }

@@ -34,7 +34,8 @@ TEST_CASE("a bonded sample reaches its target unit weight within 3 %", "[sample]
   // compacted volume), not the plate's compaction target.
   CHECK(r.unit_weight == Approx(c.unit_weight).epsilon(0.03));
   CHECK(r.porosity == Approx(1.0 - r.unit_weight / (c.grain_density * c.gravity)).epsilon(1e-12));
-  CHECK(r.bonds > r.discs / 2);
+  // Each grain is one connected cluster: at least (discs - 1) bonds per grain.
+  CHECK(r.bonds >= r.discs - r.grains.size());
   // Mass is conserved: discs carry their grains' outline mass.
   double m = 0.0;
   for (std::size_t i = 0; i < w.discs.size(); ++i) m += w.discs.mass[i];
