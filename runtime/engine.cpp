@@ -138,27 +138,21 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     factor_cycles += n * F;
   }
   seg->axles_total += total;
-  seg->equivalent_cycles = cal_.settlement[1].inverse(seg->settlement_mm[1]);
-  // Traffic rate (message time): exponential moving average of cycles per second.
+  // Traffic in message time: this message's cycles happened in (last_utime, utime]; cycles at
+  // an unchanged utime wait in pending_cycles; the first message of a segment starts the clock.
+  // Rate and mean load factor are moving averages with one time constant; a message with no
+  // new axles lowers the rate, as it should.
+  if (seg->last_utime > 0 && m.utime > seg->last_utime) {
+    const double dt = 1e-6 * static_cast<double>(m.utime - seg->last_utime);
+    const double keep = std::exp(-dt / set_.rate_time_constant_s);
+    const double inst = (seg->pending_cycles + cycles_all) / dt;
+    seg->rate_cycles_per_s = seg->rate_cycles_per_s == 0.0 ? inst : inst + keep * (seg->rate_cycles_per_s - inst);
+    seg->pending_cycles = 0.0;
+    seg->factor_weight *= keep;
+  } else if (seg->last_utime > 0) {
+    seg->pending_cycles += cycles_all;
+  }
   if (cycles_all > 0.0) {
-    // The cycles of this message happened in (rate_utime, utime]; cycles at an unchanged
-    // utime wait in pending_cycles. The first message of a segment only starts the clock.
-    if (seg->rate_utime == 0) {
-      seg->rate_utime = m.utime;
-    } else if (m.utime > seg->rate_utime) {
-      const double dt = 1e-6 * static_cast<double>(m.utime - seg->rate_utime);
-      const double inst = (seg->pending_cycles + cycles_all) / dt;
-      const double w = -std::expm1(-dt / set_.rate_time_constant_s);
-      seg->rate_cycles_per_s = seg->rate_cycles_per_s == 0.0 ? inst : seg->rate_cycles_per_s + w * (inst - seg->rate_cycles_per_s);
-      seg->pending_cycles = 0.0;
-      seg->rate_utime = m.utime;
-    } else {
-      seg->pending_cycles += cycles_all;
-    }
-    const double decay = seg->last_utime > 0 && m.utime > seg->last_utime
-                             ? std::exp(-1e-6 * static_cast<double>(m.utime - seg->last_utime) / set_.rate_time_constant_s)
-                             : 1.0;
-    seg->factor_weight *= decay;
     seg->mean_factor = (seg->mean_factor * seg->factor_weight + factor_cycles) / (seg->factor_weight + cycles_all);
     seg->factor_weight += cycles_all;
   }
@@ -182,16 +176,9 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
 bool Engine::maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime) {
   Segment* s = find_segment(segment_id);
   if (!s) return false;
-  if (kind == "tamping") {
-    s->settlement_mm = {0.0, 0.0, 0.0};
-    s->equivalent_cycles = 0.0;
-  } else if (kind == "renewal") {
-    s->settlement_mm = {0.0, 0.0, 0.0};
-    s->equivalent_cycles = 0.0;
-    s->breakage_cycles = 0.0;
-  } else {
-    return false;
-  }
+  if (kind != "tamping" && kind != "renewal") return false;
+  s->settlement_mm = {0.0, 0.0, 0.0};
+  if (kind == "renewal") s->breakage_cycles = 0.0;
   s->last_maintenance_utime = utime;
   s->dirty = s->publish = true;
   return true;

@@ -44,14 +44,12 @@ struct Segment {
   double warning_mm = 0.0, limit_mm = 0.0;
   // State.
   std::int64_t axles_total = 0;
-  double equivalent_cycles = 0.0;          // at the reference load, on the P50 curve
   std::array<double, 3> settlement_mm{};   // since the last tamping, P10/P50/P90 curves
   double breakage_cycles = 0.0;            // sum n F since the last renewal
   double rate_cycles_per_s = 0.0;
   double mean_factor = 1.0;                // traffic-weighted load factor (moving average)
   double factor_weight = 0.0;
-  std::int64_t last_utime = 0;             // message time of the last applied count
-  std::int64_t rate_utime = 0;             // message time the rate was last updated
+  std::int64_t last_utime = 0;             // newest message time of an applied count
   double pending_cycles = 0.0;             // cycles not yet in the rate (same utime)
   std::int64_t last_maintenance_utime = 0;
   double last_receipt_wall_s = -1.0;
@@ -121,6 +119,8 @@ class Engine {
   bool maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime);
 
   Prediction predict(const Segment& s, double now_wall_s) const;
+  // Cycles at the reference load that give the segment's P50 settlement: s50(N) = S50.
+  double equivalent_cycles(const Segment& s) const { return cal_.settlement[1].inverse(s.settlement_mm[1]); }
   // Settlement increment for n cycles at load factor F on curve b (strain hardening).
   static double harden(const laws::Law& law, double s_mm, double factor, double cycles);
 

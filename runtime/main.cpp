@@ -77,7 +77,7 @@ struct Daemon {
       pred.segment_id.assign(s.id);
       pred.calibration_id = engine.calibration().id;
       pred.axles_total = s.axles_total;
-      pred.equivalent_cycles = s.equivalent_cycles;
+      pred.equivalent_cycles = engine.equivalent_cycles(s);
       pred.settlement_mm = p.settlement_mm;
       pred.settlement_p10_mm = p.p10_mm;
       pred.settlement_p90_mm = p.p90_mm;

@@ -32,7 +32,7 @@ CREATE TABLE IF NOT EXISTS segment_state(
   segment_id TEXT PRIMARY KEY,
   calibration_id INTEGER NOT NULL,
   axles_total INTEGER NOT NULL,
-  equivalent_cycles REAL NOT NULL,
+  equivalent_cycles REAL NOT NULL,   -- derived (s50(N) = S50), for readers such as planners
   settlement_p10_mm REAL NOT NULL,
   settlement_mm REAL NOT NULL,
   settlement_p90_mm REAL NOT NULL,
@@ -41,7 +41,6 @@ CREATE TABLE IF NOT EXISTS segment_state(
   mean_factor REAL NOT NULL,
   factor_weight REAL NOT NULL,
   last_utime INTEGER NOT NULL,
-  rate_utime INTEGER NOT NULL,
   pending_cycles REAL NOT NULL,
   last_maintenance_utime INTEGER NOT NULL) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS source_cursor(
@@ -90,19 +89,9 @@ Store::Store(const std::string& path) : path_(path) {
   auto prep = [&](const char* sql, sqlite3_stmt** out) {
     if (sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, out, nullptr) != SQLITE_OK) fail("preparing statements");
   };
-  prep("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) ON CONFLICT(segment_id) DO UPDATE SET "
-       "calibration_id=excluded.calibration_id, axles_total=excluded.axles_total, "
-       "equivalent_cycles=excluded.equivalent_cycles, settlement_p10_mm=excluded.settlement_p10_mm, "
-       "settlement_mm=excluded.settlement_mm, settlement_p90_mm=excluded.settlement_p90_mm, "
-       "breakage_cycles=excluded.breakage_cycles, rate_cycles_per_s=excluded.rate_cycles_per_s, "
-       "mean_factor=excluded.mean_factor, factor_weight=excluded.factor_weight, last_utime=excluded.last_utime, "
-       "rate_utime=excluded.rate_utime, pending_cycles=excluded.pending_cycles, "
-       "last_maintenance_utime=excluded.last_maintenance_utime",
-       &put_state_);
-  prep("INSERT INTO source_cursor VALUES(?,?,?,?,?,?,?) ON CONFLICT(source_id, segment_id) DO UPDATE SET "
-       "boot_id=excluded.boot_id, seq=excluded.seq, n_bins=excluded.n_bins, axle_load_t=excluded.axle_load_t, "
-       "axles=excluded.axles",
-       &put_cursor_);
+  // Whole rows: every column is written, so REPLACE is the upsert.
+  prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
+  prep("INSERT OR REPLACE INTO source_cursor VALUES(?,?,?,?,?,?,?)", &put_cursor_);
   prep("INSERT INTO maintenance VALUES(?,?,?)", &put_maint_);
 }
 
@@ -170,9 +159,9 @@ void Store::load(Engine& engine) {
   sqlite3_stmt* st = nullptr;
   if (sqlite3_prepare_v2(db_,
                          "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
-                         "t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
+                         "t.axles_total, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
                          "t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.factor_weight, t.last_utime, "
-                         "t.rate_utime, t.pending_cycles, t.last_maintenance_utime, t.calibration_id "
+                         "t.pending_cycles, t.last_maintenance_utime "
                          "FROM segments s LEFT JOIN segment_state t USING(segment_id) ORDER BY s.segment_id",
                          -1, &st, nullptr) != SQLITE_OK) {
     fail("reading segments");
@@ -192,16 +181,14 @@ void Store::load(Engine& engine) {
     s.limit_mm = sqlite3_column_double(st, 5);
     if (sqlite3_column_type(st, 6) != SQLITE_NULL) {
       s.axles_total = sqlite3_column_int64(st, 6);
-      s.equivalent_cycles = sqlite3_column_double(st, 7);
-      for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = sqlite3_column_double(st, 8 + b);
-      s.breakage_cycles = sqlite3_column_double(st, 11);
-      s.rate_cycles_per_s = sqlite3_column_double(st, 12);
-      s.mean_factor = sqlite3_column_double(st, 13);
-      s.factor_weight = sqlite3_column_double(st, 14);
-      s.last_utime = sqlite3_column_int64(st, 15);
-      s.rate_utime = sqlite3_column_int64(st, 16);
-      s.pending_cycles = sqlite3_column_double(st, 17);
-      s.last_maintenance_utime = sqlite3_column_int64(st, 18);
+      for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = sqlite3_column_double(st, 7 + b);
+      s.breakage_cycles = sqlite3_column_double(st, 10);
+      s.rate_cycles_per_s = sqlite3_column_double(st, 11);
+      s.mean_factor = sqlite3_column_double(st, 12);
+      s.factor_weight = sqlite3_column_double(st, 13);
+      s.last_utime = sqlite3_column_int64(st, 14);
+      s.pending_cycles = sqlite3_column_double(st, 15);
+      s.last_maintenance_utime = sqlite3_column_int64(st, 16);
     }
     engine.add_segment(s);
   }
@@ -239,16 +226,15 @@ void Store::commit(Engine& engine) {
     sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
     sqlite3_bind_int64(st, 2, engine.calibration().id);
     sqlite3_bind_int64(st, 3, s.axles_total);
-    sqlite3_bind_double(st, 4, s.equivalent_cycles);
+    sqlite3_bind_double(st, 4, engine.equivalent_cycles(s));
     for (int b = 0; b < 3; ++b) sqlite3_bind_double(st, 5 + b, s.settlement_mm[static_cast<std::size_t>(b)]);
     sqlite3_bind_double(st, 8, s.breakage_cycles);
     sqlite3_bind_double(st, 9, s.rate_cycles_per_s);
     sqlite3_bind_double(st, 10, s.mean_factor);
     sqlite3_bind_double(st, 11, s.factor_weight);
     sqlite3_bind_int64(st, 12, s.last_utime);
-    sqlite3_bind_int64(st, 13, s.rate_utime);
-    sqlite3_bind_double(st, 14, s.pending_cycles);
-    sqlite3_bind_int64(st, 15, s.last_maintenance_utime);
+    sqlite3_bind_double(st, 13, s.pending_cycles);
+    sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
     if (sqlite3_step(st) != SQLITE_DONE) {
       sqlite3_reset(st);
       exec("ROLLBACK");

@@ -38,6 +38,9 @@ TEST_CASE("inverse: S(N(S)) = S and N(S(N)) = N", "[laws]") {
     INFO(ts::laws::info(l.family).name);
     for (double n : {0.3, 1.0, 7.0, 120.0, 5e3, 1e5, 4e6}) {
       const double s = l.value(n);
+      // The root find stops at 1e-15 relative in N; S(N(S)) then differs from S by round-off
+      // (1e-12 allows the exp/log and pow evaluations). N(S) is worse conditioned by the factor
+      // S / (N S'(N)), up to ~6e3 for the hyperbolic law at N = 4e6 (12.5 / 2e-3): 1e-9.
       CHECK(l.value(l.inverse(s)) == Approx(s).epsilon(1e-12));
       CHECK(l.inverse(s) == Approx(n).epsilon(1e-9));
     }
@@ -53,6 +56,8 @@ TEST_CASE("derivatives match central finite differences", "[laws]") {
   for (const Law& l : sample_laws()) {
     INFO(ts::laws::info(l.family).name);
     for (double n : {3.0, 150.0, 2e4, 3e6}) {
+      // Central difference: truncation h^2 S'''/6 ~ 1e-10 relative for h = 1e-5 N on these
+      // smooth laws, round-off eps S / h ~ 1e-11 relative: 1e-6 is well clear of both.
       const double h = 1e-5 * n;
       const double fd = (l.value(n + h) - l.value(n - h)) / (2 * h);
       CHECK(l.derivative(n) == Approx(fd).epsilon(1e-6));

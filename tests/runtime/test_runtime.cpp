@@ -131,10 +131,34 @@ TEST_CASE("the hand decoder agrees with lcm-gen and rejects hostile bytes", "[ru
       e.apply(lc, 0.0);  // a corrupted count that still decodes must be validated, not crash
     }
   }
-  CHECK(e.counters().received == decoded);
-  // Negative n_bins, an unterminated string, a huge string length.
+  // Whatever decoded was classified exactly once, and nothing invalid reached the state.
+  // (A corrupted boot_id or seq can legitimately start or advance a counter, so the totals
+  // themselves are not predictable; their validity is.)
+  const Counters& k = e.counters();
+  REQUIRE(decoded > 0);  // some corruptions (of counts, say) still decode
+  CHECK(k.applied + k.duplicate + k.out_of_order + k.malformed + k.unknown_segment + k.rejected == k.received);
+  CHECK(e.segments().size() == 2);  // unknown segments are never created
+  for (const Segment& s : e.segments()) {
+    CHECK(s.axles_total >= 0);
+    for (double v : s.settlement_mm) CHECK((std::isfinite(v) && v >= 0.0));
+    CHECK(std::isfinite(s.rate_cycles_per_s));
+  }
+  // Layout: hash 8 | utime 8 | source_id: length 4 at 16, "src-a\0" at 20 | boot 8 | seq 8 |
+  // segment_id: length 4 at 42, "seg-0\0" at 46 | n_bins 4 at 52 | ...
   auto bad = buf;
-  bad[8 + 8 + 3] = 0xff;  // source_id length low byte
+  bad[19] = 0xff;  // source_id length 255: runs past the end
+  CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
+  bad = buf;
+  bad[16] = 0x80;  // negative string length
+  CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
+  bad = buf;
+  bad[25] = 'x';  // source_id without its terminating NUL
+  CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
+  bad = buf;
+  bad[52] = 0xff;  // negative n_bins
+  CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
+  bad = buf;
+  bad[0] ^= 1;  // another type's fingerprint
   CHECK_FALSE(decode_load_count(bad.data(), bad.size(), lc));
 }
 
@@ -192,7 +216,7 @@ TEST_CASE("strain hardening matches a hand-computed two-load sequence", "[runtim
   const Segment& s = *e.find_segment("seg-0");
   CHECK(s.settlement_mm[1] == Approx(S2).epsilon(1e-12));
   // Equivalent cycles at the reference load: s(N_eq) = S2.
-  CHECK(s.equivalent_cycles == Approx(std::exp((S2 - 2.0) / 1.5)).epsilon(1e-12));
+  CHECK(e.equivalent_cycles(s) == Approx(std::exp((S2 - 2.0) / 1.5)).epsilon(1e-12));
   // Breakage on cycles weighted by the load factor: 100 + 1.2 x 100.
   CHECK(e.predict(s, 0.0).breakage == Approx(0.1 * 220.0 / (1e4 + 220.0)).epsilon(1e-12));
   // Band ordering.
@@ -292,27 +316,32 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
     st.load(e);
     REQUIRE(e.segments().size() == 2);
     for (int k = 1; k <= 4; ++k) {
-      feed(e, message("seg-0", k, {k, 3 * k, 0}));
-      feed(live, message("seg-0", k, {k, 3 * k, 0}));
+      feed(e, message("seg-0", k, {0, 3 * k, 0}));
+      feed(live, message("seg-0", k, {0, 3 * k, 0}));
     }
     st.commit(e);
     // Applied after the last commit: lost by a crash here...
-    feed(e, message("seg-0", 5, {9, 20, 1}));
+    feed(e, message("seg-0", 5, {0, 20, 0}));
   }
   // ...and recovered exactly, because counts are cumulative: the restarted runtime sees the
   // next message's full increment.
   Store st(db);
   Engine e(st.load_calibration(0), Settings{});
   st.load(e);
-  CHECK(e.find_segment("seg-0")->axles_total == 16);
-  CHECK(feed(e, message("seg-0", 4, {4, 12, 0})) == Outcome::Duplicate);
-  feed(e, message("seg-0", 6, {10, 21, 1}));
-  feed(live, message("seg-0", 5, {9, 20, 1}));
-  feed(live, message("seg-0", 6, {10, 21, 1}));
+  CHECK(e.find_segment("seg-0")->axles_total == 12);
+  CHECK(feed(e, message("seg-0", 4, {0, 12, 0})) == Outcome::Duplicate);
+  feed(e, message("seg-0", 6, {0, 21, 0}));
+  feed(live, message("seg-0", 5, {0, 20, 0}));
+  feed(live, message("seg-0", 6, {0, 21, 0}));
   CHECK(e.find_segment("seg-0")->axles_total == live.find_segment("seg-0")->axles_total);
-  // One load level per bin and message order kept: the recovered state equals the live one to
-  // round-off of the law's inverse (mixed bins merged over a crash are hardened in bin order).
-  CHECK(e.find_segment("seg-0")->settlement_mm[1] == Approx(live.find_segment("seg-0")->settlement_mm[1]).epsilon(1e-3));
+  // At one load level, strain hardening is exact under re-batching: F s(s^-1(S/F) + n1 + n2)
+  // is F s(N* + n1 + n2) either way, so the two differ only by the round-off of exp/log in the
+  // inverse (a few ulps; 1e-12 relative). (Mixed load levels merged across a crash are
+  // hardened bin by bin, which is not exact; see runtime/README.md.)
+  for (std::size_t b = 0; b < 3; ++b) {
+    CHECK(e.find_segment("seg-0")->settlement_mm[b] ==
+          Approx(live.find_segment("seg-0")->settlement_mm[b]).epsilon(1e-12));
+  }
   // A schema from the future is refused.
   st.exec("PRAGMA user_version=99");
   CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
