@@ -47,7 +47,6 @@ struct Daemon {
   ts::runtime::Store& store;
   lcm::LCM& out;
   bool quiet = false;
-  bool replay = false;
   tracksettle::settlement_prediction_t pred;
   ts::runtime::LoadCount msg;
 
@@ -105,6 +104,14 @@ struct Daemon {
     st.segments = static_cast<std::int32_t>(engine.segments().size());
     st.stale_sources = engine.stale_sources(wall_s());
     out.publish(cfg.status_channel, &st);
+  }
+  // Last predictions and status, state durable and the WAL folded back into the database.
+  void finish(const char* why) {
+    publish_predictions();
+    store.commit(engine);
+    publish_status();
+    store.checkpoint();
+    report(why);
   }
   void report(const char* why) const {
     if (quiet) return;
@@ -187,7 +194,7 @@ int main(int argc, char** argv) {
       }
     }
     lcm::LCM& in = replay_in ? *replay_in : out;
-    Daemon d{cfg, engine, *store, out, quiet, static_cast<bool>(replay_in), {}, {}};
+    Daemon d{cfg, engine, *store, out, quiet, {}, {}};
     lcm::Subscription* sub = in.subscribe(cfg.load_channel, &Daemon::on_load, &d);
     sub->setQueueCapacity(100000);
     in.subscribe(cfg.maintenance_channel, &Daemon::on_maintenance, &d)->setQueueCapacity(1000);
@@ -200,11 +207,7 @@ int main(int argc, char** argv) {
     if (replay_in) {
       while (in.handle() == 0) {
       }
-      d.publish_predictions();
-      store->commit(engine);
-      d.publish_status();
-      store->checkpoint();
-      d.report("replay done");
+      d.finish("replay done");
       return 0;
     }
     struct sigaction sa;
@@ -239,10 +242,7 @@ int main(int argc, char** argv) {
         next_status = t + cfg.status_interval_s;
       }
     }
-    d.publish_predictions();
-    store->commit(engine);
-    store->checkpoint();
-    d.report("stopped");
+    d.finish("stopped");
     return 0;
   } catch (const ts::runtime::ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

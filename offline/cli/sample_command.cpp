@@ -42,7 +42,7 @@ Runner add_sample_command(CLI::App& app) {
     track::write_sample(o->out, c, w, r);
     dem::OutputWriter out(o->out, !o->no_vtk, w.bonds.size() > 0);
     out.write_step(w);
-    if (!o->no_vtk) out.write_vtk(w);
+    out.write_vtk(w);  // a no-op without ParaView output
     out.write_contacts(w);
     out.flush();
     std::printf("sample: unit weight %.4g kN/m^3 (target %.4g), porosity %.3f, d50 %.2f mm (target %.2f), "

@@ -58,7 +58,8 @@ double Law::derivative(double n) const {
     case Family::BreakageLog:
       return n < 1.0 ? p[0] : p[1] / n;
     case Family::Power:
-      return (n > 0.0 ? p[0] * p[1] * std::pow(n, p[1] - 1.0) : (p[1] < 1.0 ? kInf : (p[1] == 1.0 ? p[0] : 0.0))) + p[2];
+      // K1 m N^(m-1) + K2; at N = 0 pow gives the limits (infinite for m < 1, K1 for m = 1).
+      return (p[0] > 0.0 ? p[0] * p[1] * std::pow(n, p[1] - 1.0) : 0.0) + p[2];
     case Family::Sato:
       return p[0] * p[1] * std::exp(-p[1] * n) + p[2];
     case Family::Hyperbolic: {
