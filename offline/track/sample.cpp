@@ -189,6 +189,13 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
   wall(2, {0.0, side_top}, {0.0, 0.0}, c.wall_friction);
   wall(3, {c.width, 0.0}, {c.width, side_top}, c.wall_friction);
   wall(4, {0.0, side_top}, {c.width, side_top}, c.wall_friction);  // plate
+  // While preparing, the mould (base, sides, plate) is steel, as stiff as the grains: with the
+  // box walls' 3e7 N/m, one 1.8 mm disc carrying a plate peak of a few tens of kN/m overlaps
+  // a wall by half its radius. The configured wall stiffness is restored at the end.
+  for (dem::Wall& x : w.walls) {
+    x.kn = c.kn;
+    x.ks = c.ks;
+  }
 
   const int n_layers = static_cast<int>(std::ceil(c.height / c.layer - 1e-9));
   std::size_t next = 0;
@@ -301,8 +308,12 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
     log(buf);
     r.layers.push_back(L);
   }
-  // Real friction back, settle, then probe.
+  // Real friction and wall stiffness back, settle, then probe.
   w.materials[0].friction = c.friction;
+  for (dem::Wall& x : w.walls) {
+    x.kn = c.wall_kn;
+    x.ks = c.wall_ks;
+  }
   w.initialize();
   place_plate(w, side_top, 0.0, c.width);
   std::int64_t final_steps = 0;

@@ -53,7 +53,7 @@ struct SampleConfig {
   double preparation_friction = 0.2;
   // Friction while the grains rain in: higher than the compaction friction so that a lift lands
   // looser than the target and the plate, not the fall, sets its density.
-  double deposition_friction = 0.2;
+  double deposition_friction = 0.5;
   double compaction_speed = 0.02;          // m/s, plate speed
   double max_compaction_stress = 100e3;    // Pa: the plate stops if the lift resists more
   int compaction_cycles = 6;               // presses per lift when the plate stalls (vibration)

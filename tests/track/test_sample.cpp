@@ -33,7 +33,10 @@ TEST_CASE("a bonded sample reaches its target unit weight within 3 %", "[sample]
   // Measured by a probe plate lowered onto the surface after release (the lab's way: mass over
   // compacted volume), not the plate's compaction target.
   CHECK(r.unit_weight == Approx(c.unit_weight).epsilon(0.03));
-  CHECK(r.porosity == Approx(1.0 - r.unit_weight / (c.grain_density * c.gravity)).epsilon(1e-12));
+  // Porosity counted on outline areas directly: n = 1 - sum(A_outline) / (width x height).
+  double solid = 0.0;
+  for (const FilledGrain& f : r.filled) solid += f.outline_area;
+  CHECK(r.porosity == Approx(1.0 - solid / (c.width * r.surface_height)).epsilon(1e-9));
   // Each grain is one connected cluster: at least (discs - 1) bonds per grain.
   CHECK(r.bonds >= r.discs - r.grains.size());
   // Mass is conserved: discs carry their grains' outline mass.
