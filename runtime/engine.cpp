@@ -13,12 +13,23 @@ Engine::Engine(Calibration calibration, Settings settings) : cal_(calibration), 
 Segment& Engine::add_segment(const Segment& s) {
   seg_index_[s.id] = segments_.size();
   segments_.push_back(s);
+  // Each segment is in changed() at most once, so this capacity keeps the message path free of
+  // allocation.
+  if (changed_.capacity() < segments_.size()) changed_.reserve(2 * segments_.size());
   return segments_.back();
 }
 
 void Engine::reserve_cursors(std::size_t n) {
   cursors_.reserve(n);
   cur_index_.reserve(n);
+}
+
+void Engine::mark_changed(Segment& s) {
+  s.dirty = true;
+  if (!s.publish) {
+    s.publish = true;
+    changed_.push_back(static_cast<std::uint32_t>(&s - segments_.data()));
+  }
 }
 
 Cursor& Engine::add_cursor(const Cursor& c) {
@@ -158,7 +169,7 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
   }
   seg->last_utime = std::max(seg->last_utime, m.utime);
   seg->last_receipt_wall_s = now_wall_s;
-  seg->dirty = seg->publish = true;
+  mark_changed(*seg);
   newest_utime_ = std::max(newest_utime_, m.utime);
   cur->boot_id = m.boot_id;
   cur->seq = m.seq;
@@ -180,7 +191,7 @@ bool Engine::maintenance(std::string_view segment_id, std::string_view kind, std
   s->settlement_mm = {0.0, 0.0, 0.0};
   if (kind == "renewal") s->breakage_cycles = 0.0;
   s->last_maintenance_utime = utime;
-  s->dirty = s->publish = true;
+  mark_changed(*s);
   return true;
 }
 

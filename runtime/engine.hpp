@@ -54,7 +54,7 @@ struct Segment {
   std::int64_t last_maintenance_utime = 0;
   double last_receipt_wall_s = -1.0;
   bool dirty = false;                      // changed since the last commit
-  bool publish = false;                    // changed since the last prediction
+  bool publish = false;                    // changed since the last prediction (in changed())
 };
 
 struct Cursor {  // one per (source_id, segment_id)
@@ -131,6 +131,9 @@ class Engine {
   std::vector<Cursor>& cursors() { return cursors_; }
   const Calibration& calibration() const { return cal_; }
   const Settings& settings() const { return set_; }
+  // Indices of the segments changed since the caller last cleared the list, each once, in the
+  // order they changed; the publisher walks this instead of every segment.
+  std::vector<std::uint32_t>& changed() { return changed_; }
   int stale_sources(double now_wall_s) const;
   Segment* find_segment(std::string_view id);
 
@@ -145,6 +148,8 @@ class Engine {
   std::string key_;
   std::int64_t newest_utime_ = 0;
   Counters counters_;
+  std::vector<std::uint32_t> changed_;
+  void mark_changed(Segment& s);
 };
 
 }  // namespace ts::runtime

@@ -69,8 +69,8 @@ struct Daemon {
   }
   void publish_predictions() {
     const double now = wall_s();
-    for (ts::runtime::Segment& s : engine.segments()) {
-      if (!s.publish) continue;
+    for (const std::uint32_t i : engine.changed()) {
+      ts::runtime::Segment& s = engine.segments()[i];
       const ts::runtime::Prediction p = engine.predict(s, now);
       pred.utime = p.utime;
       pred.segment_id.assign(s.id);
@@ -89,6 +89,7 @@ struct Daemon {
       out.publish(cfg.prediction_channel, &pred);
       s.publish = false;
     }
+    engine.changed().clear();
   }
   void publish_status() {
     const ts::runtime::Counters& c = engine.counters();
@@ -217,10 +218,12 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     double next_pub = wall_s() + cfg.publish_interval_s, next_commit = wall_s() + cfg.commit_interval_s,
            next_status = wall_s() + cfg.status_interval_s;
+    // publish_interval_s = 0: predictions go out as soon as a drained batch has been applied.
+    const bool immediate = cfg.publish_interval_s == 0.0;
     pollfd pfd{in.getFileno(), POLLIN, 0};
     while (!g_stop) {
       const double now = wall_s();
-      const double next = std::min({next_pub, next_commit, next_status});
+      const double next = immediate ? std::min(next_commit, next_status) : std::min({next_pub, next_commit, next_status});
       const int timeout_ms = std::max(0, static_cast<int>(std::ceil((next - now) * 1e3)));
       const int rc = poll(&pfd, 1, timeout_ms);
       if (rc > 0 && (pfd.revents & POLLIN)) {
@@ -229,7 +232,7 @@ int main(int argc, char** argv) {
         }
       }
       const double t = wall_s();
-      if (t >= next_pub) {
+      if (immediate ? !engine.changed().empty() : t >= next_pub) {
         d.publish_predictions();
         next_pub = t + cfg.publish_interval_s;
       }

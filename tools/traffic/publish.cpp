@@ -4,7 +4,11 @@
 //
 //   tracksettle-traffic [--url URL] [--channel TRACK_LOAD] [--segments N] [--messages M]
 //                       [--axles A] [--bins B] [--boot ID] [--start-seq S] [--start-utime US]
-//                       [--interval-s DT] [--rate MSG_PER_S] [--maintenance SEGMENT:KIND]
+//                       [--interval-s DT] [--rate MSG_PER_S] [--utime-now]
+//                       [--maintenance SEGMENT:KIND]
+// --utime-now stamps each message with the wall clock at sending (instead of the synthetic
+// clock start-utime + round x interval-s), so a listener can measure publish-to-prediction
+// latency (tracksettle-listen).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -22,6 +26,7 @@ int main(int argc, char** argv) {
   long long segments = 10, messages = 100, axles = 4, bins = 3, boot = 1, start_seq = 1;
   long long start_utime = 1767225600000000LL;  // 2026-01-01T00:00:00Z
   double interval_s = 600.0, rate = 0.0;
+  bool utime_now = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -44,6 +49,7 @@ int main(int argc, char** argv) {
       else if (a == "--interval-s") interval_s = std::stod(next());
       else if (a == "--rate") rate = std::stod(next());
       else if (a == "--maintenance") maint = next();
+      else if (a == "--utime-now") utime_now = true;
       else {
         std::fprintf(stderr, "error: unknown argument %s (see the header of tools/traffic/publish.cpp)\n", a.c_str());
         return 2;
@@ -87,7 +93,9 @@ int main(int argc, char** argv) {
   for (long long n = 0; n < messages; ++n) {
     auto& x = m[static_cast<std::size_t>(n % segments)];
     const long long round = n / segments;
-    x.utime = start_utime + static_cast<long long>(interval_s * 1e6) * (round + start_seq - 1);
+    x.utime = utime_now ? std::chrono::duration_cast<std::chrono::microseconds>(
+                              std::chrono::system_clock::now().time_since_epoch()).count()
+                        : start_utime + static_cast<long long>(interval_s * 1e6) * (round + start_seq - 1);
     x.seq = start_seq + round;
     x.axles_cumulative[static_cast<std::size_t>((n % segments) % bins)] = axles * (round + start_seq);
     lc.publish(channel, &x);
