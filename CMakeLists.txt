@@ -12,6 +12,18 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# Code version recorded with every calibration: project version plus the git commit at configure
+# time (re-run cmake after committing to refresh it).
+set(TRACKSETTLE_VERSION "${PROJECT_VERSION}")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _ts_git OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _ts_git_rc)
+  if(_ts_git_rc EQUAL 0 AND _ts_git)
+    set(TRACKSETTLE_VERSION "${PROJECT_VERSION}+g${_ts_git}")
+  endif()
+endif()
+
 option(TRACKSETTLE_RUNTIME_ONLY "Build only msgs/ and runtime/ (embedded daemon)" OFF)
 option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native)" ON)
 option(TRACKSETTLE_WERROR "Treat warnings in project code as errors" ON)

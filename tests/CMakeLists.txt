@@ -10,6 +10,17 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_link_libraries(test_track PRIVATE ts_track Catch2::Catch2 ts_warnings ts_native)
   catch_discover_tests(test_track TEST_PREFIX "track:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
 
+  add_executable(test_calibrate main.cpp calibrate/test_fit.cpp)
+  target_link_libraries(test_calibrate PRIVATE ts_calibrate Catch2::Catch2 ts_warnings)
+  target_compile_definitions(test_calibrate PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(test_calibrate PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+  catch_discover_tests(test_calibrate TEST_PREFIX "calibrate:")
+
+  add_test(NAME cli:fit
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_cli_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${PROJECT_SOURCE_DIR}/calibration_data/sun_indraratna_nimbalkar_2016_cyclic_triaxial.csv
+            ${CMAKE_CURRENT_BINARY_DIR}/fit_cli_out)
+
   # The command line on scene files, checked through its CSV output.
   add_test(NAME cli:dem_scenes
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:tracksettle-offline>

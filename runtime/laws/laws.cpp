@@ -153,6 +153,30 @@ double Law::inverse(double s) const {
   return n;
 }
 
+Law Law::scaled(double c) const {
+  Law out = *this;
+  switch (family) {
+    case Family::Log:
+    case Family::BreakageLog:
+      out.p[0] *= c;
+      out.p[1] *= c;
+      break;
+    case Family::Power:
+    case Family::Sato:
+      out.p[0] *= c;
+      out.p[2] *= c;
+      break;
+    case Family::Hyperbolic:
+      out.p[0] /= c;
+      out.p[1] /= c;
+      break;
+    case Family::BreakageHyperbolic:
+      out.p[0] *= c;
+      break;
+  }
+  return out;
+}
+
 std::string Law::check() const {
   const FamilyInfo& fi = info(family);
   for (int i = 0; i < fi.n_params; ++i) {

@@ -52,6 +52,10 @@ struct Law {
   // The N >= 0 at which s(N) = s; +infinity if the law never reaches s (hyperbolic limit,
   // or a bounded law); 0 for s <= 0.
   double inverse(double s) const;
+  // The law c s(N) (c > 0) in the same family: settlement laws are closed under scaling (log,
+  // power, Sato scale their amplitudes; hyperbolic divides A and B by c). The calibrator folds
+  // condition factors and the strain-to-millimetre conversion into the stored law this way.
+  Law scaled(double c) const;
   // Empty when the parameters are usable (finite, inside the family's bounds); else why not.
   std::string check() const;
   // "a=1.5 b=0.8" and back; parse returns an error message, empty on success.

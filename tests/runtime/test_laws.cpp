@@ -95,3 +95,13 @@ TEST_CASE("parameters round-trip as text and are checked", "[laws]") {
   CHECK(f == Family::Sato);
   CHECK_FALSE(ts::laws::parse_family("linear", f));
 }
+
+TEST_CASE("scaled(c) is c times the law, in the same family", "[laws]") {
+  for (const Law& l : sample_laws()) {
+    INFO(ts::laws::info(l.family).name);
+    const Law k = l.scaled(2.5);
+    CHECK(k.family == l.family);
+    CHECK(k.check().empty());
+    for (double n : {0.5, 1.0, 30.0, 1e4, 1e6}) CHECK(k.value(n) == Approx(2.5 * l.value(n)).epsilon(1e-14));
+  }
+}

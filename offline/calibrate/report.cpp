@@ -1,0 +1,332 @@
+#include "calibrate/report.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/csv.hpp"
+#include "common/svg_plot.hpp"
+#include "store.hpp"
+
+namespace ts::calibrate {
+namespace {
+
+std::string jnum(double v) {
+  if (!std::isfinite(v)) return "null";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+std::string jstr(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else {
+      o += c;
+    }
+  }
+  return o + "\"";
+}
+
+std::string jarr(const std::vector<double>& v) {
+  std::string o = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + jnum(v[i]);
+  return o + "]";
+}
+
+const char* exponent_name(std::size_t c) {
+  static const char* n[] = {"load", "confinement", "frequency"};
+  return n[c];
+}
+
+std::string fit_json(const Fit& f, const std::string& indent) {
+  std::ostringstream o;
+  const laws::FamilyInfo& fi = laws::info(f.family);
+  o << "{\n" << indent << "  \"law\": " << jstr(fi.name) << ",\n";
+  o << indent << "  \"source\": " << jstr(fi.source) << ",\n";
+  o << indent << "  \"params\": " << jstr(f.law.to_text()) << ",\n";
+  o << indent << "  \"exponents\": {";
+  for (std::size_t c = 0; c < 3; ++c)
+    o << (c ? ", " : "") << jstr(exponent_name(c)) << ": {\"value\": " << jnum(f.exponent[c])
+      << ", \"fitted\": " << (f.exponent_free[c] ? "true" : "false") << "}";
+  o << "},\n" << indent << "  \"theta\": {";
+  for (std::size_t j = 0; j < f.theta.size(); ++j) {
+    const double h = f.t975 * f.std_error[j];
+    o << (j ? ", " : "") << jstr(f.names[j]) << ": {\"value\": " << jnum(f.theta[j]) << ", \"std_error\": " << jnum(f.std_error[j])
+      << ", \"ci95\": [" << jnum(f.theta[j] - h) << ", " << jnum(f.theta[j] + h) << "]}";
+  }
+  o << "},\n" << indent << "  \"covariance\": [";
+  for (Eigen::Index i = 0; i < f.covariance.rows(); ++i) {
+    o << (i ? ", " : "") << "[";
+    for (Eigen::Index j = 0; j < f.covariance.cols(); ++j) o << (j ? ", " : "") << jnum(f.covariance(i, j));
+    o << "]";
+  }
+  o << "],\n" << indent << "  \"metrics\": {\"points\": " << f.n_points << ", \"parameters\": " << f.n_params
+    << ", \"wss\": " << jnum(f.wss) << ", \"rmse\": " << jnum(f.rmse) << ", \"r2\": " << jnum(f.r2) << ", \"aic\": " << jnum(f.aic)
+    << ", \"aicc\": " << jnum(f.aicc) << ", \"bic\": " << jnum(f.bic) << ", \"max_abs_residual\": " << jnum(f.max_abs_residual)
+    << ", \"runs_z\": " << jnum(f.runs_z) << ", \"at_bound\": " << (f.at_bound ? "true" : "false")
+    << ", \"evaluations\": " << f.evaluations << "}\n"
+    << indent << "}";
+  return o.str();
+}
+
+std::string data_text(const Campaign& c) {
+  std::string d;
+  for (const auto& list : {c.options.csv_files}) {
+    for (const std::string& f : list) d += (d.empty() ? "" : ", ") + f;
+  }
+  if (!c.options.db.empty()) d += (d.empty() ? "" : ", ") + c.options.db;
+  return d + " (" + std::to_string(c.settlement.size()) + " settlement conditions, " +
+         std::to_string(c.breakage.size()) + " breakage)";
+}
+
+// The law stored for the runtime: millimetres (the fitter's unit) at the reference condition.
+const laws::Law& stored_p50(const Campaign& c) { return c.best().law; }
+
+}  // namespace
+
+std::string record_json(const Campaign& c) {
+  const CampaignOptions& o = c.options;
+  std::ostringstream j;
+  j << "{\n  \"created_utc\": " << jstr(c.created_utc) << ",\n  \"code_version\": " << jstr(c.code_version) << ",\n";
+  j << "  \"units\": {\"settlement\": \"mm\", \"cycles\": \"load cycles\", \"breakage\": \"fraction\"},\n";
+  j << "  \"strain_to_settlement_thickness_mm\": " << jnum(o.read.thickness_mm) << ",\n";
+  j << "  \"reference\": {\"deviator_kpa\": " << jnum(o.fit.ref.deviator_kpa) << ", \"confining_kpa\": " << jnum(o.fit.ref.confining_kpa)
+    << ", \"frequency_hz\": " << jnum(o.fit.ref.frequency_hz) << "},\n";
+  j << "  \"weighting\": \"even in ln N within each series (trapezoid), each series summing to its weight\",\n";
+  j << "  \"optimizer\": {\"global\": "
+    << jstr(o.fit.global == Global::DirectL ? "GN_DIRECT_L" : o.fit.global == Global::Crs2 ? "GN_CRS2_LM" : "none")
+    << ", \"local\": " << jstr(o.fit.local == Local::Lbfgs ? "LD_LBFGS (analytic gradient)" : "LN_BOBYQA") << ", \"seed\": " << o.fit.seed << "},\n";
+  j << "  \"data\": {\"inputs\": " << jstr(data_text(c)) << ", \"settlement\": [";
+  for (std::size_t i = 0; i < c.settlement.size(); ++i)
+    j << (i ? ", " : "") << "{\"label\": " << jstr(c.settlement[i].label) << ", \"points\": " << c.settlement[i].n.size()
+      << ", \"origin\": " << jstr(c.settlement[i].origin) << "}";
+  j << "], \"breakage\": [";
+  for (std::size_t i = 0; i < c.breakage.size(); ++i)
+    j << (i ? ", " : "") << "{\"label\": " << jstr(c.breakage[i].label) << ", \"points\": " << c.breakage[i].n.size() << "}";
+  j << "], \"excluded\": [";
+  for (std::size_t i = 0; i < c.skipped.size(); ++i) j << (i ? ", " : "") << jstr(c.skipped[i]);
+  j << "]},\n";
+  j << "  \"chosen\": " << fit_json(c.best(), "  ") << ",\n";
+  j << "  \"ranking\": [";
+  for (std::size_t i = 0; i < c.fits.size(); ++i) j << (i ? ",\n    " : "\n    ") << fit_json(c.fits[i], "    ");
+  j << "],\n";
+  const Bands& b = c.bands;
+  j << "  \"bands\": {\"method\": "
+    << jstr(b.replicates > 0 ? "residual bootstrap within series; each replicate scaled by (1 + rho), rho a condition's "
+                               "data-to-model ratio minus 1 (>= 3 conditions) or a point's relative residual where the "
+                               "model is >= 10 % of its top; P10/P90 laws fitted to the percentile curves"
+                             : "none (no bootstrap): bands equal the best fit")
+    << ", \"replicates\": " << b.replicates << ",\n    \"law_p10\": " << jstr(b.law_p10.to_text())
+    << ", \"law_p50\": " << jstr(stored_p50(c).to_text()) << ", \"law_p90\": " << jstr(b.law_p90.to_text())
+    << ",\n    \"n\": " << jarr(b.n) << ",\n    \"p10_mm\": " << jarr(b.p10) << ",\n    \"p50_mm\": " << jarr(b.p50)
+    << ",\n    \"p90_mm\": " << jarr(b.p90) << ",\n    \"theta_p10\": " << jarr(b.theta_p10) << ", \"theta_p50\": " << jarr(b.theta_p50)
+    << ", \"theta_p90\": " << jarr(b.theta_p90) << ",\n    \"limit_mm\": " << jnum(b.limit) << ", \"cycles_to_limit\": {\"p10\": "
+    << jnum(b.n_limit_p10) << ", \"p50\": " << jnum(b.n_limit_p50) << ", \"p90\": " << jnum(b.n_limit_p90)
+    << "}, \"cycles_to_limit_null_means\": \"never within the law\"},\n";
+  j << "  \"per_condition\": [";
+  for (std::size_t i = 0; i < c.per_condition.size(); ++i) {
+    const ConditionFits& cf = c.per_condition[i];
+    j << (i ? ",\n    " : "\n    ") << "{\"label\": " << jstr(c.settlement[cf.series].label) << ", \"fits\": [";
+    for (std::size_t k = 0; k < cf.fits.size(); ++k)
+      j << (k ? ", " : "") << "{\"law\": " << jstr(laws::info(cf.fits[k].family).name) << ", \"params\": "
+        << jstr(cf.fits[k].law.to_text()) << ", \"rmse\": " << jnum(cf.fits[k].rmse) << ", \"aic\": " << jnum(cf.fits[k].aic) << "}";
+    j << "]}";
+  }
+  j << "],\n  \"breakage\": ";
+  if (c.breakage_fits.empty()) {
+    j << "null";
+  } else {
+    j << "[";
+    for (std::size_t i = 0; i < c.breakage_fits.size(); ++i) j << (i ? ",\n    " : "\n    ") << fit_json(c.breakage_fits[i], "    ");
+    j << "]";
+  }
+  j << ",\n  \"seconds\": " << jnum(c.seconds) << "\n}\n";
+  return j.str();
+}
+
+std::string summary_table(const Campaign& c) {
+  std::ostringstream o;
+  char line[512];
+  o << "Joint fit of " << c.settlement.size() << " condition(s), reference q = " << c.options.fit.ref.deviator_kpa
+    << " kPa, s3 = " << c.options.fit.ref.confining_kpa << " kPa, f = " << c.options.fit.ref.frequency_hz
+    << " Hz; settlement in mm (strain x " << c.options.read.thickness_mm << " mm)\n";
+  std::snprintf(line, sizeof line, "%-4s %-11s %10s %10s %8s %7s %9s %9s  %s\n", "rank", "law", "AIC", "BIC", "RMSE", "R2",
+                "runs z", "n_load", "parameters at the reference");
+  o << line;
+  for (std::size_t i = 0; i < c.fits.size(); ++i) {
+    const Fit& f = c.fits[i];
+    std::snprintf(line, sizeof line, "%-4zu %-11s %10.2f %10.2f %8.4f %7.4f %9.2f %9.3f  %s%s%s\n", i + 1,
+                  laws::info(f.family).name, f.aic, f.bic, f.rmse, f.r2, f.runs_z, f.exponent[0], f.law.to_text().c_str(),
+                  i == c.chosen ? "   <- chosen" : "", f.at_bound ? " (a parameter at a bound)" : "");
+    o << line;
+  }
+  const Fit& b = c.best();
+  o << "exponents (" << laws::info(b.family).name << "): load n = " << b.exponent[0] << (b.exponent_free[0] ? " (fitted)" : " (fixed)")
+    << ", confinement k = " << b.exponent[1] << (b.exponent_free[1] ? " (fitted)" : " (fixed)") << ", frequency j = "
+    << b.exponent[2] << (b.exponent_free[2] ? " (fitted)" : " (fixed)") << "\n";
+  if (c.bands.replicates > 0) {
+    o << "bands (" << c.bands.replicates << " bootstrap replicates): P10 " << c.bands.law_p10.to_text() << "; P90 "
+      << c.bands.law_p90.to_text() << "\n";
+  }
+  o << "cycles to " << c.bands.limit << " mm at the reference: P10 " << c.bands.n_limit_p10 << ", P50 " << c.bands.n_limit_p50
+    << ", P90 " << c.bands.n_limit_p90 << " (inf = never)\n";
+  if (!c.per_condition.empty()) {
+    o << "\nEach condition on its own (RMSE in mm; best family by AIC marked *):\n";
+    std::snprintf(line, sizeof line, "%-58s %10s %10s %10s %10s\n", "condition", "log", "power", "sato", "hyperbolic");
+    o << line;
+    for (const ConditionFits& cf : c.per_condition) {
+      std::size_t bi = 0;
+      for (std::size_t k = 1; k < cf.fits.size(); ++k)
+        if (cf.fits[k].aic < cf.fits[bi].aic) bi = k;
+      std::string row = c.settlement[cf.series].label;
+      if (row.size() > 58) row = row.substr(0, 58);
+      std::snprintf(line, sizeof line, "%-58s", row.c_str());
+      o << line;
+      for (std::size_t k = 0; k < cf.fits.size(); ++k) {
+        std::snprintf(line, sizeof line, " %9.4f%s", cf.fits[k].rmse, k == bi ? "*" : " ");
+        o << line;
+      }
+      o << "\n";
+    }
+  }
+  if (!c.breakage_fits.empty()) {
+    o << "\nBreakage (ranked by AIC):\n";
+    for (const Fit& f : c.breakage_fits)
+      o << "  " << laws::info(f.family).name << ": " << f.law.to_text() << ", RMSE " << f.rmse << ", AIC " << f.aic << "\n";
+  }
+  return o.str();
+}
+
+void write_outputs(const Campaign& c, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  auto put = [&](const std::string& name, const std::string& text) {
+    std::ofstream f(dir + "/" + name);
+    if (!f || !(f << text)) throw std::runtime_error(dir + "/" + name + ": cannot write");
+  };
+  put("record.json", record_json(c));
+  put("summary.txt", summary_table(c));
+  {
+    io::CsvWriter w(dir + "/fits.csv", "rank,law,params,n_load,k_confinement,j_frequency,aic,aicc,bic,rmse,r2,runs_z,points,parameters,chosen");
+    for (std::size_t i = 0; i < c.fits.size(); ++i) {
+      const Fit& f = c.fits[i];
+      w << static_cast<std::int64_t>(i + 1) << laws::info(f.family).name << f.law.to_text() << f.exponent[0] << f.exponent[1]
+        << f.exponent[2] << f.aic << f.aicc << f.bic << f.rmse << f.r2 << f.runs_z << f.n_points << f.n_params
+        << static_cast<std::int64_t>(i == c.chosen);
+      w.end_row();
+    }
+  }
+  {
+    io::CsvWriter w(dir + "/per_condition.csv", "condition,law,params,rmse_mm,aic");
+    for (const ConditionFits& cf : c.per_condition)
+      for (const Fit& f : cf.fits) {
+        w << c.settlement[cf.series].label << laws::info(f.family).name << f.law.to_text() << f.rmse << f.aic;
+        w.end_row();
+      }
+  }
+  {
+    io::CsvWriter w(dir + "/bands.csv", "cycles,p10_mm,p50_mm,p90_mm,best_mm");
+    for (std::size_t i = 0; i < c.bands.n.size(); ++i) {
+      w << c.bands.n[i] << c.bands.p10[i] << c.bands.p50[i] << c.bands.p90[i] << c.best().law.value(c.bands.n[i]);
+      w.end_row();
+    }
+  }
+  {
+    io::CsvWriter w(dir + "/data.csv", "condition,cycles,value,model,factor");
+    for (const Series& s : c.settlement) {
+      const double G = c.best().factor(s);
+      for (std::size_t i = 0; i < s.n.size(); ++i) {
+        w << s.label << s.n[i] << s.y[i] << c.best().predict(s, s.n[i]) << G;
+        w.end_row();
+      }
+    }
+  }
+  const Fit& b = c.best();
+  const std::string law = laws::info(b.family).name;
+  {
+    io::SvgPlot p("Settlement at the reference (" + law + ", joint fit)", "load cycles N", "settlement (mm)", true);
+    p.band(c.bands.n, c.bands.p10, c.bands.p90, "#4e79a7", "P10-P90 band");
+    std::vector<double> best;
+    for (double n : c.bands.n) best.push_back(b.law.value(n));
+    p.line(c.bands.n, best, "#000000", "best fit (P50 law)");
+    for (std::size_t i = 0; i < c.settlement.size(); ++i) {
+      const Series& s = c.settlement[i];
+      const double G = b.factor(s);
+      std::vector<double> y;
+      for (double v : s.y) y.push_back(v / G);
+      std::string lbl = s.label;
+      if (lbl.size() > 40) lbl = lbl.substr(lbl.size() - 40);
+      p.points(s.n, y, io::SvgPlot::palette(i), lbl + " / G");
+    }
+    p.write(dir + "/fit.svg");
+  }
+  {
+    io::SvgPlot p("Each condition: data and joint model (" + law + ")", "load cycles N", "settlement (mm)", true);
+    for (std::size_t i = 0; i < c.settlement.size(); ++i) {
+      const Series& s = c.settlement[i];
+      std::vector<double> n, y;
+      for (int g = 0; g <= 60; ++g) {
+        n.push_back(s.n.front() * std::pow(s.n.back() / s.n.front(), g / 60.0));
+        y.push_back(b.predict(s, n.back()));
+      }
+      std::string lbl = s.label;
+      if (lbl.size() > 40) lbl = lbl.substr(lbl.size() - 40);
+      p.points(s.n, s.y, io::SvgPlot::palette(i), lbl);
+      p.line(n, y, io::SvgPlot::palette(i), "");
+    }
+    p.write(dir + "/conditions.svg");
+  }
+}
+
+std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {
+  runtime::Store store(db_path);  // creates or migrates the schema the runtime reads
+  sqlite3* db = store.handle();
+  const std::string json = record_json(c);
+  sqlite3_stmt* st = nullptr;
+  const char* sql =
+      "INSERT INTO calibration(created_utc, law, params_p10, params_p50, params_p90, load_exponent, breakage_law, "
+      "breakage_params, data, code_version, record_json) VALUES(?,?,?,?,?,?,?,?,?,?,?)";
+  if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK)
+    throw std::runtime_error(db_path + ": cannot prepare the calibration insert: " + sqlite3_errmsg(db));
+  const std::string p10 = c.bands.law_p10.to_text(), p50 = stored_p50(c).to_text(), p90 = c.bands.law_p90.to_text();
+  const std::string data = data_text(c);
+  std::string blaw, bpar;
+  if (!c.breakage_fits.empty()) {
+    blaw = laws::info(c.breakage_fits.front().family).name;
+    bpar = c.breakage_fits.front().law.to_text();
+  }
+  sqlite3_bind_text(st, 1, c.created_utc.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 2, laws::info(c.best().family).name, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st, 3, p10.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 4, p50.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 5, p90.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_double(st, 6, c.best().exponent[0]);
+  if (blaw.empty()) {
+    sqlite3_bind_null(st, 7);
+    sqlite3_bind_null(st, 8);
+  } else {
+    sqlite3_bind_text(st, 7, blaw.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 8, bpar.c_str(), -1, SQLITE_TRANSIENT);
+  }
+  sqlite3_bind_text(st, 9, data.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 10, c.code_version.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 11, json.c_str(), -1, SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(st);
+  sqlite3_finalize(st);
+  if (rc != SQLITE_DONE) throw std::runtime_error(db_path + ": cannot insert the calibration: " + sqlite3_errmsg(db));
+  return sqlite3_last_insert_rowid(db);
+}
+
+}  // namespace ts::calibrate

@@ -1,0 +1,26 @@
+// What a calibration leaves behind: the record (JSON, and a row of the runtime's `calibration`
+// table), plots (SVG, log-N axis), a summary table ranked by AIC, and CSVs of the fits, bands and
+// data.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "calibrate/campaign.hpp"
+
+namespace ts::calibrate {
+
+// The calibration record as JSON (self-describing; see offline/calibrate/README.md).
+std::string record_json(const Campaign& c);
+// Fixed-width text: every family jointly, ranked by AIC, and the per-condition fits.
+std::string summary_table(const Campaign& c);
+// Writes record.json, summary.txt, fits.csv, per_condition.csv, bands.csv, data.csv,
+// fit.svg (reference curve, band, data scaled to the reference) and conditions.svg (each
+// condition's data and model curve) into `dir` (created). Throws std::runtime_error.
+void write_outputs(const Campaign& c, const std::string& dir);
+// Appends the record to the runtime database's `calibration` table (creating the schema if the
+// file is new) in one transaction; returns the new calibration_id. Nothing stored is changed.
+// The stored laws are in millimetres at the reference condition.
+std::int64_t store_calibration(const Campaign& c, const std::string& db_path);
+
+}  // namespace ts::calibrate

@@ -1,0 +1,87 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "calibrate/campaign.hpp"
+#include "calibrate/report.hpp"
+#include "cli/commands.hpp"
+#include "common/input.hpp"
+#include "store.hpp"
+
+namespace ts::cli {
+
+Runner add_fit_command(CLI::App& app) {
+  auto o = std::make_shared<calibrate::CampaignOptions>();
+  struct Extra {
+    std::string out, store, global = "direct", local = "lbfgs";
+    bool quiet = false;
+  };
+  auto x = std::make_shared<Extra>();
+  CLI::App* sub = app.add_subcommand(
+      "fit", "Fit settlement-vs-cycles and breakage laws to lab curves and model results; store the calibration");
+  sub->add_option("--data", o->csv_files, "calibration_data CSV file(s)")->check(CLI::ExistingFile);
+  sub->add_option("--db", o->db, "Results database of the coupled model (tables runs, cycles)")->check(CLI::ExistingFile);
+  sub->add_option("--runs", o->runs, "Runs of --db to use (default: all)");
+  sub->add_option("--law", o->law, "Settlement law: auto (lowest AIC), log, power, sato, hyperbolic")->capture_default_str();
+  sub->add_option("--breakage", o->breakage, "Breakage law: auto, hyperbolic, log, none")->capture_default_str();
+  sub->add_option("--out", x->out, "Output directory (record.json, summary.txt, CSVs, SVG plots)")->required();
+  sub->add_option("--store", x->store, "Runtime SQLite database: append the calibration to table `calibration`");
+  sub->add_option("--exclude", o->exclude, "Leave out conditions whose label contains this text (repeatable)");
+  sub->add_option("--thickness-mm", o->read.thickness_mm, "Layer thickness turning strain into settlement")->capture_default_str();
+  sub->add_option("--quantity", o->read.quantities, "Settlement quantities to read (axial_strain, settlement_mm, ...)")
+      ->capture_default_str();
+  sub->add_option("--ref-deviator-kpa", o->fit.ref.deviator_kpa, "Reference cyclic deviator stress (runtime's q_ref)")
+      ->capture_default_str();
+  sub->add_option("--ref-confining-kpa", o->fit.ref.confining_kpa, "Reference confinement")->capture_default_str();
+  sub->add_option("--ref-frequency-hz", o->fit.ref.frequency_hz, "Reference loading frequency")->capture_default_str();
+  sub->add_option("--load-exponent", o->fit.load_exponent, "Load exponent n when the data hold one load level")
+      ->capture_default_str();
+  sub->add_flag("!--no-factors", o->fit.fit_exponents, "Fit no condition exponents (n fixed, k = j = 0)");
+  sub->add_option("--global", x->global, "Global stage: direct (DIRECT-L), crs2 (CRS2, seeded), none")->capture_default_str();
+  sub->add_option("--local", x->local, "Local stage: lbfgs (analytic gradient) or bobyqa")->capture_default_str();
+  sub->add_option("--seed", o->fit.seed, "Seed of CRS2 and of the bootstrap")->capture_default_str();
+  sub->add_option("--bootstrap", o->bootstrap, "Bootstrap replicates for the P10/P90 bands (0 = none)")->capture_default_str();
+  sub->add_option("--limit-mm", o->limit_mm, "Settlement limit for the cycles-to-limit percentiles")->capture_default_str();
+  sub->add_option("--monotone-tolerance", o->monotone_tolerance,
+                  "Largest drop below the running maximum, as a fraction of a curve's range")
+      ->capture_default_str();
+  sub->add_flag("!--no-per-condition", o->per_condition, "Skip fitting each condition on its own");
+  sub->add_flag("--quiet", x->quiet, "No progress output");
+  return [sub, o, x]() -> int {
+    if (!sub->parsed()) return -1;
+    if (x->global == "direct") o->fit.global = calibrate::Global::DirectL;
+    else if (x->global == "crs2") o->fit.global = calibrate::Global::Crs2;
+    else if (x->global == "none") o->fit.global = calibrate::Global::None;
+    else throw io::InputError("--global " + x->global + ": expected direct, crs2 or none");
+    if (x->local == "lbfgs") o->fit.local = calibrate::Local::Lbfgs;
+    else if (x->local == "bobyqa") o->fit.local = calibrate::Local::Bobyqa;
+    else throw io::InputError("--local " + x->local + ": expected lbfgs or bobyqa");
+    for (double v : {o->fit.ref.deviator_kpa, o->fit.ref.confining_kpa, o->fit.ref.frequency_hz, o->read.thickness_mm})
+      if (!(v > 0.0)) throw io::InputError("--ref-* and --thickness-mm must be > 0");
+    if (!(o->fit.load_exponent >= 0.0 && o->fit.load_exponent <= 6.0)) throw io::InputError("--load-exponent must be in [0, 6]");
+    calibrate::Campaign c;
+    try {
+      c = calibrate::run_campaign(*o, [&](const std::string& line) {
+        if (!x->quiet) std::fprintf(stderr, "%s\n", line.c_str());
+      });
+    } catch (const calibrate::DataError& e) {
+      throw io::InputError(e.what());
+    }
+    calibrate::write_outputs(c, x->out);
+    std::fputs(calibrate::summary_table(c).c_str(), stdout);
+    if (!x->store.empty()) {
+      std::int64_t id = 0;
+      try {
+        id = calibrate::store_calibration(c, x->store);
+      } catch (const runtime::StoreError& e) {
+        throw io::InputError(std::string("--store: ") + e.what());
+      }
+      std::printf("stored calibration %lld in %s\n", static_cast<long long>(id), x->store.c_str());
+    }
+    std::printf("fit: %.2f s; outputs in %s\n", c.seconds, x->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace ts::cli

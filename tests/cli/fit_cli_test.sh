@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# tracksettle-offline fit on the command line: a fit of the Sun et al. (2016) curves writes its
+# outputs and a calibration the runtime reads; bad data and bad options exit 2 with a message
+# naming the input, and nothing already stored is lost.
+set -uo pipefail
+exe=$1; data=$2; dir=$3
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
+fail() { echo "FAIL: $*"; exit 1; }
+"$exe" fit --data "$data" --out out --store rt.sqlite --bootstrap 40 --quiet > fit.txt || fail "fit exit code $?"
+for f in record.json summary.txt fits.csv per_condition.csv bands.csv data.csv fit.svg conditions.svg; do
+  [ -s "out/$f" ] || fail "out/$f missing"
+done
+grep -q "<- chosen" fit.txt || fail "no chosen law in the summary"
+[ "$(sqlite3 rt.sqlite 'SELECT COUNT(*) FROM calibration')" = 1 ] || fail "calibration not stored"
+law=$(sqlite3 rt.sqlite 'SELECT law FROM calibration')
+grep -q "\"law\": \"$law\"" out/record.json || fail "stored law $law is not the record's"
+echo "fit: stored $law"
+
+expect2() {  # message-fragment, then the command
+  local want=$1; shift
+  "$@" > out.txt 2> err.txt; local rc=$?
+  [ $rc -eq 2 ] || fail "exit $rc (expected 2) for: $*"
+  grep -q -- "$want" err.txt || { cat err.txt; fail "message lacks \"$want\" for: $*"; }
+}
+hdr=source,confining_kPa,cyclic_deviator_max_kPa,frequency_Hz,vci_pct,quantity,cycles,value_fraction
+row() { echo "x,10,230,10,,axial_strain,$1,$2"; }
+{ echo $hdr; row 1 0.01; row 10 nan; row 100 0.03; row 1000 0.04; row 10000 0.05; } > nan.csv
+{ echo $hdr; row 0 0.01; row 10 0.02; row 100 0.03; row 1000 0.04; row 10000 0.05; } > zero.csv
+{ echo $hdr; row 1 0.01; row 10 0.02; row 100 0.03; } > few.csv
+{ echo $hdr; row 1 0.01; row 10 0.04; row 100 0.02; row 1000 0.045; row 10000 0.05; } > bump.csv
+{ echo $hdr; row 1 0.01; echo "x,10,230"; } > short.csv
+expect2 "nan.csv:3" "$exe" fit --data nan.csv --out o2 --store rt.sqlite
+expect2 "must be > 0" "$exe" fit --data zero.csv --out o2 --store rt.sqlite
+expect2 "fewer than parameters" "$exe" fit --data few.csv --out o2 --store rt.sqlite
+expect2 "not monotone" "$exe" fit --data bump.csv --out o2 --store rt.sqlite
+expect2 "short.csv:3" "$exe" fit --data short.csv --out o2 --store rt.sqlite
+expect2 "--law" "$exe" fit --data "$data" --law cubic --out o2 --store rt.sqlite
+expect2 "--global" "$exe" fit --data "$data" --global simplex --out o2
+expect2 "no input" "$exe" fit --out o2
+expect2 "missing.csv" "$exe" fit --data missing.csv --out o2
+[ "$(sqlite3 rt.sqlite 'SELECT COUNT(*) FROM calibration')" = 1 ] || fail "a failed fit changed the stored calibrations"
+echo "bad input: exit 2 with the input named, stored calibration kept"
