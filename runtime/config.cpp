@@ -52,6 +52,8 @@ RuntimeConfig load_runtime_config(const std::string& file) {
   View r{&root, "", file, {}};
   r.str("database", c.database);
   r.str("lcm_url", c.lcm_url);
+  r.str("receiver", c.receiver);
+  if (c.receiver != "direct" && c.receiver != "lcm") r.fail("receiver", "expected \"direct\" or \"lcm\"");
   double cal = 0.0;
   r.num("calibration_id", cal, 0.0, 9e15);
   c.calibration_id = static_cast<std::int64_t>(cal);

@@ -20,6 +20,8 @@ struct RuntimeConfig {
   std::string prediction_channel = "TRACK_SETTLEMENT";
   std::string maintenance_channel = "TRACK_MAINTENANCE";
   std::string status_channel = "TRACKSETTLE_STATUS";
+  // udpm:// input: "direct" reads the datagrams itself (udpm.hpp), "lcm" through LCM's provider.
+  std::string receiver = "direct";
   std::int64_t calibration_id = 0;  // 0 = newest
   double publish_interval_s = 1.0;
   double commit_interval_s = 1.0;

@@ -19,6 +19,12 @@ Segment& Engine::add_segment(const Segment& s) {
   return segments_.back();
 }
 
+void Engine::reserve_segments(std::size_t n) {
+  segments_.reserve(n);
+  seg_index_.reserve(n);
+  changed_.reserve(n);
+}
+
 void Engine::reserve_cursors(std::size_t n) {
   cursors_.reserve(n);
   cur_index_.reserve(n);

@@ -104,6 +104,7 @@ class Engine {
 
   // Set-up (not on the per-message path).
   Segment& add_segment(const Segment& s);
+  void reserve_segments(std::size_t n);
   Cursor& add_cursor(const Cursor& c);  // restored from the store
   void reserve_cursors(std::size_t n);
 

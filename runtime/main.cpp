@@ -6,6 +6,7 @@
 //
 // Exit codes: 0 clean stop (signal, or end of a replayed log); 2 usage, config or database
 // set-up error (message names the input); 1 any other failure.
+#include <malloc.h>
 #include <poll.h>
 #include <signal.h>
 
@@ -23,6 +24,7 @@
 #include "decode.hpp"
 #include "engine.hpp"
 #include "store.hpp"
+#include "udpm.hpp"
 #include "tracksettle/runtime_status_t.hpp"
 #include "tracksettle/settlement_prediction_t.hpp"
 
@@ -50,16 +52,24 @@ struct Daemon {
   tracksettle::settlement_prediction_t pred;
   ts::runtime::LoadCount msg;
 
-  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-    if (ts::runtime::decode_load_count(rbuf->data, rbuf->data_size, msg)) {
-      engine.apply(msg, wall_s());
+  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) { load(rbuf->data, rbuf->data_size, wall_s()); }
+  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) { maintenance(rbuf->data, rbuf->data_size); }
+  // The direct udpm reader: one datagram's channel and payload (other channels are ignored,
+  // as LCM does for channels nobody subscribed to).
+  void on_datagram(std::string_view channel, const void* data, std::size_t size, double now) {
+    if (channel == cfg.load_channel) load(data, size, now);
+    else if (channel == cfg.maintenance_channel) maintenance(data, size);
+  }
+  void load(const void* data, std::size_t size, double now) {
+    if (ts::runtime::decode_load_count(data, size, msg)) {
+      engine.apply(msg, now);
     } else {
       engine.count_malformed();
     }
   }
-  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void maintenance(const void* data, std::size_t size) {
     ts::runtime::MaintenanceEvent e;
-    if (!ts::runtime::decode_maintenance(rbuf->data, rbuf->data_size, e) || !engine.maintenance(e.segment_id, e.kind, e.utime)) {
+    if (!ts::runtime::decode_maintenance(data, size, e) || !engine.maintenance(e.segment_id, e.kind, e.utime)) {
       engine.count_malformed();
       return;
     }
@@ -180,7 +190,7 @@ int main(int argc, char** argv) {
                    cfg.database.c_str());
       return 2;
     }
-    engine.reserve_cursors(2 * engine.segments().size() + 64);
+    malloc_trim(0);  // give back what loading the state used (it is not needed again)
     lcm::LCM out(cfg.lcm_url);
     if (!out.good()) {
       std::fprintf(stderr, "error: %s: lcm_url \"%s\": cannot open LCM\n", config_file.c_str(), cfg.lcm_url.c_str());
@@ -196,14 +206,33 @@ int main(int argc, char** argv) {
     }
     lcm::LCM& in = replay_in ? *replay_in : out;
     Daemon d{cfg, engine, *store, out, quiet, {}, {}};
-    lcm::Subscription* sub = in.subscribe(cfg.load_channel, &Daemon::on_load, &d);
-    sub->setQueueCapacity(100000);
-    in.subscribe(cfg.maintenance_channel, &Daemon::on_maintenance, &d)->setQueueCapacity(1000);
+    // Live udpm input is read directly unless configured otherwise; everything else (replay,
+    // memq, tcpq, ...) through LCM.
+    std::unique_ptr<ts::runtime::UdpmReceiver> direct;
+    ts::runtime::UdpmAddress ua;
+    std::string why;
+    if (!replay_in && cfg.receiver == "direct" && ts::runtime::parse_udpm_url(cfg.lcm_url, ua, why)) {
+      try {
+        direct = std::make_unique<ts::runtime::UdpmReceiver>(ua);
+      } catch (const std::runtime_error& e) {
+        std::fprintf(stderr, "error: %s: lcm_url: %s\n", config_file.c_str(), e.what());
+        return 2;
+      }
+    } else if (!replay_in && cfg.receiver == "direct" && cfg.lcm_url.rfind("udpm://", 0) == 0) {
+      std::fprintf(stderr, "error: %s: lcm_url \"%s\": %s\n", config_file.c_str(), cfg.lcm_url.c_str(), why.c_str());
+      return 2;
+    } else {
+      lcm::Subscription* sub = in.subscribe(cfg.load_channel, &Daemon::on_load, &d);
+      sub->setQueueCapacity(100000);
+      in.subscribe(cfg.maintenance_channel, &Daemon::on_maintenance, &d)->setQueueCapacity(1000);
+    }
     if (!quiet) {
       std::fprintf(stderr, "tracksettle-runtime: %zu segments, calibration %lld (%s), %s %s\n",
                    engine.segments().size(), static_cast<long long>(cal.id),
                    ts::laws::info(cal.settlement[1].family).name, replay_in ? "replaying" : "listening on",
                    replay_in ? replay_file.c_str() : cfg.lcm_url.c_str());
+      if (direct)
+        std::fprintf(stderr, "tracksettle-runtime: direct udpm receiver, socket buffer %d bytes\n", direct->socket_buffer_bytes());
     }
     if (replay_in) {
       while (in.handle() == 0) {
@@ -220,15 +249,21 @@ int main(int argc, char** argv) {
            next_status = wall_s() + cfg.status_interval_s;
     // publish_interval_s = 0: predictions go out as soon as a drained batch has been applied.
     const bool immediate = cfg.publish_interval_s == 0.0;
-    pollfd pfd{in.getFileno(), POLLIN, 0};
+    pollfd pfd{direct ? direct->fd() : in.getFileno(), POLLIN, 0};
     while (!g_stop) {
       const double now = wall_s();
       const double next = immediate ? std::min(next_commit, next_status) : std::min({next_pub, next_commit, next_status});
       const int timeout_ms = std::max(0, static_cast<int>(std::ceil((next - now) * 1e3)));
       const int rc = poll(&pfd, 1, timeout_ms);
       if (rc > 0 && (pfd.revents & POLLIN)) {
-        for (int k = 0; k < 4096; ++k) {
-          if (in.handleTimeout(0) <= 0) break;
+        if (direct) {
+          const double t_rx = wall_s();
+          direct->drain([&](std::string_view ch, const void* p, std::size_t n) { d.on_datagram(ch, p, n, t_rx); },
+                        [&] { engine.count_malformed(); }, 64);
+        } else {
+          for (int k = 0; k < 4096; ++k) {
+            if (in.handleTimeout(0) <= 0) break;
+          }
         }
       }
       const double t = wall_s();

@@ -71,6 +71,9 @@ Store::Store(const std::string& path) : path_(path) {
   sqlite3_busy_timeout(db_, 5000);
   exec("PRAGMA journal_mode=WAL");
   exec("PRAGMA synchronous=NORMAL");
+  // A small page cache (1 MiB instead of 2): the daemon writes rows, it does not query; keeps the
+  // resident set of a 10,000-segment line small on a wayside computer.
+  exec("PRAGMA cache_size=-1024");
   sqlite3_stmt* st = nullptr;
   if (sqlite3_prepare_v2(db_, "PRAGMA user_version", -1, &st, nullptr) != SQLITE_OK) fail("reading user_version");
   int version = 0;
@@ -157,6 +160,9 @@ Calibration Store::load_calibration(std::int64_t id) {
 
 void Store::load(Engine& engine) {
   sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_, "SELECT COUNT(*) FROM segments", -1, &st, nullptr) != SQLITE_OK) fail("counting segments");
+  if (sqlite3_step(st) == SQLITE_ROW) engine.reserve_segments(static_cast<std::size_t>(sqlite3_column_int64(st, 0)));
+  sqlite3_finalize(st);
   if (sqlite3_prepare_v2(db_,
                          "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
                          "t.axles_total, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
@@ -193,6 +199,9 @@ void Store::load(Engine& engine) {
     engine.add_segment(s);
   }
   sqlite3_finalize(st);
+  // Room for two sources per segment before the cursors arrive, so loading them never regrows
+  // (and never holds two copies of) the table.
+  engine.reserve_cursors(2 * engine.segments().size() + 64);
   if (sqlite3_prepare_v2(db_, "SELECT source_id, segment_id, boot_id, seq, n_bins, axle_load_t, axles FROM source_cursor",
                          -1, &st, nullptr) != SQLITE_OK) {
     fail("reading source cursors");

@@ -10,10 +10,11 @@ rt=$1; pub=$2; dir=$3
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
 port=$((7700 + RANDOM % 200))
 url="udpm://239.255.76.67:$port?ttl=0"
-mkconf() {  # name
+mkconf() {  # name [receiver]
   cat > "$1.toml" <<EOC
 database = "$dir/$1.sqlite"
 lcm_url = "$url"
+receiver = "${2:-direct}"
 [timing]
 publish_interval_s = 0.2
 commit_interval_s = 0.2
@@ -26,12 +27,14 @@ EOC
 state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles) FROM segment_state ORDER BY segment_id;"; }
 fail() { echo "FAIL: $*"; exit 1; }
 
-mkconf live; mkconf replay; mkconf ref; mkconf crash
+mkconf live; mkconf live_lcm lcm; mkconf replay; mkconf ref; mkconf crash
 lcm-logger --lcm-url="$url" -q "$dir/traffic.log" & logger=$!
 "$rt" --config live.toml --quiet & live=$!
+"$rt" --config live_lcm.toml --quiet & live_lcm=$!
 sleep 1.5
 "$pub" --url "$url" --segments 10 --messages 2000 --axles 4 --rate 4000 2> /dev/null
 sleep 1
+kill -TERM $live_lcm; wait $live_lcm; rc_lcm=$?
 kill -TERM $live; wait $live; rc=$?
 kill -INT $logger; wait $logger 2> /dev/null
 [ $rc -eq 0 ] || fail "daemon exit code $rc after SIGTERM"
@@ -39,7 +42,9 @@ n=$(sqlite3 live.sqlite "SELECT COALESCE(SUM(axles_total), 0) FROM segment_state
 if [ "$n" = "0" ]; then echo "SKIP: nothing received over $url (multicast unavailable?)"; exit 77; fi
 # 2000 messages over 10 segments = 200 rounds of cumulative counts 4 x round: 800 axles each.
 [ "$n" = "8000" ] || fail "live: $n axles stored, expected 8000 (lost or doubled counts)"
-echo "live: 8000 axles over 10 segments stored"
+[ $rc_lcm -eq 0 ] || fail "daemon with LCM's receiver: exit code $rc_lcm after SIGTERM"
+[ "$(state live)" = "$(state live_lcm)" ] || { diff <(state live) <(state live_lcm); fail "LCM's receiver and the direct one differ"; }
+echo "live: 8000 axles over 10 segments stored; the direct udpm reader and LCM's receiver agree"
 
 "$rt" --config replay.toml --replay "$dir/traffic.log" --quiet || fail "replay exit code $?"
 [ "$(state live)" = "$(state replay)" ] || { diff <(state live) <(state replay); fail "replay differs from live"; }

@@ -5,16 +5,21 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <memory>
 #include <new>
 #include <random>
 #include <vector>
+
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 
 #include "decode.hpp"
 #include "engine.hpp"
 #include "store.hpp"
+#include "udpm.hpp"
 #include "tracksettle/load_count_t.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
 #include "tracksettle/runtime_status_t.hpp"
@@ -292,6 +297,95 @@ TEST_CASE("load counts over LCM memq:// reach the engine", "[runtime][lcm]") {
   CHECK(e.counters().applied == 5);
   CHECK(e.counters().malformed == 1);
   CHECK(e.find_segment("seg-0")->axles_total == 5);
+}
+
+TEST_CASE("udpm URLs and LCM datagrams are parsed, hostile ones rejected", "[runtime][udpm]") {
+  using ts::runtime::Datagram;
+  ts::runtime::UdpmAddress a;
+  std::string why;
+  REQUIRE(ts::runtime::parse_udpm_url("udpm://239.255.76.67:7701?ttl=0&recv_buf_size=1048576", a, why));
+  CHECK(a.group == "239.255.76.67");
+  CHECK(a.port == 7701);
+  CHECK(a.recv_buf_size == 1048576);
+  REQUIRE(ts::runtime::parse_udpm_url("udpm://", a, why));  // LCM's defaults
+  CHECK(a.port == 7667);
+  CHECK_FALSE(ts::runtime::parse_udpm_url("memq://", a, why));
+  CHECK_FALSE(ts::runtime::parse_udpm_url("udpm://10.0.0.1:7667", a, why));  // not multicast
+  CHECK(why.find("multicast") != std::string::npos);
+  CHECK_FALSE(ts::runtime::parse_udpm_url("udpm://239.255.76.67:99999", a, why));
+  CHECK_FALSE(ts::runtime::parse_udpm_url("udpm://239.255.76.67:7667?colour=blue", a, why));
+  CHECK_FALSE(ts::runtime::parse_udpm_url("udpm://239.255.76.67:x", a, why));
+  // A short message as LCM sends it: "LC02", sequence number, channel, NUL, payload.
+  const std::uint8_t dg[] = {'L', 'C', '0', '2', 0, 0, 0, 7, 'T', 'R', 'A', 'C', 'K', 0, 1, 2, 3};
+  std::string_view ch;
+  const std::uint8_t* pl = nullptr;
+  std::size_t n = 0;
+  REQUIRE(ts::runtime::parse_datagram(dg, sizeof dg, ch, pl, n) == Datagram::Message);
+  CHECK(ch == "TRACK");
+  CHECK(n == 3);
+  CHECK(pl[0] == 1);
+  // Every truncation either still parses inside the buffer or is rejected; fragments and other
+  // magic numbers are not messages.
+  for (std::size_t k = 0; k < sizeof dg; ++k) {
+    const Datagram d = ts::runtime::parse_datagram(dg, k, ch, pl, n);
+    if (d == Datagram::Message) CHECK(pl + n <= dg + k);
+    else CHECK(k < 14);
+  }
+  std::uint8_t frag[32] = {'L', 'C', '0', '3'};
+  CHECK(ts::runtime::parse_datagram(frag, sizeof frag, ch, pl, n) == Datagram::Fragment);
+  std::uint8_t junk[32] = {'X', 'Y'};
+  CHECK(ts::runtime::parse_datagram(junk, sizeof junk, ch, pl, n) == Datagram::NotLcm);
+  std::mt19937 rng(3);
+  for (int t = 0; t < 20000; ++t) {
+    std::uint8_t r[64];
+    for (auto& b : r) b = static_cast<std::uint8_t>(rng());
+    if (t % 2) std::memcpy(r, "LC02", 4);
+    const std::size_t len = rng() % sizeof r;
+    if (ts::runtime::parse_datagram(r, len, ch, pl, n) == Datagram::Message) CHECK(pl + n <= r + len);
+  }
+}
+
+TEST_CASE("the direct udpm reader receives what LCM publishes on loopback", "[runtime][udpm]") {
+  // Skipped (with a warning) where multicast on loopback is not available.
+  const std::string url = "udpm://239.255.76.67:" + std::to_string(7800 + std::random_device{}() % 90) + "?ttl=0";
+  ts::runtime::UdpmAddress a;
+  std::string why;
+  REQUIRE(ts::runtime::parse_udpm_url(url, a, why));
+  auto rx = std::make_unique<ts::runtime::UdpmReceiver>(a);
+  lcm::LCM lc(url);
+  REQUIRE(lc.good());
+  Engine e = make_engine();
+  for (int k = 1; k <= 50; ++k) {
+    auto m = message("seg-0", k, {k, 0, 0});
+    lc.publish("TRACK_LOAD", &m);
+  }
+  lc.publish("OTHER_CHANNEL", "ignored", 7);
+  lc.publish("TRACK_LOAD", "garbage", 7);
+  int seen = 0, bad = 0, other = 0;
+  for (int tries = 0; tries < 100 && seen + other < 52; ++tries) {
+    rx->drain(
+        [&](std::string_view ch, const void* p, std::size_t n) {
+          if (ch != "TRACK_LOAD") {
+            ++other;
+            return;
+          }
+          ++seen;
+          LoadCount lc2;
+          if (decode_load_count(p, n, lc2)) e.apply(lc2, 0.0); else e.count_malformed();
+        },
+        [&] { ++bad; }, 4);
+    usleep(10000);
+  }
+  if (seen == 0) {
+    WARN("no datagrams on " << url << ": multicast on loopback unavailable, skipped");
+    return;
+  }
+  CHECK(seen == 51);
+  CHECK(other == 1);
+  CHECK(bad == 0);
+  CHECK(e.counters().applied == 50);
+  CHECK(e.counters().malformed == 1);
+  CHECK(e.find_segment("seg-0")->axles_total == 50);
 }
 
 TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store]") {

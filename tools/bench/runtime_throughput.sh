@@ -8,11 +8,14 @@
 # threads, user + system, from /proc), p50/p99/max latency, peak resident memory (VmHWM).
 # Peer in the same script: lcm-logger receiving the same stream alone (the cost of LCM's receive
 # path plus a disk write), so the daemon's CPU per message is also given as a ratio to it.
-# Usage: tools/bench/runtime_throughput.sh [seconds per rate] [rates...]   (0 = as fast as possible)
+# Two configurations: "latency" (publish_interval_s = 0: every applied count is published at
+# once) at moderate rates, and "throughput" (publish_interval_s = 1, the default) up to as fast
+# as the publisher can send (rate 0).
+# Usage: tools/bench/runtime_throughput.sh [seconds per rate]
+# Env: LATENCY_RATES, THROUGHPUT_RATES (lists), URL_OPTS (e.g. "&recv_buf_size=8388608").
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
-secs=${1:-3}; shift || true
-rates=${*:-"10000 25000 50000 100000 200000 0"}
+secs=${1:-3}
 "$root/tools/build.sh" > /dev/null
 b="${TRACKSETTLE_BUILD_DIR:-$root/build}"
 rt=$b/runtime/tracksettle-runtime; pub=$b/tools/tracksettle-traffic; tap=$b/tools/tracksettle-listen
@@ -20,18 +23,21 @@ work=$(mktemp -d /tmp/tracksettle_rtbench.XXXXXX)
 trap 'kill $(jobs -p) 2> /dev/null || true; rm -rf "$work"' EXIT
 nseg=10000
 port=$((7900 + RANDOM % 90))
-url="udpm://239.255.76.67:$port?ttl=0"
+url="udpm://239.255.76.67:$port?ttl=0${URL_OPTS:-}"
 hz=$(getconf CLK_TCK)
 cpu_ticks() { awk '{ print $14 + $15 }' "/proc/$1/stat"; }
 
-cat > "$work/base.toml" <<EOC
+mkconf() {  # publish interval
+  cat > "$work/base.toml" <<EOC
 database = "$work/rt.sqlite"
 lcm_url = "$url"
 [timing]
-publish_interval_s = 0.0
+publish_interval_s = $1
 commit_interval_s = 1.0
 status_interval_s = 0.5
 EOC
+}
+mkconf 1.0
 "$rt" --config "$work/base.toml" --init > /dev/null
 sqlite3 "$work/rt.sqlite" <<SQL
 INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent)
@@ -43,10 +49,13 @@ cp "$work/rt.sqlite" "$work/empty.sqlite"
 strip -o "$work/rt.stripped" "$rt"
 size_kb=$(( $(stat -c %s "$work/rt.stripped") / 1024 ))
 echo "tracksettle-runtime: stripped binary ${size_kb} KiB; $nseg segments; $secs s per rate; $(nproc) cores"
-printf '%-10s %10s %10s %8s %10s %9s %9s %9s %9s\n' offered sent received lost achieved cpu_us/msg p50_us p99_us rss_MiB
-
 best_rate=0; best_cpu=0
-for r in $rates; do
+run_rates() {  # mode publish_interval rates...
+local mode=$1 pi=$2; shift 2
+mkconf "$pi"
+echo "-- $mode: publish_interval_s = $pi"
+printf '%-10s %10s %10s %8s %10s %9s %9s %9s %9s\n' offered sent received lost achieved cpu_us/msg p50_us p99_us rss_MiB
+for r in "$@"; do
   cp "$work/empty.sqlite" "$work/rt.sqlite"; rm -f "$work/rt.sqlite-wal" "$work/rt.sqlite-shm"
   "$rt" --config "$work/base.toml" --quiet & d=$!
   "$tap" --url "$url" --summary > "$work/tap.txt" & t=$!
@@ -71,9 +80,12 @@ for r in $rates; do
     'BEGIN { printf "%.0f %.2f\n", n / (e - s), (c1 - c0) / hz * 1e6 / n }')
   printf '%-10s %10d %10d %8d %10s %9s %9s %9s %9.1f\n' "${r/#0/max}" $n $got $((n - got)) $ach $cpu "$p50" "$p99" \
     "$(awk -v k=$rss_kb 'BEGIN { print k / 1024 }')"
-  if [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
+  if [ "$mode" = throughput ] && [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
 done
-echo "highest sustained rate with zero loss: $best_rate msg/s (daemon CPU $best_cpu us/msg)"
+}
+run_rates latency 0.0 ${LATENCY_RATES:-10000 50000}
+run_rates throughput 1.0 ${THROUGHPUT_RATES:-50000 100000 0}
+echo "highest sustained rate with zero loss (throughput configuration): $best_rate msg/s (daemon CPU $best_cpu us/msg)"
 
 # Peer: lcm-logger alone on the same stream at that rate.
 if [ $best_rate -gt 0 ]; then
