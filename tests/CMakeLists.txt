@@ -16,6 +16,13 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_compile_options(test_calibrate PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   catch_discover_tests(test_calibrate TEST_PREFIX "calibrate:")
 
+  add_executable(test_fem main.cpp fem/test_fem.cpp)
+  target_link_libraries(test_fem PRIVATE ts_fem Catch2::Catch2 ts_warnings ts_native)
+  catch_discover_tests(test_fem TEST_PREFIX "fem:")
+
+  add_test(NAME cli:fem
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_cli_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_cli_out)
+
   add_test(NAME cli:fit
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fit_cli_test.sh $<TARGET_FILE:tracksettle-offline>
             ${PROJECT_SOURCE_DIR}/calibration_data/sun_indraratna_nimbalkar_2016_cyclic_triaxial.csv

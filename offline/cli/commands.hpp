@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 Runner add_dem_command(CLI::App& app);
 Runner add_sample_command(CLI::App& app);
 Runner add_fit_command(CLI::App& app);
+Runner add_fem_command(CLI::App& app);
 
 }  // namespace ts::cli

@@ -14,12 +14,13 @@
 #include "dem/world.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"tracksettle-offline: DEM simulation and calibration of railway ballast (tracksettle)"};
+  CLI::App app{"tracksettle-offline: DEM and FE simulation and calibration of railway ballast (tracksettle)"};
   app.require_subcommand(1);
   std::vector<ts::cli::Runner> runners;
   runners.push_back(ts::cli::add_dem_command(app));
   runners.push_back(ts::cli::add_sample_command(app));
   runners.push_back(ts::cli::add_fit_command(app));
+  runners.push_back(ts::cli::add_fem_command(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

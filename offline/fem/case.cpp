@@ -1,0 +1,253 @@
+#include "fem/case.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/csv.hpp"
+#include "common/input.hpp"
+#include "common/progress.hpp"
+#include "common/vtk.hpp"
+
+namespace ts::fem {
+namespace {
+
+EdgeBc edge_bc(const io::Table& t, const char* key, EdgeBc fallback) {
+  if (!t.has(key)) return fallback;
+  const std::string v = t.string(key);
+  if (v == "fixed") return EdgeBc::Fixed;
+  if (v == "roller") return EdgeBc::Roller;
+  if (v == "free") return EdgeBc::Free;
+  if (v == "viscous") return EdgeBc::Viscous;
+  t.fail(key, "expected fixed, roller, free or viscous");
+}
+
+}  // namespace
+
+Case load_case(const std::string& file) {
+  const toml::table root = io::parse_toml_file(file);
+  io::Table top(root, "", file);
+  Case c;
+  if (auto m = top.table("mesh")) {
+    c.width = m->number_or("width", c.width);
+    c.height = m->number_or("height", c.height);
+    c.nx = static_cast<int>(m->integer_or("nx", c.nx));
+    c.ny = static_cast<int>(m->integer_or("ny", c.ny));
+    c.grading = m->number_or("grading", c.grading);
+    c.x_grading = m->number_or("x_grading", c.x_grading);
+    if (!(c.width > 0.0)) m->fail("width", "must be > 0");
+    if (!(c.height > 0.0)) m->fail("height", "must be > 0");
+    if (c.nx < 1 || c.nx > 4000) m->fail("nx", "must be in [1, 4000]");
+    if (c.ny < 1 || c.ny > 4000) m->fail("ny", "must be in [1, 4000]");
+    if (!(c.grading > 0.01 && c.grading <= 100.0)) m->fail("grading", "must be in (0.01, 100]");
+    if (!(c.x_grading > 0.01 && c.x_grading <= 100.0)) m->fail("x_grading", "must be in (0.01, 100]");
+    m->finish();
+  }
+  if (auto m = top.table("material")) {
+    const std::string model = m->string_or("model", "mohr_coulomb");
+    if (model == "elastic") c.material.model = Material::Model::Elastic;
+    else if (model == "mohr_coulomb") c.material.model = Material::Model::MohrCoulomb;
+    else m->fail("model", "expected mohr_coulomb or elastic");
+    Material& a = c.material;
+    a.E = m->number_or("E", a.E);
+    a.nu = m->number_or("nu", a.nu);
+    a.density = m->number_or("density", a.density);
+    a.cohesion = m->number_or("cohesion", a.cohesion);
+    a.friction_deg = m->number_or("friction_deg", a.friction_deg);
+    a.dilation_deg = m->number_or("dilation_deg", a.dilation_deg);
+    if (m->has("tension_cutoff")) {
+      a.tension_cutoff = m->number("tension_cutoff");
+      if (!(a.tension_cutoff >= 0.0)) m->fail("tension_cutoff", "must be >= 0 (leave it out for the Mohr-Coulomb apex)");
+    }
+    const std::string err = a.check();
+    if (!err.empty()) m->fail(err.substr(0, err.find(' ')), err);
+    m->finish();
+  }
+  if (auto b = top.table("boundary")) {
+    c.left = edge_bc(*b, "left", c.left);
+    c.right = edge_bc(*b, "right", c.right);
+    c.bottom = edge_bc(*b, "bottom", c.bottom);
+    b->finish();
+  }
+  for (const io::Table& l : top.tables("load")) {
+    Load d;
+    const std::string type = l.string_or("type", "pressure");
+    if (type == "pressure") d.type = Load::Type::Pressure;
+    else if (type == "velocity") d.type = Load::Type::Velocity;
+    else l.fail("type", "expected pressure or velocity");
+    d.x0 = l.number("x0");
+    d.x1 = l.number("x1");
+    d.value = l.number("value");
+    if (!(d.x1 > d.x0)) l.fail("x1", "must be > x0");
+    if (d.x0 < 0.0 || d.x1 > c.width) l.fail("x1", "the interval must lie on the top edge [0, width]");
+    const std::string fn = l.string_or("time_function", l.has("frequency_hz") ? "haversine" : "ramp");
+    if (fn == "ramp") {
+      d.time = Load::Time::Ramp;
+      d.ramp_time = l.number_or("ramp_time", 0.0);
+      if (!(d.ramp_time >= 0.0)) l.fail("ramp_time", "must be >= 0");
+    } else if (fn == "constant") {
+      d.time = Load::Time::Constant;
+    } else if (fn == "haversine") {
+      d.time = Load::Time::Haversine;
+      d.frequency_hz = l.number("frequency_hz");
+      d.min_value = l.number_or("min_value", 0.0);
+      if (!(d.frequency_hz > 0.0)) l.fail("frequency_hz", "must be > 0");
+    } else {
+      l.fail("time_function", "expected ramp, constant or haversine");
+    }
+    l.finish();
+    c.loads.push_back(d);
+  }
+  if (auto s = top.table("solver")) {
+    c.time = s->number_or("time", 0.0);
+    c.steps = s->integer_or("steps", 0);
+    if (c.time < 0.0) s->fail("time", "must be >= 0");
+    if (c.steps < 0) s->fail("steps", "must be >= 0");
+    if (s->has("time") && s->has("steps")) s->fail("steps", "give time or steps, not both");
+    c.gravity = s->vec2_or("gravity", c.gravity);
+    c.static_damping = s->number_or("static_damping", c.static_damping);
+    c.damping = s->number_or("damping", c.damping);
+    c.static_ratio = s->number_or("static_ratio", c.static_ratio);
+    c.static_max_steps = s->integer_or("static_max_steps", c.static_max_steps);
+    c.dt = s->number_or("dt", 0.0);
+    c.safety = s->number_or("safety", c.safety);
+    c.output_every = s->integer_or("output_every", c.output_every);
+    c.vtk = s->boolean_or("vtk", c.vtk);
+    if (!(c.static_damping >= 0.0 && c.static_damping < 1.0)) s->fail("static_damping", "must be in [0, 1)");
+    if (!(c.damping >= 0.0 && c.damping < 1.0)) s->fail("damping", "must be in [0, 1)");
+    if (!(c.static_ratio > 0.0)) s->fail("static_ratio", "must be > 0");
+    if (!(c.dt >= 0.0)) s->fail("dt", "must be >= 0 (0 = automatic)");
+    if (!(c.safety > 0.0 && c.safety <= 1.0)) s->fail("safety", "must be in (0, 1]");
+    if (c.output_every < 1) s->fail("output_every", "must be >= 1");
+    s->finish();
+  }
+  top.finish();
+  return c;
+}
+
+void write_vtu(const std::string& path, const Model& m) {
+  std::ostringstream o;
+  const std::size_t n = m.nodes(), ne = m.elements();
+  o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+       "<UnstructuredGrid><Piece NumberOfPoints=\""
+    << n << "\" NumberOfCells=\"" << ne << "\">\n<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  o.precision(9);
+  for (std::size_t i = 0; i < n; ++i) o << m.x(static_cast<int>(i)) << ' ' << m.y(static_cast<int>(i)) << " 0\n";
+  o << "</DataArray></Points>\n<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (const auto& e : m.mesh().elements) o << e[0] << ' ' << e[1] << ' ' << e[2] << ' ' << e[3] << '\n';
+  o << "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+  for (std::size_t e = 0; e < ne; ++e) o << 4 * (e + 1) << '\n';
+  o << "</DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
+  for (std::size_t e = 0; e < ne; ++e) o << "9\n";
+  o << "</DataArray></Cells>\n<PointData>\n<DataArray type=\"Float64\" Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (std::size_t i = 0; i < n; ++i) o << m.ux()[i] << ' ' << m.uy()[i] << " 0\n";
+  o << "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+  for (std::size_t i = 0; i < n; ++i) o << m.vx()[i] << ' ' << m.vy()[i] << " 0\n";
+  o << "</DataArray>\n</PointData>\n<CellData>\n";
+  const char* names[4] = {"sxx", "syy", "sxy", "szz"};
+  for (int c = 0; c < 4; ++c) {
+    o << "<DataArray type=\"Float64\" Name=\"" << names[c] << "\" format=\"ascii\">\n";
+    for (std::size_t e = 0; e < ne; ++e) o << m.element_stress(e)[static_cast<std::size_t>(c)] << '\n';
+    o << "</DataArray>\n";
+  }
+  o << "<DataArray type=\"Float64\" Name=\"plastic_strain\" format=\"ascii\">\n";
+  for (std::size_t e = 0; e < ne; ++e) o << m.element_equivalent_plastic_strain(e) << '\n';
+  o << "</DataArray>\n</CellData>\n</Piece></UnstructuredGrid></VTKFile>\n";
+  std::ofstream f(path);
+  if (!f || !(f << o.str())) throw std::runtime_error(path + ": cannot write");
+}
+
+RunReport run_case(const Case& c, const std::string& out, bool quiet) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out);
+  if (c.vtk) fs::create_directories(out + "/vtk");
+  const auto t0 = std::chrono::steady_clock::now();
+  Model m(rectangle(c.width, c.height, c.nx, c.ny, c.grading, c.x_grading), c.material);
+  m.set_edges(c.left, c.right, c.bottom);
+  m.set_gravity(c.gravity[0], c.gravity[1]);
+  RunReport r;
+  r.dt = c.dt > 0.0 ? c.dt : m.stable_dt(c.safety);
+  if (c.dt > m.stable_dt(1.0)) throw io::InputError("solver.dt = " + std::to_string(c.dt) + ": above the stable step " +
+                                                    std::to_string(m.stable_dt(1.0)) + " s");
+  io::PvdSeries pvd(out + "/vtk/fem.pvd");
+  int frame = 0;
+  auto vtk = [&](double t) {
+    if (!c.vtk) return;
+    char name[64];
+    std::snprintf(name, sizeof name, "fem_%06d.vtu", frame++);
+    write_vtu(out + "/vtk/" + name, m);
+    pvd.add(t, name);
+  };
+  if (c.gravity[0] != 0.0 || c.gravity[1] != 0.0) {
+    // Geostatic stage: K0 = nu / (1 - nu) initial stresses would start closer; gravity is
+    // simply switched on and the mesh relaxed with local damping to the stated ratio.
+    r.static_steps = m.solve_static(c.static_damping, c.static_ratio, c.static_max_steps, r.dt);
+    if (!quiet) std::fprintf(stderr, "fem: geostatic stage: %lld steps to unbalanced-force ratio %g\n",
+                             static_cast<long long>(r.static_steps), c.static_ratio);
+    // Displacements from gravity are not settlement: start the loading stage from zero.
+    std::fill(m.ux().begin(), m.ux().end(), 0.0);
+    std::fill(m.uy().begin(), m.uy().end(), 0.0);
+  } else {
+    m.activate_dashpots();
+  }
+  m.reset_time();
+  vtk(0.0);
+  for (const Load& l : c.loads) m.add_load(l);
+  const std::int64_t steps = c.steps > 0 ? c.steps : static_cast<std::int64_t>(std::ceil(c.time / r.dt));
+  std::string header = "time_s";
+  for (std::size_t k = 0; k < c.loads.size(); ++k) {
+    const std::string p = "load" + std::to_string(k);
+    header += "," + p + "_force_N_per_m," + p + "_pressure_pa," + p + "_settlement_m";
+  }
+  io::CsvWriter ld(out + "/load_displacement.csv", header);
+  auto row = [&] {
+    ld << m.time();
+    for (std::size_t k = 0; k < m.load_count(); ++k) ld << m.load_force(k) << m.load_pressure(k) << m.load_settlement(k);
+    ld.end_row();
+  };
+  row();
+  io::Progress progress("fem", steps);
+  progress.set_enabled(!quiet);
+  const auto t1 = std::chrono::steady_clock::now();
+  for (std::int64_t s = 1; s <= steps; ++s) {
+    m.step(r.dt, c.damping);
+    if (s % c.output_every == 0 || s == steps) {
+      row();
+      if (s % (c.output_every * 10) == 0 || s == steps) vtk(m.time());
+    }
+    progress.update(s);
+  }
+  progress.finish(steps);
+  const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  r.steps = steps;
+  r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
+  ld.flush();
+  {
+    io::CsvWriter w(out + "/nodes.csv", "id,x,y,ux,uy,vx,vy");
+    for (std::size_t i = 0; i < m.nodes(); ++i) {
+      w << static_cast<std::int64_t>(i) << m.mesh().x[i] << m.mesh().y[i] << m.ux()[i] << m.uy()[i] << m.vx()[i] << m.vy()[i];
+      w.end_row();
+    }
+  }
+  {
+    io::CsvWriter w(out + "/elements.csv", "id,sxx,syy,sxy,szz,plastic_strain");
+    for (std::size_t e = 0; e < m.elements(); ++e) {
+      const auto s = m.element_stress(e);
+      w << static_cast<std::int64_t>(e) << s[0] << s[1] << s[2] << s[3] << m.element_equivalent_plastic_strain(e);
+      w.end_row();
+      if (m.element_equivalent_plastic_strain(e) > 0.0) ++r.plastic_points;
+    }
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ofstream j(out + "/run.json");
+  j << "{\n  \"dt_s\": " << r.dt << ",\n  \"static_steps\": " << r.static_steps << ",\n  \"steps\": " << r.steps
+    << ",\n  \"elements\": " << m.elements() << ",\n  \"nodes\": " << m.nodes() << ",\n  \"wall_s\": " << r.wall_s
+    << ",\n  \"element_steps_per_s\": " << r.element_steps_per_s << ",\n  \"plastic_elements\": " << r.plastic_points
+    << ",\n  \"vp_m_per_s\": " << m.material().vp() << ",\n  \"vs_m_per_s\": " << m.material().vs() << "\n}\n";
+  return r;
+}
+
+}  // namespace ts::fem

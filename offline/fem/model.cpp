@@ -1,0 +1,416 @@
+#include "fem/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ts::fem {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kXi[4] = {-1.0, 1.0, 1.0, -1.0}, kEta[4] = {-1.0, -1.0, 1.0, 1.0};
+constexpr double kG = 0.57735026918962576451;  // 1/sqrt(3)
+constexpr double kGx[4] = {-kG, kG, kG, -kG}, kGy[4] = {-kG, -kG, kG, kG};
+
+std::vector<double> graded(double length, int n, double last_over_first) {
+  std::vector<double> c(static_cast<std::size_t>(n) + 1, 0.0);
+  const double r = n > 1 ? std::pow(last_over_first, 1.0 / (n - 1)) : 1.0;
+  double sum = 0.0, h = 1.0;
+  for (int k = 0; k < n; ++k, h *= r) sum += h;
+  h = length / sum;
+  for (int k = 0; k < n; ++k, h *= r) c[static_cast<std::size_t>(k) + 1] = c[static_cast<std::size_t>(k)] + h;
+  c.back() = length;
+  return c;
+}
+}  // namespace
+
+Mesh rectangle(double width, double height, int nx, int ny, double grading, double x_grading) {
+  if (!(width > 0.0) || !(height > 0.0) || nx < 1 || ny < 1 || !(grading > 0.0) || !(x_grading > 0.0))
+    throw std::invalid_argument("mesh: need width, height > 0, nx, ny >= 1, grading > 0");
+  Mesh m;
+  m.nx = nx;
+  m.ny = ny;
+  m.width = width;
+  m.height = height;
+  const std::vector<double> ys = graded(height, ny, grading);
+  // Columns shrink toward x = 0: first (leftmost) / last = x_grading, i.e. last/first = 1/x_grading.
+  const std::vector<double> xs = graded(width, nx, 1.0 / x_grading);
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      m.x.push_back(xs[static_cast<std::size_t>(i)]);
+      m.y.push_back(ys[static_cast<std::size_t>(j)]);
+    }
+  auto id = [&](int i, int j) { return j * (nx + 1) + i; };
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) m.elements.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  for (int i = 0; i <= nx; ++i) {
+    m.bottom.push_back(id(i, 0));
+    m.top.push_back(id(i, ny));
+  }
+  for (int j = 0; j <= ny; ++j) {
+    m.left.push_back(id(0, j));
+    m.right.push_back(id(nx, j));
+  }
+  return m;
+}
+
+double Load::factor(double t) const {
+  switch (time) {
+    case Time::Constant:
+      return 1.0;
+    case Time::Ramp:
+      return ramp_time > 0.0 ? std::min(1.0, t / ramp_time) : 1.0;
+    case Time::Haversine:
+      return value != 0.0 ? (min_value + (value - min_value) * 0.5 * (1.0 - std::cos(2.0 * kPi * frequency_hz * t))) / value : 0.0;
+  }
+  return 1.0;
+}
+double Load::magnitude(double t) const { return value * factor(t); }
+
+Model::Model(Mesh mesh, Material material) : mesh_(std::move(mesh)), mat_(material) {
+  const std::string err = mat_.check();
+  if (!err.empty()) throw std::invalid_argument("material: " + err);
+  k_ = constants(mat_);
+  build();
+}
+
+void Model::build() {
+  const std::size_t n = mesh_.x.size();
+  x0_ = mesh_.x;
+  y0_ = mesh_.y;
+  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &mass_, &fx_, &fy_, &fx_ext_, &fy_ext_, &k_extra_, &k_node_, &cx_, &cy_, &rx_, &ry_, &dux_, &duy_})
+    v->assign(n, 0.0);
+  fix_.assign(n, 0);
+  geom_.resize(mesh_.elements.size());
+  gp_.assign(4 * mesh_.elements.size(), StressPoint{});
+  std::vector<double> lmin(n, std::numeric_limits<double>::infinity());
+  for (std::size_t e = 0; e < mesh_.elements.size(); ++e) {
+    const auto& nd = mesh_.elements[e];
+    ElemGeom& g = geom_[e];
+    g.area = 0.0;
+    for (int q = 0; q < 4; ++q) {
+      double dxi[4], deta[4];
+      for (int a = 0; a < 4; ++a) {
+        dxi[a] = 0.25 * kXi[a] * (1.0 + kEta[a] * kGy[q]);
+        deta[a] = 0.25 * kEta[a] * (1.0 + kXi[a] * kGx[q]);
+      }
+      double j11 = 0, j12 = 0, j21 = 0, j22 = 0;
+      for (int a = 0; a < 4; ++a) {
+        j11 += dxi[a] * x0_[nd[a]];
+        j12 += dxi[a] * y0_[nd[a]];
+        j21 += deta[a] * x0_[nd[a]];
+        j22 += deta[a] * y0_[nd[a]];
+      }
+      const double det = j11 * j22 - j12 * j21;
+      if (!(det > 0.0)) throw std::invalid_argument("mesh: element " + std::to_string(e) + " is inverted or degenerate");
+      for (int a = 0; a < 4; ++a) {
+        g.bx[q][a] = (j22 * dxi[a] - j12 * deta[a]) / det;
+        g.by[q][a] = (-j21 * dxi[a] + j11 * deta[a]) / det;
+      }
+      g.w[q] = det;
+      g.area += det;
+      for (int a = 0; a < 4; ++a) mass_[nd[a]] += mat_.density * det * 0.25 * (1.0 + kXi[a] * kGx[q]) * (1.0 + kEta[a] * kGy[q]);
+    }
+    const double d1 = std::hypot(x0_[nd[2]] - x0_[nd[0]], y0_[nd[2]] - y0_[nd[0]]);
+    const double d2 = std::hypot(x0_[nd[3]] - x0_[nd[1]], y0_[nd[3]] - y0_[nd[1]]);
+    const double L = g.area / std::max(d1, d2);
+    for (int a = 0; a < 4; ++a) lmin[nd[a]] = std::min(lmin[nd[a]], L);
+  }
+  for (std::size_t i = 0; i < n; ++i) k_node_[i] = 4.0 * mass_[i] * std::pow(mat_.vp() / lmin[i], 2);
+}
+
+void Model::set_edges(EdgeBc left, EdgeBc right, EdgeBc bottom, EdgeBc top) {
+  edge_ = {left, right, bottom, top};
+  apply_edges(true);
+}
+
+void Model::apply_edges(bool static_stage) {
+  std::fill(fix_.begin(), fix_.end(), 0);
+  const std::array<const std::vector<int>*, 4> sets = {&mesh_.left, &mesh_.right, &mesh_.bottom, &mesh_.top};
+  for (int k = 0; k < 4; ++k) {
+    const bool vertical = k < 2;  // left/right: normal is x
+    for (int nd : *sets[static_cast<std::size_t>(k)]) {
+      std::uint8_t f = 0;
+      switch (edge_[static_cast<std::size_t>(k)]) {
+        case EdgeBc::Free: break;
+        case EdgeBc::Roller: f = vertical ? 1 : 2; break;
+        case EdgeBc::Fixed: f = 3; break;
+        case EdgeBc::Viscous: f = static_stage ? 3 : 0; break;
+      }
+      fix_[nd] |= f;
+    }
+  }
+}
+
+void Model::add_load(const Load& l) {
+  if (!(l.x1 > l.x0)) throw std::invalid_argument("load: need x1 > x0");
+  loads_.push_back(l);
+  std::vector<int> nodes;
+  std::vector<double> share;
+  const auto& top = mesh_.top;
+  for (std::size_t i = 0; i < top.size(); ++i) {
+    double s = 0.0;
+    // Consistent share of a unit pressure over the overlap of [x0, x1] with each adjacent edge
+    // segment: the integral of the linear shape function of this node over the overlap.
+    for (int side = -1; side <= 1; side += 2) {
+      const std::size_t j = side < 0 ? i - 1 : i + 1;
+      if ((side < 0 && i == 0) || j >= top.size()) continue;
+      const double xa = x0_[top[i]], xb = x0_[top[j]];
+      const double lo = std::max(std::min(xa, xb), l.x0), hi = std::min(std::max(xa, xb), l.x1);
+      if (!(hi > lo)) continue;
+      auto N = [&](double xx) { return (xx - xb) / (xa - xb); };  // 1 at this node, 0 at the other
+      s += 0.5 * (N(lo) + N(hi)) * (hi - lo);
+    }
+    const double xi = x0_[top[i]];
+    const bool inside = xi >= l.x0 - 1e-12 && xi <= l.x1 + 1e-12;
+    if (l.type == Load::Type::Pressure ? s > 0.0 : inside) {
+      nodes.push_back(top[i]);
+      share.push_back(s);
+    }
+  }
+  if (nodes.empty()) throw std::invalid_argument("load: interval [x0, x1] holds no top-edge node");
+  load_nodes_.push_back(nodes);
+  load_share_.push_back(share);
+  reaction_.push_back(0.0);
+}
+
+double Model::stable_dt(double safety) const {
+  double dt = std::numeric_limits<double>::infinity();
+  for (std::size_t e = 0; e < geom_.size(); ++e) {
+    const auto& nd = mesh_.elements[e];
+    const double d1 = std::hypot(x0_[nd[2]] - x0_[nd[0]], y0_[nd[2]] - y0_[nd[0]]);
+    const double d2 = std::hypot(x0_[nd[3]] - x0_[nd[1]], y0_[nd[3]] - y0_[nd[1]]);
+    dt = std::min(dt, geom_[e].area / std::max(d1, d2) / mat_.vp());
+  }
+  for (std::size_t i = 0; i < mass_.size(); ++i)
+    if (k_extra_[i] > 0.0) dt = std::min(dt, 2.0 * std::sqrt(mass_[i] / (k_node_[i] + k_extra_[i])));
+  return safety * dt;
+}
+
+void Model::set_initial_stress(const std::array<double, 4>& s) {
+  for (StressPoint& p : gp_) p.s = s;
+  std::fill(dux_.begin(), dux_.end(), 0.0);
+  std::fill(duy_.begin(), duy_.end(), 0.0);
+  compute_internal(dux_, duy_, false);
+}
+
+// Soil forces on the nodes (-sum B-bar^T sigma w) into fx_, fy_; with update, the stresses are
+// first advanced by the strain of the displacement increment (dux, duy).
+void Model::compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update) {
+  std::fill(fx_.begin(), fx_.end(), 0.0);
+  std::fill(fy_.begin(), fy_.end(), 0.0);
+  for (std::size_t e = 0; e < geom_.size(); ++e) {
+    const auto& nd = mesh_.elements[e];
+    const ElemGeom& g = geom_[e];
+    double bbx[4] = {0, 0, 0, 0}, bby[4] = {0, 0, 0, 0};
+    for (int q = 0; q < 4; ++q)
+      for (int a = 0; a < 4; ++a) {
+        bbx[a] += g.w[q] * g.bx[q][a] / g.area;
+        bby[a] += g.w[q] * g.by[q][a] / g.area;
+      }
+    double ux[4], uy[4];
+    if (update) {
+      for (int a = 0; a < 4; ++a) {
+        ux[a] = dux[nd[a]];
+        uy[a] = duy[nd[a]];
+      }
+    }
+    double evbar = 0.0;
+    if (update)
+      for (int a = 0; a < 4; ++a) evbar += bbx[a] * ux[a] + bby[a] * uy[a];
+    double f[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int q = 0; q < 4; ++q) {
+      StressPoint& p = gp_[4 * e + static_cast<std::size_t>(q)];
+      if (update) {
+        double ex = 0, ey = 0, gxy = 0;
+        for (int a = 0; a < 4; ++a) {
+          ex += g.bx[q][a] * ux[a];
+          ey += g.by[q][a] * uy[a];
+          gxy += g.by[q][a] * ux[a] + g.bx[q][a] * uy[a];
+        }
+        const double corr = 0.5 * (evbar - (ex + ey));  // mean dilatation over the element
+        update_stress(k_, p, ex + corr, ey + corr, gxy);
+      }
+      const double sxx = p.s[0], syy = p.s[1], sxy = p.s[2], w = g.w[q];
+      for (int a = 0; a < 4; ++a) {
+        const double dx = g.bx[q][a] - bbx[a], dy = g.by[q][a] - bby[a];
+        f[2 * a] -= w * (g.bx[q][a] * sxx + g.by[q][a] * sxy - 0.5 * dx * (sxx + syy));
+        f[2 * a + 1] -= w * (g.by[q][a] * syy + g.bx[q][a] * sxy - 0.5 * dy * (sxx + syy));
+      }
+    }
+    for (int a = 0; a < 4; ++a) {
+      fx_[nd[a]] += f[2 * a];
+      fy_[nd[a]] += f[2 * a + 1];
+    }
+  }
+}
+
+void Model::internal_forces(std::vector<double>& fx, std::vector<double>& fy) const {
+  fx = fx_;
+  fy = fy_;
+}
+
+void Model::strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy) {
+  for (std::size_t i = 0; i < ux_.size(); ++i) {
+    ux_[i] += dux[i];
+    uy_[i] += duy[i];
+  }
+  compute_internal(dux, duy, true);
+}
+
+void Model::activate_dashpots() {
+  if (dashpots_) return;
+  // Reactions on viscous edges: what the constraints held (soil + gravity + external), kept as
+  // constant forces once the constraint is replaced by dashpots.
+  const std::array<const std::vector<int>*, 4> sets = {&mesh_.left, &mesh_.right, &mesh_.bottom, &mesh_.top};
+  std::vector<std::uint8_t> viscous(nodes(), 0);
+  for (int k = 0; k < 4; ++k) {
+    if (edge_[static_cast<std::size_t>(k)] != EdgeBc::Viscous) continue;
+    const auto& s = *sets[static_cast<std::size_t>(k)];
+    const bool vertical = k < 2;
+    const double rho = mat_.density;
+    for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+      const double L = std::hypot(x0_[s[i + 1]] - x0_[s[i]], y0_[s[i + 1]] - y0_[s[i]]);
+      for (int nd : {s[i], s[i + 1]}) {
+        (vertical ? cx_ : cy_)[nd] += rho * mat_.vp() * 0.5 * L;  // normal
+        (vertical ? cy_ : cx_)[nd] += rho * mat_.vs() * 0.5 * L;  // shear
+        viscous[nd] = 1;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < nodes(); ++i) {
+    if (!viscous[i]) continue;
+    rx_[i] = -(fx_[i] + mass_[i] * gravity_[0]);
+    ry_[i] = -(fy_[i] + mass_[i] * gravity_[1]);
+  }
+  apply_edges(false);
+  // Nodes also on a roller/fixed edge keep that constraint.
+  dashpots_ = true;
+}
+
+void Model::step(double dt, double alpha) {
+  const double t = time_;
+  // Loads at the middle of the step.
+  for (std::size_t k = 0; k < loads_.size(); ++k) {
+    const Load& l = loads_[k];
+    const double v = l.magnitude(t + 0.5 * dt);
+    if (l.type == Load::Type::Pressure) {
+      for (std::size_t i = 0; i < load_nodes_[k].size(); ++i) fy_ext_[load_nodes_[k][i]] -= v * load_share_[k][i];
+    }
+  }
+  // Reactions of velocity loads: the soil force on the prescribed nodes before the update.
+  for (std::size_t k = 0; k < loads_.size(); ++k) {
+    if (loads_[k].type != Load::Type::Velocity) continue;
+    double r = 0.0;
+    for (int nd : load_nodes_[k]) r += fy_[nd] + mass_[nd] * gravity_[1];
+    reaction_[k] = r;
+  }
+  const std::size_t n = nodes();
+  for (std::size_t i = 0; i < n; ++i) {
+    double f[2] = {fx_[i] + fx_ext_[i] + rx_[i] + mass_[i] * gravity_[0], fy_[i] + fy_ext_[i] + ry_[i] + mass_[i] * gravity_[1]};
+    double* v[2] = {&vx_[i], &vy_[i]};
+    const double c[2] = {cx_[i], cy_[i]};
+    for (int d = 0; d < 2; ++d) {
+      if (fix_[i] & (1u << d)) {
+        *v[d] = 0.0;
+        continue;
+      }
+      if (alpha > 0.0 && *v[d] != 0.0) f[d] -= alpha * std::fabs(f[d]) * (*v[d] > 0.0 ? 1.0 : -1.0);
+      const double m = mass_[i];
+      *v[d] = ((m - 0.5 * dt * c[d]) * *v[d] + dt * f[d]) / (m + 0.5 * dt * c[d]);
+    }
+    fx_ext_[i] = fy_ext_[i] = 0.0;
+  }
+  for (std::size_t k = 0; k < loads_.size(); ++k) {
+    const Load& l = loads_[k];
+    if (l.type != Load::Type::Velocity) continue;
+    const double v = l.magnitude(t + 0.5 * dt);
+    for (int nd : load_nodes_[k]) vy_[nd] = -v;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    dux_[i] = dt * vx_[i];
+    duy_[i] = dt * vy_[i];
+    ux_[i] += dux_[i];
+    uy_[i] += duy_[i];
+  }
+  compute_internal(dux_, duy_, true);
+  time_ += dt;
+  ++steps_;
+}
+
+std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_steps, double dt) {
+  std::int64_t k = 0;
+  for (; k < max_steps; ++k) {
+    step(dt, alpha);
+    if ((k & 31) != 31) continue;
+    // Unbalanced force of each free node component: soil + gravity + held reaction + pressure.
+    std::fill(dux_.begin(), dux_.end(), 0.0);
+    double ext = 0.0;
+    for (std::size_t l = 0; l < loads_.size(); ++l) {
+      if (loads_[l].type != Load::Type::Pressure) continue;
+      const double v = loads_[l].magnitude(time_);
+      for (std::size_t i = 0; i < load_nodes_[l].size(); ++i) {
+        dux_[load_nodes_[l][i]] -= v * load_share_[l][i];
+        ext += std::fabs(v * load_share_[l][i]);
+      }
+    }
+    double unbal = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < nodes(); ++i) {
+      const double gx = mass_[i] * gravity_[0], gy = mass_[i] * gravity_[1];
+      double fx = fx_[i] + gx + rx_[i], fy = fy_[i] + gy + ry_[i] + dux_[i];
+      if (fix_[i] & 1u) fx = 0.0;
+      if (fix_[i] & 2u) fy = 0.0;
+      unbal = std::max(unbal, std::hypot(fx, fy));
+      scale += std::hypot(gx, gy) + std::hypot(fx_[i], fy_[i]);
+    }
+    scale = (scale + ext) / static_cast<double>(nodes());
+    if (scale > 0.0 && unbal / scale < ratio) {
+      ++k;
+      break;
+    }
+  }
+  std::fill(vx_.begin(), vx_.end(), 0.0);
+  std::fill(vy_.begin(), vy_.end(), 0.0);
+  activate_dashpots();
+  return k;
+}
+
+std::array<double, 4> Model::element_stress(std::size_t e) const {
+  std::array<double, 4> s{};
+  for (int q = 0; q < 4; ++q)
+    for (int c = 0; c < 4; ++c) s[static_cast<std::size_t>(c)] += 0.25 * gp_[4 * e + static_cast<std::size_t>(q)].s[static_cast<std::size_t>(c)];
+  return s;
+}
+std::array<double, 4> Model::element_plastic_strain(std::size_t e) const {
+  std::array<double, 4> s{};
+  for (int q = 0; q < 4; ++q)
+    for (int c = 0; c < 4; ++c) s[static_cast<std::size_t>(c)] += 0.25 * gp_[4 * e + static_cast<std::size_t>(q)].ep[static_cast<std::size_t>(c)];
+  return s;
+}
+double Model::element_equivalent_plastic_strain(std::size_t e) const {
+  double s = 0.0;
+  for (int q = 0; q < 4; ++q) s += 0.25 * gp_[4 * e + static_cast<std::size_t>(q)].ep_eq;
+  return s;
+}
+
+double Model::load_force(std::size_t k) const {
+  const Load& l = loads_[k];
+  if (l.type == Load::Type::Velocity) return reaction_[k];
+  double s = 0.0;
+  for (double x : load_share_[k]) s += x;
+  return l.magnitude(time_) * s;
+}
+
+double Model::load_settlement(std::size_t k) const {
+  double s = 0.0;
+  for (int nd : load_nodes_[k]) s -= uy_[nd];
+  return s / static_cast<double>(load_nodes_[k].size());
+}
+
+double Model::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < nodes(); ++i) e += 0.5 * mass_[i] * (vx_[i] * vx_[i] + vy_[i] * vy_[i]);
+  return e;
+}
+
+}  // namespace ts::fem

@@ -1,0 +1,156 @@
+// Explicit plane-strain finite elements for the subgrade (FLAC-like): 4-node quadrilaterals with
+// mean-dilatation (B-bar) integration, lumped mass, Mohr-Coulomb or elastic material, local
+// damping for static stages, Lysmer-Kuhlemeyer dashpots on absorbing boundaries (static
+// reactions kept), node-set boundary conditions, pressure and velocity loads on edge intervals.
+// Coupling API for the DEM (TPSA issue): add_force() on any node each step, positions and
+// velocities out; extra nodal stiffness (wall contacts) enters the stable time step.
+// Units SI, 1 m out of plane; forces are per metre of track.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "fem/material.hpp"
+
+namespace ts::fem {
+
+struct Mesh {
+  std::vector<double> x, y;                 // node reference coordinates
+  std::vector<std::array<int, 4>> elements;  // counter-clockwise node ids
+  std::vector<int> bottom, top, left, right; // boundary node sets, ordered along the edge
+  int nx = 0, ny = 0;
+  double width = 0.0, height = 0.0;
+};
+
+// Structured rectangle [0, width] x [0, height]: nx x ny elements. grading < 1 makes the rows
+// shrink geometrically toward the top (loaded) edge: top row height / bottom row height =
+// grading. x_grading likewise makes columns shrink toward x = 0 (a symmetry plane under a load).
+Mesh rectangle(double width, double height, int nx, int ny, double grading = 1.0, double x_grading = 1.0);
+
+enum class Fix : std::uint8_t { Free = 0, X = 1, Y = 2, XY = 3 };
+
+enum class EdgeBc { Free, Roller, Fixed, Viscous };
+
+// A load on an interval [x0, x1] of the top edge. Pressure (Pa, positive pushes down) or
+// vertical velocity (m/s, positive moves down). Time function: value x factor(t).
+struct Load {
+  enum class Type { Pressure, Velocity } type = Type::Pressure;
+  double x0 = 0.0, x1 = 0.0, value = 0.0;
+  enum class Time { Constant, Ramp, Haversine } time = Time::Ramp;
+  double ramp_time = 0.0;                 // Ramp: linear from 0 to 1 over ramp_time
+  double frequency_hz = 0.0, min_value = 0.0;  // Haversine: min + (value - min)(1 - cos 2 pi f t)/2
+  double factor(double t) const;
+  double magnitude(double t) const;
+};
+
+class Model {
+ public:
+  Model(Mesh mesh, Material material);
+
+  // Boundary conditions on the four edges (the static stage treats Viscous as Fixed).
+  void set_edges(EdgeBc left, EdgeBc right, EdgeBc bottom, EdgeBc top = EdgeBc::Free);
+  void add_load(const Load& l);
+  void set_gravity(double gx, double gy) { gravity_ = {gx, gy}; }
+
+  // Stable time step: safety x min over elements of (area / longest diagonal) / V_p, and over
+  // nodes with extra stiffness k of 2 sqrt(m / (k_elements + k)) x safety.
+  double stable_dt(double safety = 0.8) const;
+
+  // Static stage: gravity (and loads at their t = 0 values... use for geostatic equilibrium) with
+  // local damping alpha, until the unbalanced-force ratio (max nodal unbalance / mean nodal
+  // gravity force, or / mean internal force when weightless) is below `ratio`; returns steps.
+  // Afterwards the reactions on Viscous edges are kept and those edges become dashpots.
+  std::int64_t solve_static(double alpha, double ratio, std::int64_t max_steps, double dt);
+  // Switches Viscous edges to dashpots with the current reactions held (done by solve_static;
+  // call directly when there is no static stage).
+  void activate_dashpots();
+
+  // One explicit step of dt at time t (loads use t + dt/2 ... evaluated at t). local_damping:
+  // FLAC local damping coefficient (0 for dynamics).
+  void step(double dt, double local_damping);
+
+  // Coupling: external forces added for the next step only (cleared after it).
+  void add_force(int node, double fx, double fy) {
+    fx_ext_[node] += fx;
+    fy_ext_[node] += fy;
+  }
+  void add_stiffness(int node, double k) { k_extra_[node] += k; }  // for stable_dt
+
+  // State.
+  std::size_t nodes() const { return x0_.size(); }
+  std::size_t elements() const { return mesh_.elements.size(); }
+  const Mesh& mesh() const { return mesh_; }
+  const Material& material() const { return mat_; }
+  double time() const { return time_; }
+  void reset_time() { time_ = 0.0; }
+  std::int64_t steps() const { return steps_; }
+  const std::vector<double>& ux() const { return ux_; }
+  const std::vector<double>& uy() const { return uy_; }
+  const std::vector<double>& vx() const { return vx_; }
+  const std::vector<double>& vy() const { return vy_; }
+  double x(int n) const { return x0_[n] + ux_[n]; }
+  double y(int n) const { return y0_[n] + uy_[n]; }
+  std::vector<double>& ux() { return ux_; }
+  std::vector<double>& uy() { return uy_; }
+  std::vector<double>& vx() { return vx_; }
+  std::vector<double>& vy() { return vy_; }
+  // Element averages of the Gauss-point stresses (xx, yy, xy, zz) and plastic strains.
+  std::array<double, 4> element_stress(std::size_t e) const;
+  std::array<double, 4> element_plastic_strain(std::size_t e) const;
+  double element_equivalent_plastic_strain(std::size_t e) const;
+  StressPoint& gauss(std::size_t e, int g) { return gp_[4 * e + static_cast<std::size_t>(g)]; }
+  std::vector<StressPoint>& gauss_points() { return gp_; }
+  void set_initial_stress(const std::array<double, 4>& s);
+
+  // Loads: force per metre on load k's interval (pressure: applied; velocity: reaction of the
+  // soil on the prescribed nodes, positive = soil pushes up), its mean pressure, and the mean
+  // downward displacement of its nodes.
+  std::size_t load_count() const { return loads_.size(); }
+  double load_force(std::size_t k) const;
+  double load_pressure(std::size_t k) const { return load_force(k) / (loads_[k].x1 - loads_[k].x0); }
+  double load_settlement(std::size_t k) const;
+
+  // Internal force only (for tests): f_int from the current stresses, without updating them.
+  void internal_forces(std::vector<double>& fx, std::vector<double>& fy) const;
+  // Recomputes the Gauss-point stresses from the displacements as one elastic/plastic strain
+  // increment from the current stresses (for tests: a prescribed displacement field).
+  void strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy);
+  const std::vector<double>& mass() const { return mass_; }
+  std::uint8_t fix(int n) const { return fix_[n]; }
+  void set_fix(int n, Fix f) { fix_[n] = static_cast<std::uint8_t>(f); }
+  double kinetic_energy() const;
+
+ private:
+  void build();
+  void compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update);
+  void apply_edges(bool static_stage);
+  Mesh mesh_;
+  Material mat_;
+  Constants k_;
+  std::vector<double> x0_, y0_, ux_, uy_, vx_, vy_, mass_, fx_, fy_, fx_ext_, fy_ext_, k_extra_, k_node_;
+  std::vector<double> cx_, cy_, rx_, ry_;  // dashpot coefficients, held reactions
+  std::vector<std::uint8_t> fix_;
+  // Per element: shape-function derivatives at the 4 Gauss points (b-bar folded in) and weights.
+  struct ElemGeom {
+    std::array<std::array<double, 4>, 4> bx, by;  // [gauss][node]
+    std::array<double, 4> w;                      // det J x weight
+    double area;
+  };
+  std::vector<ElemGeom> geom_;
+  std::vector<StressPoint> gp_;
+  std::vector<Load> loads_;
+  std::vector<std::vector<int>> load_nodes_;       // nodes of each load's interval
+  std::vector<std::vector<double>> load_share_;    // consistent nodal share of a unit pressure
+  std::array<EdgeBc, 4> edge_{EdgeBc::Free, EdgeBc::Free, EdgeBc::Free, EdgeBc::Free};
+  std::array<double, 2> gravity_{0.0, 0.0};
+  bool dashpots_ = false;
+  double time_ = 0.0;
+  std::int64_t steps_ = 0;
+  std::vector<double> dux_, duy_;
+  std::vector<double> reaction_;  // per load (velocity): vertical reaction force
+};
+
+}  // namespace ts::fem

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# tracksettle-offline fem on the command line: a small oedometer case runs and writes its files
+# (settlement p H / M in load_displacement.csv); bad cases exit 2 naming the key.
+set -uo pipefail
+exe=$1; dir=$2
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
+fail() { echo "FAIL: $*"; exit 1; }
+cat > oedo.toml <<'TOML'
+[mesh]
+width = 0.5
+height = 1.0
+nx = 2
+ny = 10
+[material]
+model = "elastic"
+[boundary]
+left = "roller"
+right = "roller"
+bottom = "fixed"
+[[load]]
+type = "pressure"
+x0 = 0.0
+x1 = 0.5
+value = 100e3
+ramp_time = 0.05
+[solver]
+time = 0.4
+gravity = [0.0, 0.0]
+damping = 0.8
+output_every = 100
+TOML
+"$exe" fem --case oedo.toml --out out --quiet > run.txt || fail "fem exit code $?"
+for f in nodes.csv elements.csv load_displacement.csv run.json vtk/fem.pvd; do [ -s "out/$f" ] || fail "out/$f missing"; done
+head -1 out/nodes.csv | grep -q "^id,x,y,ux,uy,vx,vy$" || fail "nodes.csv header"
+head -1 out/elements.csv | grep -q "^id,sxx,syy,sxy,szz,plastic_strain$" || fail "elements.csv header"
+# Settlement p H / M = 100e3 x 1 / 64.4e6 = 1.553 mm (E = 45 MPa, nu = 0.32), within 0.5 %.
+s=$(tail -1 out/load_displacement.csv | cut -d, -f4)
+awk -v s="$s" 'BEGIN { M = 45e6 * (1 - 0.32) / ((1 + 0.32) * (1 - 2 * 0.32)); e = 100e3 / M;
+  exit !(s > 0.995 * e && s < 1.005 * e) }' || fail "oedometer settlement $s m, expected 100e3 / M"
+echo "fem: oedometer settlement $s m"
+expect2() {
+  local want=$1; shift
+  "$@" > out.txt 2> err.txt; local rc=$?
+  [ $rc -eq 2 ] || fail "exit $rc (expected 2) for: $*"
+  grep -q -- "$want" err.txt || { cat err.txt; fail "message lacks \"$want\""; }
+}
+sed 's/^nu = .*//; s/^model = "elastic"/model = "elastic"\nnu = 0.7/' oedo.toml > bad_nu.toml
+sed 's/^nx = 2/nx = 0/' oedo.toml > bad_nx.toml
+sed 's/^left = "roller"/left = "sticky"/' oedo.toml > bad_bc.toml
+sed 's/^x1 = 0.5/x1 = 0.9/' oedo.toml > bad_load.toml
+sed 's/^damping = 0.8/dampnig = 0.8/' oedo.toml > typo.toml
+expect2 "nu" "$exe" fem --case bad_nu.toml --out o2
+expect2 "mesh.nx" "$exe" fem --case bad_nx.toml --out o2
+expect2 "boundary.left" "$exe" fem --case bad_bc.toml --out o2
+expect2 "x1" "$exe" fem --case bad_load.toml --out o2
+expect2 "dampnig" "$exe" fem --case typo.toml --out o2
+expect2 "missing.toml" "$exe" fem --case missing.toml --out o2
+echo "fem: bad cases exit 2 naming the key"
