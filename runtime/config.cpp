@@ -32,6 +32,14 @@ struct View {
       out = *v;
     }
   }
+  void flag(const char* key, bool& out) {
+    used.insert(key);
+    if (const toml::node* n = t->get(key)) {
+      auto v = n->value<bool>();
+      if (!v) fail(key, "expected true or false");
+      out = *v;
+    }
+  }
   void finish() const {
     for (const auto& [k, v] : *t) {
       if (!used.count(std::string(k.str())) && !v.is_table()) fail(std::string(k.str()), "unknown key");
@@ -53,6 +61,10 @@ RuntimeConfig load_runtime_config(const std::string& file) {
   r.str("database", c.database);
   r.str("lcm_url", c.lcm_url);
   r.str("receiver", c.receiver);
+  r.flag("audit_log", c.audit_log);
+  double ab = static_cast<double>(c.audit_buffer);
+  r.num("audit_buffer", ab, 8192.0, 1e8);
+  c.audit_buffer = static_cast<std::int64_t>(ab);
   if (c.receiver != "direct" && c.receiver != "lcm") r.fail("receiver", "expected \"direct\" or \"lcm\"");
   double cal = 0.0;
   r.num("calibration_id", cal, 0.0, 9e15);

@@ -22,6 +22,8 @@ struct RuntimeConfig {
   std::string status_channel = "TRACKSETTLE_STATUS";
   // udpm:// input: "direct" reads the datagrams itself (udpm.hpp), "lcm" through LCM's provider.
   std::string receiver = "direct";
+  bool audit_log = false;           // table `audit`: every applied increment
+  std::int64_t audit_buffer = 65536;  // entries held between commits (a full one commits early)
   std::int64_t calibration_id = 0;  // 0 = newest
   double publish_interval_s = 1.0;
   double commit_interval_s = 1.0;

@@ -186,6 +186,22 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
   }
   cur->last_receipt_wall_s = now_wall_s;
   cur->dirty = true;
+  if (audit_on_) {
+    if (audit_.size() < audit_.capacity()) {
+      AuditEntry a;
+      a.segment = static_cast<std::uint32_t>(seg - segments_.data());
+      a.cursor = static_cast<std::uint32_t>(cur - cursors_.data());
+      a.utime = m.utime;
+      a.boot_id = m.boot_id;
+      a.seq = m.seq;
+      a.axles = total;
+      a.cycles = cycles_all;
+      a.settlement_mm = seg->settlement_mm[1];
+      audit_.push_back(a);
+    } else {
+      ++audit_overflow_;
+    }
+  }
   ++counters_.applied;
   return Outcome::Applied;
 }

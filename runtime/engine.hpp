@@ -85,6 +85,13 @@ struct LoadCount {
 
 enum class Outcome { Applied, Duplicate, OutOfOrder, Malformed, UnknownSegment, Rejected };
 
+// One applied increment, for the optional audit log (fixed size: no allocation per message).
+struct AuditEntry {
+  std::uint32_t segment = 0, cursor = 0;  // indices into segments() and cursors()
+  std::int64_t utime = 0, boot_id = 0, seq = 0, axles = 0;
+  double cycles = 0.0, settlement_mm = 0.0;  // cycles of this increment; P50 settlement after it
+};
+
 struct Prediction {
   std::int64_t utime = 0;
   const Segment* segment = nullptr;
@@ -132,6 +139,17 @@ class Engine {
   std::vector<Cursor>& cursors() { return cursors_; }
   const Calibration& calibration() const { return cal_; }
   const Settings& settings() const { return set_; }
+  // Audit log of applied increments: a buffer of `capacity` entries that the store drains on
+  // each commit. audit_nearly_full() tells the daemon to commit early; a full buffer is never
+  // overwritten (the message is still applied, the entry counted in audit_overflow()).
+  void enable_audit(std::size_t capacity) {
+    audit_.reserve(capacity);
+    audit_on_ = capacity > 0;
+  }
+  bool audit_enabled() const { return audit_on_; }
+  std::vector<AuditEntry>& audit() { return audit_; }
+  bool audit_nearly_full() const { return audit_on_ && audit_.size() + 4096 >= audit_.capacity(); }
+  std::int64_t audit_overflow() const { return audit_overflow_; }
   // Indices of the segments changed since the caller last cleared the list, each once, in the
   // order they changed; the publisher walks this instead of every segment.
   std::vector<std::uint32_t>& changed() { return changed_; }
@@ -150,6 +168,9 @@ class Engine {
   std::int64_t newest_utime_ = 0;
   Counters counters_;
   std::vector<std::uint32_t> changed_;
+  std::vector<AuditEntry> audit_;
+  bool audit_on_ = false;
+  std::int64_t audit_overflow_ = 0;
   void mark_changed(Segment& s);
 };
 

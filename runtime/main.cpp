@@ -134,6 +134,9 @@ struct Daemon {
                  static_cast<long long>(c.duplicate), static_cast<long long>(c.out_of_order),
                  static_cast<long long>(c.malformed), static_cast<long long>(c.unknown_segment),
                  static_cast<long long>(c.rejected));
+    if (engine.audit_overflow() > 0)
+      std::fprintf(stderr, "tracksettle-runtime: %lld audit entries did not fit the buffer (raise audit_buffer)\n",
+                   static_cast<long long>(engine.audit_overflow()));
   }
 };
 
@@ -190,6 +193,7 @@ int main(int argc, char** argv) {
                    cfg.database.c_str());
       return 2;
     }
+    if (cfg.audit_log) engine.enable_audit(static_cast<std::size_t>(cfg.audit_buffer));
     malloc_trim(0);  // give back what loading the state used (it is not needed again)
     lcm::LCM out(cfg.lcm_url);
     if (!out.good()) {
@@ -236,6 +240,7 @@ int main(int argc, char** argv) {
     }
     if (replay_in) {
       while (in.handle() == 0) {
+        if (engine.audit_nearly_full()) store->commit(engine);
       }
       d.finish("replay done");
       return 0;
@@ -267,6 +272,7 @@ int main(int argc, char** argv) {
         }
       }
       const double t = wall_s();
+      if (engine.audit_nearly_full()) store->commit(engine);  // the audit buffer is never overrun
       if (immediate ? !engine.changed().empty() : t >= next_pub) {
         d.publish_predictions();
         next_pub = t + cfg.publish_interval_s;

@@ -58,6 +58,21 @@ CREATE TABLE IF NOT EXISTS maintenance(
   kind TEXT NOT NULL);
 )sql";
 
+// Version 2: the optional audit log of applied increments (written in the commit transaction
+// with the state and cursors it produced).
+const char* kSchemaV2 = R"sql(
+CREATE TABLE IF NOT EXISTS audit(
+  utime INTEGER NOT NULL,
+  source_id TEXT NOT NULL,
+  segment_id TEXT NOT NULL,
+  boot_id INTEGER NOT NULL,
+  seq INTEGER NOT NULL,
+  axles INTEGER NOT NULL,
+  cycles REAL NOT NULL,
+  settlement_mm REAL NOT NULL);
+CREATE INDEX IF NOT EXISTS audit_segment ON audit(segment_id, utime);
+)sql";
+
 }  // namespace
 
 void Store::fail(const std::string& what) const {
@@ -83,10 +98,18 @@ Store::Store(const std::string& path) : path_(path) {
     throw StoreError(path + ": schema version " + std::to_string(version) + " is newer than this runtime (" +
                      std::to_string(kSchemaVersion) + "); upgrade tracksettle-runtime");
   }
-  if (version < 1) {  // migrations by user_version: 0 -> 1 creates the tables
+  // Migrations by user_version, each in its own transaction: 0 -> 1 creates the tables, 1 -> 2
+  // adds the audit log. Nothing stored is touched.
+  if (version < 1) {
     exec("BEGIN IMMEDIATE");
     exec(kSchemaV1);
     exec("PRAGMA user_version=1");
+    exec("COMMIT");
+  }
+  if (version < 2) {
+    exec("BEGIN IMMEDIATE");
+    exec(kSchemaV2);
+    exec("PRAGMA user_version=2");
     exec("COMMIT");
   }
   auto prep = [&](const char* sql, sqlite3_stmt** out) {
@@ -96,12 +119,14 @@ Store::Store(const std::string& path) : path_(path) {
   prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
   prep("INSERT OR REPLACE INTO source_cursor VALUES(?,?,?,?,?,?,?)", &put_cursor_);
   prep("INSERT INTO maintenance VALUES(?,?,?)", &put_maint_);
+  prep("INSERT INTO audit VALUES(?,?,?,?,?,?,?,?)", &put_audit_);
 }
 
 Store::~Store() {
   sqlite3_finalize(put_state_);
   sqlite3_finalize(put_cursor_);
   sqlite3_finalize(put_maint_);
+  sqlite3_finalize(put_audit_);
   sqlite3_close(db_);
 }
 
@@ -268,7 +293,27 @@ void Store::commit(Engine& engine) {
     }
     sqlite3_reset(st);
   }
+  for (const AuditEntry& a : engine.audit()) {
+    sqlite3_stmt* st = put_audit_;
+    const Cursor& c = engine.cursors()[a.cursor];
+    const Segment& s = engine.segments()[a.segment];
+    sqlite3_bind_int64(st, 1, a.utime);
+    sqlite3_bind_text(st, 2, c.source_id.data(), static_cast<int>(c.source_id.size()), SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(st, 4, a.boot_id);
+    sqlite3_bind_int64(st, 5, a.seq);
+    sqlite3_bind_int64(st, 6, a.axles);
+    sqlite3_bind_double(st, 7, a.cycles);
+    sqlite3_bind_double(st, 8, a.settlement_mm);
+    if (sqlite3_step(st) != SQLITE_DONE) {
+      sqlite3_reset(st);
+      exec("ROLLBACK");
+      fail("writing the audit log");
+    }
+    sqlite3_reset(st);
+  }
   exec("COMMIT");
+  engine.audit().clear();
   for (Segment& s : engine.segments()) s.dirty = false;
   for (Cursor& c : engine.cursors()) c.dirty = false;
 }

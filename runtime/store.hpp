@@ -1,5 +1,5 @@
 // SQLite persistence for the runtime (WAL, synchronous NORMAL, prepared statements).
-// Schema version 1 (PRAGMA user_version); see runtime/README.md for the tables.
+// Schema version 2 (PRAGMA user_version; migrations 0 -> 1 -> 2); see runtime/README.md.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +20,7 @@ class StoreError : public std::runtime_error {
 
 class Store {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
   // Opens (creating if missing) and migrates the database.
   explicit Store(const std::string& path);
   ~Store();
@@ -32,8 +32,8 @@ class Store {
   Calibration load_calibration(std::int64_t id);
   // Segments from the `segments` table with their saved state, and the saved cursors.
   void load(Engine& engine);
-  // One transaction: every dirty segment state and cursor (and maintenance rows), so state and
-  // cursors always agree after a crash. Clears the dirty flags.
+  // One transaction: every dirty segment state and cursor, and the audit entries, so state,
+  // cursors and audit always agree after a crash. Clears the dirty flags and the audit buffer.
   void commit(Engine& engine);
   void record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime);
   void checkpoint();  // PRAGMA wal_checkpoint(TRUNCATE)
@@ -47,6 +47,7 @@ class Store {
   sqlite3_stmt* put_state_ = nullptr;
   sqlite3_stmt* put_cursor_ = nullptr;
   sqlite3_stmt* put_maint_ = nullptr;
+  sqlite3_stmt* put_audit_ = nullptr;
   std::string path_;
   [[noreturn]] void fail(const std::string& what) const;
 };

@@ -15,6 +15,7 @@ mkconf() {  # name [receiver]
 database = "$dir/$1.sqlite"
 lcm_url = "$url"
 receiver = "${2:-direct}"
+audit_log = true
 [timing]
 publish_interval_s = 0.2
 commit_interval_s = 0.2
@@ -72,4 +73,10 @@ kill -TERM $ref $crash; wait $ref; wait $crash
 m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")
 [ "$m" = "18000" ] || fail "crash: $m axles, expected 18000"
 [ $kills -gt 0 ] || fail "the crash test never killed the daemon"
+# The audit log is written in the same transactions as the state: per segment its increments
+# add up to the stored axle count, however often the daemon was killed.
+audit_sum() { sqlite3 "$1.sqlite" "SELECT s.segment_id, s.axles_total, COALESCE((SELECT SUM(axles) FROM audit a WHERE a.segment_id = s.segment_id), 0) FROM segment_state s ORDER BY 1;"; }
+audit_sum crash | awk -F'|' '$2 != $3 { bad = 1; print "audit mismatch: " $0 } END { exit bad }' || fail "audit log and state disagree after the crashes"
+[ "$(sqlite3 live.sqlite 'SELECT COUNT(*) FROM audit')" = "$(sqlite3 replay.sqlite 'SELECT COUNT(*) FROM audit')" ] || fail "audit rows: replay differs from live"
+echo "audit: per segment the logged increments add up to the stored axles after the crashes; replay logs the same rows as live"
 echo "crash: $kills SIGKILLs, final state identical to the uninterrupted daemon (18000 axles)"

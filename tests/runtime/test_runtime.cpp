@@ -10,8 +10,11 @@
 #include <memory>
 #include <new>
 #include <random>
+#include <string>
+#include <tuple>
 #include <vector>
 
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -255,6 +258,7 @@ TEST_CASE("time to the limit follows the traffic rate in message time", "[runtim
 TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
   Engine e = make_engine();
   e.reserve_cursors(16);
+  e.enable_audit(8192);  // the audit log and the changed-segment list too
   std::vector<std::vector<unsigned char>> bufs;
   for (int k = 1; k <= 200; ++k) bufs.push_back(encode(message(k % 2 ? "seg-0" : "seg-1", k, {k, 2 * k, 0})));
   LoadCount lc;
@@ -269,6 +273,8 @@ TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
     CHECK(e.apply(lc, 0.0) == Outcome::Applied);
   }
   CHECK(g_allocs.load() - before == 0);
+  CHECK(e.audit().size() == 200);
+  CHECK(e.changed().size() == 2);
 }
 
 namespace {
@@ -439,4 +445,51 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
   // A schema from the future is refused.
   st.exec("PRAGMA user_version=99");
   CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
+}
+
+TEST_CASE("audit log: every applied increment is stored with the state it produced; v1 migrates to v2", "[runtime][store]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_audit.sqlite").string();
+  std::filesystem::remove(db);
+  {
+    // A version-1 database as the first release wrote it, with a calibration and segments.
+    Store st(db);
+    st.exec("DROP TABLE audit");
+    st.exec("PRAGMA user_version=1");
+    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+            "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
+    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), ('seg-1', 'L1', 20, 30)");
+  }
+  Store st(db);  // migrates 1 -> 2, keeping what was stored
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  REQUIRE(e.segments().size() == 2);
+  e.enable_audit(8192);
+  feed(e, message("seg-0", 1, {2, 0, 0}));
+  feed(e, message("seg-0", 2, {5, 1, 0}));
+  feed(e, message("seg-0", 2, {5, 1, 0}));  // duplicate: not applied, not audited
+  feed(e, message("seg-1", 1, {0, 0, 7}));
+  st.commit(e);
+  CHECK(e.audit().empty());
+  sqlite3_stmt* q = nullptr;
+  REQUIRE(sqlite3_prepare_v2(st.handle(), "SELECT segment_id, seq, axles, settlement_mm FROM audit ORDER BY rowid", -1, &q, nullptr) ==
+          SQLITE_OK);
+  std::vector<std::tuple<std::string, std::int64_t, std::int64_t, double>> rows;
+  while (sqlite3_step(q) == SQLITE_ROW)
+    rows.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(q, 0)), sqlite3_column_int64(q, 1),
+                      sqlite3_column_int64(q, 2), sqlite3_column_double(q, 3));
+  sqlite3_finalize(q);
+  REQUIRE(rows.size() == 3);
+  CHECK(std::get<0>(rows[0]) == "seg-0");
+  CHECK(std::get<2>(rows[0]) == 2);
+  CHECK(std::get<1>(rows[1]) == 2);
+  CHECK(std::get<2>(rows[1]) == 4);  // 5 + 1 cumulative minus 2 before
+  CHECK(std::get<3>(rows[1]) == e.find_segment("seg-0")->settlement_mm[1]);
+  CHECK(std::get<0>(rows[2]) == "seg-1");
+  CHECK(std::get<2>(rows[2]) == 7);
+  CHECK(e.audit_overflow() == 0);
+  REQUIRE(sqlite3_prepare_v2(st.handle(), "PRAGMA user_version", -1, &q, nullptr) == SQLITE_OK);
+  REQUIRE(sqlite3_step(q) == SQLITE_ROW);
+  CHECK(sqlite3_column_int(q, 0) == Store::kSchemaVersion);
+  sqlite3_finalize(q);
+  CHECK(st.load_calibration(0).id == 3);
 }
