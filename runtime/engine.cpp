@@ -42,6 +42,8 @@ Cursor& Engine::add_cursor(const Cursor& c) {
   key_.assign(c.source_id).append(1, '\n').append(c.segment_id);
   cur_index_[key_] = cursors_.size();
   cursors_.push_back(c);
+  const Segment* s = find_segment(c.segment_id);
+  cursors_.back().segment = s ? static_cast<std::uint32_t>(s - segments_.data()) : UINT32_MAX;
   return cursors_.back();
 }
 
@@ -77,7 +79,11 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     if (m.axles[static_cast<std::size_t>(k)] < 0) return malformed();
     if (k > 0 && !(a > m.axle_load_t[static_cast<std::size_t>(k - 1)])) return malformed();
   }
-  Segment* seg = find_segment(m.segment_id);
+  // One hash lookup once a source is known: its cursor holds the segment's index.
+  key_.assign(m.source_id).append(1, '\n').append(m.segment_id);
+  auto it = cur_index_.find(std::string_view(key_));
+  Cursor* cur = it == cur_index_.end() ? nullptr : &cursors_[it->second];
+  Segment* seg = cur ? (cur->segment == UINT32_MAX ? nullptr : &segments_[cur->segment]) : find_segment(m.segment_id);
   if (!seg) {
     ++counters_.unknown_segment;
     return Outcome::UnknownSegment;
@@ -86,11 +92,8 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     ++counters_.rejected;
     return Outcome::Rejected;
   }
-  key_.assign(m.source_id).append(1, '\n').append(m.segment_id);
-  auto it = cur_index_.find(std::string_view(key_));
-  Cursor* cur = nullptr;
   bool fresh = false;
-  if (it == cur_index_.end()) {
+  if (!cur) {
     Cursor c;
     c.source_id.assign(m.source_id);
     c.segment_id.assign(m.segment_id);
@@ -99,8 +102,6 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     c.n_bins = m.n_bins;
     cur = &add_cursor(c);
     fresh = true;
-  } else {
-    cur = &cursors_[it->second];
   }
   // Ordering: a smaller boot_id, or an older seq within the boot, is out of order; the same
   // seq again is a duplicate; a larger boot_id starts new counters from zero.

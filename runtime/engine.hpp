@@ -65,6 +65,7 @@ struct Cursor {  // one per (source_id, segment_id)
   std::array<std::int64_t, kMaxBins> axles{};
   double last_receipt_wall_s = -1.0;
   bool dirty = false;
+  std::uint32_t segment = UINT32_MAX;  // index of its segment (set by add_cursor; none if unknown)
 };
 
 struct Counters {

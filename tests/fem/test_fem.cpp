@@ -210,6 +210,34 @@ TEST_CASE("one Mohr-Coulomb element in plane-strain compression: peak and plasti
   CHECK(std::fabs(ep[3]) < 1e-9 * std::fabs(dyy) + 1e-15);  // sigma_zz stays intermediate
 }
 
+TEST_CASE("a 1D S wave meets a dashpot base with under 5 % reflection and a fixed base with full", "[fem][waves]") {
+  // As the P-wave case, with a horizontal sin^2 traction pulse; the sides may move horizontally
+  // only (so the column shears), the base dashpot's shear part rho V_s absorbs.
+  for (EdgeBc base : {EdgeBc::Viscous, EdgeBc::Fixed}) {
+    Model m(rectangle(0.1, 12.0, 1, 200), elastic());
+    m.set_edges(EdgeBc::Free, EdgeBc::Free, base);
+    m.activate_dashpots();
+    for (int nd : m.mesh().left) m.set_fix(nd, base == EdgeBc::Fixed && nd == m.mesh().left.front() ? Fix::XY : Fix::Y);
+    for (int nd : m.mesh().right) m.set_fix(nd, base == EdgeBc::Fixed && nd == m.mesh().right.front() ? Fix::XY : Fix::Y);
+    const double dt = m.stable_dt(), T = 0.03, P = 10e3, vs = m.material().vs();
+    const int gauge = m.mesh().left[100];
+    double inc = 0.0, ref = 0.0;
+    const double t_ref = 6.0 / vs + 12.0 / vs;
+    for (int k = 0; k * dt < t_ref + 2 * T + 0.02; ++k) {
+      const double t = k * dt;
+      const double p = t < T ? P * std::pow(std::sin(kPi * t / T), 2) : 0.0;
+      for (int nd : m.mesh().top) m.add_force(nd, p * 0.05, 0.0);
+      m.step(dt, 0.0);
+      const double v = m.vx()[static_cast<std::size_t>(gauge)];
+      if (t < t_ref - 0.5 * T) inc = std::max(inc, std::fabs(v)); else ref = std::max(ref, std::fabs(v));
+    }
+    CHECK(inc == Approx(P / (m.material().density * vs)).epsilon(0.03));  // v = tau / (rho V_s)
+    INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << ref / inc);
+    if (base == EdgeBc::Viscous) CHECK(ref / inc < 0.05);
+    else CHECK(ref / inc > 0.95);
+  }
+}
+
 TEST_CASE("a 1D P wave meets a dashpot base with under 5 % reflection and a fixed base with full", "[fem][waves]") {
   // Column 0.1 m wide, 20 m high (200 elements, 37 per pulse length), roller sides; a
   // sin^2 pressure pulse of 0.02 s on the top. Gauge at mid-height: incident and reflected
