@@ -15,6 +15,17 @@ CsvWriter::CsvWriter(const std::string& path, std::string_view header) : path_(p
   put("\n");
 }
 
+CsvWriter::CsvWriter(const std::string& path, std::string_view header, Append) : path_(path) {
+  file_ = std::fopen(path.c_str(), "a");
+  if (!file_) throw std::runtime_error(path + ": cannot open for appending");
+  buffer_.reserve(1 << 16);
+  std::fseek(file_, 0, SEEK_END);
+  if (std::ftell(file_) == 0) {
+    put(header);
+    put("\n");
+  }
+}
+
 CsvWriter::CsvWriter(CsvWriter&& other) noexcept { *this = std::move(other); }
 
 CsvWriter& CsvWriter::operator=(CsvWriter&& other) noexcept {

@@ -15,6 +15,9 @@ class CsvWriter {
   CsvWriter() = default;
   // Opens `path` for writing and writes the header line; throws std::runtime_error on failure.
   CsvWriter(const std::string& path, std::string_view header);
+  // Appends to an existing file (a resumed run); writes the header only if the file is empty.
+  struct Append {};
+  CsvWriter(const std::string& path, std::string_view header, Append);
   CsvWriter(CsvWriter&& other) noexcept;
   CsvWriter& operator=(CsvWriter&& other) noexcept;
   CsvWriter(const CsvWriter&) = delete;

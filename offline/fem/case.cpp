@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -78,11 +80,23 @@ Case load_case(const std::string& file) {
     if (type == "pressure") d.type = Load::Type::Pressure;
     else if (type == "velocity") d.type = Load::Type::Velocity;
     else l.fail("type", "expected pressure or velocity");
-    d.x0 = l.number("x0");
-    d.x1 = l.number("x1");
+    const std::string edge = l.string_or("edge", "top");
+    if (edge == "top") d.edge = Load::Edge::Top;
+    else if (edge == "bottom") d.edge = Load::Edge::Bottom;
+    else if (edge == "left") d.edge = Load::Edge::Left;
+    else if (edge == "right") d.edge = Load::Edge::Right;
+    else l.fail("edge", "expected top, bottom, left or right");
+    const bool across = d.edge == Load::Edge::Top || d.edge == Load::Edge::Bottom;
+    const char* k0 = across ? "x0" : "y0";
+    const char* k1 = across ? "x1" : "y1";
+    if (l.has(across ? "y0" : "x0") || l.has(across ? "y1" : "x1"))
+      l.fail(across ? "y0" : "x0", std::string("a load on the ") + edge + " edge takes " + k0 + " and " + k1);
+    const double len = across ? c.width : c.height;
+    d.x0 = l.number(k0);
+    d.x1 = l.number(k1);
     d.value = l.number("value");
-    if (!(d.x1 > d.x0)) l.fail("x1", "must be > x0");
-    if (d.x0 < 0.0 || d.x1 > c.width) l.fail("x1", "the interval must lie on the top edge [0, width]");
+    if (!(d.x1 > d.x0)) l.fail(k1, std::string("must be > ") + k0);
+    if (d.x0 < 0.0 || d.x1 > len) l.fail(k1, "the interval must lie on the " + edge + " edge [0, " + (across ? "width" : "height") + "]");
     const std::string fn = l.string_or("time_function", l.has("frequency_hz") ? "haversine" : "ramp");
     if (fn == "ramp") {
       d.time = Load::Time::Ramp;
@@ -160,7 +174,83 @@ void write_vtu(const std::string& path, const Model& m) {
   if (!f || !(f << o.str())) throw std::runtime_error(path + ": cannot write");
 }
 
-RunReport run_case(const Case& c, const std::string& out, bool quiet) {
+std::string file_fingerprint(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::uint64_t h = 1469598103934665603ULL;
+  char ch;
+  while (f.get(ch)) {
+    h ^= static_cast<unsigned char>(ch);
+    h *= 1099511628211ULL;
+  }
+  char b[32];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+namespace {
+
+constexpr char kMagic[8] = {'T', 'S', 'F', 'E', 'M', 'C', 'K', '1'};
+
+void write_checkpoint(const std::string& out, const std::string& fingerprint, std::int64_t done, const Model& m) {
+  const std::string tmp = out + "/checkpoint.bin.tmp", fin = out + "/checkpoint.bin";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(kMagic, sizeof kMagic);
+    const std::uint64_t n = fingerprint.size();
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+    f.write(fingerprint.data(), static_cast<std::streamsize>(n));
+    f.write(reinterpret_cast<const char*>(&done), sizeof done);
+    m.save(f);
+    f.flush();
+    if (!f) throw std::runtime_error(tmp + ": cannot write the checkpoint");
+  }
+  std::filesystem::rename(tmp, fin);
+}
+
+// Reads the checkpoint into m; returns the loading steps it had done, or -1 if none exists.
+std::int64_t read_checkpoint(const std::string& out, const std::string& fingerprint, Model& m) {
+  const std::string fin = out + "/checkpoint.bin";
+  std::ifstream f(fin, std::ios::binary);
+  if (!f) return -1;
+  char magic[8];
+  f.read(magic, sizeof magic);
+  if (!f || std::memcmp(magic, kMagic, sizeof magic) != 0) throw io::InputError(fin + ": not a tracksettle FE checkpoint");
+  std::uint64_t n = 0;
+  f.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!f || n > 256) throw io::InputError(fin + ": corrupt checkpoint header");
+  std::string fp(n, '\0');
+  f.read(fp.data(), static_cast<std::streamsize>(n));
+  if (fp != fingerprint)
+    throw io::InputError(fin + ": written for a different case file (fingerprint " + fp + ", this case " + fingerprint +
+                         "); use another --out or drop --resume");
+  std::int64_t done = 0;
+  f.read(reinterpret_cast<char*>(&done), sizeof done);
+  try {
+    m.load(f);
+  } catch (const std::runtime_error& e) {
+    throw io::InputError(fin + ": " + e.what());
+  }
+  return done;
+}
+
+// Keeps the rows of a CSV whose first field (time) is at most t (a resumed run rewrites the rest).
+void truncate_csv_after(const std::string& path, double t) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string line, kept;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header || std::strtod(line.c_str(), nullptr) <= t * (1.0 + 1e-12)) kept += line + "\n";
+    header = false;
+  }
+  in.close();
+  std::ofstream(path, std::ios::trunc) << kept;
+}
+
+}  // namespace
+
+RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt) {
+  const bool quiet = opt.quiet;
   namespace fs = std::filesystem;
   fs::create_directories(out);
   if (c.vtk) fs::create_directories(out + "/vtk");
@@ -173,15 +263,34 @@ RunReport run_case(const Case& c, const std::string& out, bool quiet) {
   if (c.dt > m.stable_dt(1.0)) throw io::InputError("solver.dt = " + std::to_string(c.dt) + ": above the stable step " +
                                                     std::to_string(m.stable_dt(1.0)) + " s");
   io::PvdSeries pvd(out + "/vtk/fem.pvd");
-  int frame = 0;
-  auto vtk = [&](double t) {
-    if (!c.vtk) return;
+  // Frames are named by loading step, so a resumed run lists the earlier ones again.
+  auto frame_name = [](std::int64_t step) {
     char name[64];
-    std::snprintf(name, sizeof name, "fem_%06d.vtu", frame++);
-    write_vtu(out + "/vtk/" + name, m);
-    pvd.add(t, name);
+    std::snprintf(name, sizeof name, "fem_%09lld.vtu", static_cast<long long>(step));
+    return std::string(name);
   };
-  if (c.gravity[0] != 0.0 || c.gravity[1] != 0.0) {
+  auto vtk = [&](std::int64_t step, double t) {
+    if (!c.vtk) return;
+    write_vtu(out + "/vtk/" + frame_name(step), m);
+    pvd.add(t, frame_name(step));
+  };
+  const std::int64_t every_frame = c.output_every * 10;
+  const std::int64_t steps = c.steps > 0 ? c.steps : static_cast<std::int64_t>(std::ceil(c.time / r.dt));
+  // Resuming: the loads are part of the model the checkpoint was written for. Otherwise they are
+  // added after the geostatic stage (which is gravity alone).
+  std::int64_t done = -1;
+  if (opt.resume && std::filesystem::exists(out + "/checkpoint.bin")) {
+    for (const Load& l : c.loads) m.add_load(l);
+    done = read_checkpoint(out, opt.fingerprint, m);
+  }
+  if (done >= 0) {
+    r.resumed_from = done;
+    if (!quiet) std::fprintf(stderr, "fem: resuming at loading step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
+                             static_cast<long long>(steps), m.time());
+    truncate_csv_after(out + "/load_displacement.csv", m.time());
+    for (std::int64_t s = 0; s <= done; s += every_frame)
+      if (std::filesystem::exists(out + "/vtk/" + frame_name(s))) pvd.add(static_cast<double>(s) * r.dt, frame_name(s));
+  } else if (c.gravity[0] != 0.0 || c.gravity[1] != 0.0) {
     // Geostatic stage: K0 = nu / (1 - nu) initial stresses would start closer; gravity is
     // simply switched on and the mesh relaxed with local damping to the stated ratio.
     r.static_steps = m.solve_static(c.static_damping, c.static_ratio, c.static_max_steps, r.dt);
@@ -193,38 +302,57 @@ RunReport run_case(const Case& c, const std::string& out, bool quiet) {
   } else {
     m.activate_dashpots();
   }
-  m.reset_time();
-  vtk(0.0);
-  for (const Load& l : c.loads) m.add_load(l);
-  const std::int64_t steps = c.steps > 0 ? c.steps : static_cast<std::int64_t>(std::ceil(c.time / r.dt));
+  if (done < 0) {
+    for (const Load& l : c.loads) m.add_load(l);
+    m.reset_time();
+    done = 0;
+    vtk(0, 0.0);
+    std::filesystem::remove(out + "/load_displacement.csv");
+  }
   std::string header = "time_s";
   for (std::size_t k = 0; k < c.loads.size(); ++k) {
     const std::string p = "load" + std::to_string(k);
     header += "," + p + "_force_N_per_m," + p + "_pressure_pa," + p + "_settlement_m";
   }
-  io::CsvWriter ld(out + "/load_displacement.csv", header);
+  io::CsvWriter ld(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
   auto row = [&] {
     ld << m.time();
     for (std::size_t k = 0; k < m.load_count(); ++k) ld << m.load_force(k) << m.load_pressure(k) << m.load_settlement(k);
     ld.end_row();
   };
-  row();
+  if (r.resumed_from < 0) row();
   io::Progress progress("fem", steps);
   progress.set_enabled(!quiet);
+  const std::int64_t ck_every = opt.checkpoint_every > 0 ? opt.checkpoint_every : every_frame;
   const auto t1 = std::chrono::steady_clock::now();
-  for (std::int64_t s = 1; s <= steps; ++s) {
+  const std::int64_t first = done + 1;
+  std::int64_t s = first;
+  for (; s <= steps; ++s) {
     m.step(r.dt, c.damping);
     if (s % c.output_every == 0 || s == steps) {
       row();
-      if (s % (c.output_every * 10) == 0 || s == steps) vtk(m.time());
+      if (s % every_frame == 0 || s == steps) vtk(s, m.time());
+    }
+    if (s % ck_every == 0 && s < steps) {
+      ld.flush();
+      write_checkpoint(out, opt.fingerprint, s, m);
     }
     progress.update(s);
+    const bool stop_now = (opt.stop && *opt.stop) || (opt.stop_after > 0 && s - first + 1 >= opt.stop_after);
+    if (stop_now && s < steps) {
+      ++s;
+      r.finished = false;
+      break;
+    }
   }
-  progress.finish(steps);
+  const std::int64_t last = s - 1;
+  progress.finish(last);
   const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  r.steps = steps;
-  r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
+  r.steps = last - first + 1;
+  r.total_steps = last;
+  r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(r.steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
   ld.flush();
+  write_checkpoint(out, opt.fingerprint, last, m);
   {
     io::CsvWriter w(out + "/nodes.csv", "id,x,y,ux,uy,vx,vy");
     for (std::size_t i = 0; i < m.nodes(); ++i) {
@@ -235,15 +363,17 @@ RunReport run_case(const Case& c, const std::string& out, bool quiet) {
   {
     io::CsvWriter w(out + "/elements.csv", "id,sxx,syy,sxy,szz,plastic_strain");
     for (std::size_t e = 0; e < m.elements(); ++e) {
-      const auto s = m.element_stress(e);
-      w << static_cast<std::int64_t>(e) << s[0] << s[1] << s[2] << s[3] << m.element_equivalent_plastic_strain(e);
+      const auto st = m.element_stress(e);
+      w << static_cast<std::int64_t>(e) << st[0] << st[1] << st[2] << st[3] << m.element_equivalent_plastic_strain(e);
       w.end_row();
       if (m.element_equivalent_plastic_strain(e) > 0.0) ++r.plastic_points;
     }
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ofstream j(out + "/run.json");
-  j << "{\n  \"dt_s\": " << r.dt << ",\n  \"static_steps\": " << r.static_steps << ",\n  \"steps\": " << r.steps
+  j << "{\n  \"dt_s\": " << r.dt << ",\n  \"static_steps\": " << r.static_steps << ",\n  \"steps\": " << r.total_steps
+    << ",\n  \"steps_this_run\": " << r.steps << ",\n  \"resumed_from\": " << r.resumed_from
+    << ",\n  \"finished\": " << (r.finished ? "true" : "false")
     << ",\n  \"elements\": " << m.elements() << ",\n  \"nodes\": " << m.nodes() << ",\n  \"wall_s\": " << r.wall_s
     << ",\n  \"element_steps_per_s\": " << r.element_steps_per_s << ",\n  \"plastic_elements\": " << r.plastic_points
     << ",\n  \"vp_m_per_s\": " << m.material().vp() << ",\n  \"vs_m_per_s\": " << m.material().vs() << "\n}\n";

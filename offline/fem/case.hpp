@@ -36,14 +36,30 @@ struct Case {
 // Throws io::InputError "FILE: key = value: problem".
 Case load_case(const std::string& file);
 
-struct RunReport {
-  double dt = 0.0, wall_s = 0.0;
-  std::int64_t static_steps = 0, steps = 0;
-  double element_steps_per_s = 0.0;
-  int plastic_points = 0;
+struct RunOptions {
+  bool quiet = false;
+  // Checkpoint DIR/checkpoint.bin every this many loading steps (0: with every ParaView frame,
+  // i.e. every 10 x output_every), at a stop and at the end; written to a temporary file and
+  // renamed, so a crash never leaves a torn checkpoint.
+  std::int64_t checkpoint_every = 0;
+  bool resume = false;             // continue from DIR/checkpoint.bin if it is there
+  std::int64_t stop_after = 0;     // stop (checkpointed) after this many steps of this run
+  std::string fingerprint;         // identifies the case; a checkpoint of another is refused
+  const volatile int* stop = nullptr;  // set by a signal handler: checkpoint and stop
 };
 
-RunReport run_case(const Case& c, const std::string& out_dir, bool quiet);
+struct RunReport {
+  double dt = 0.0, wall_s = 0.0;
+  std::int64_t static_steps = 0, steps = 0, total_steps = 0, resumed_from = -1;
+  double element_steps_per_s = 0.0;
+  int plastic_points = 0;
+  bool finished = true;            // false: stopped early, resumable with --resume
+};
+
+RunReport run_case(const Case& c, const std::string& out_dir, const RunOptions& opt);
+
+// 64-bit FNV-1a of a file's bytes (the case fingerprint for checkpoints).
+std::string file_fingerprint(const std::string& path);
 
 // Unstructured-grid ParaView file of the deformed mesh with displacement, velocity, stresses
 // and plastic strain.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <istream>
+#include <ostream>
 #include <stdexcept>
 
 namespace ts::fem {
@@ -144,33 +146,41 @@ void Model::apply_edges(bool static_stage) {
 
 void Model::add_load(const Load& l) {
   if (!(l.x1 > l.x0)) throw std::invalid_argument("load: need x1 > x0");
-  loads_.push_back(l);
+  using E = Load::Edge;
+  const std::vector<int>& edge = l.edge == E::Top ? mesh_.top : l.edge == E::Bottom ? mesh_.bottom
+                               : l.edge == E::Left ? mesh_.left : mesh_.right;
+  const std::vector<double>& coord = l.edge == E::Top || l.edge == E::Bottom ? x0_ : y0_;
+  const std::array<double, 2> inward = l.edge == E::Top ? std::array<double, 2>{0.0, -1.0}
+                                     : l.edge == E::Bottom ? std::array<double, 2>{0.0, 1.0}
+                                     : l.edge == E::Left ? std::array<double, 2>{1.0, 0.0}
+                                                         : std::array<double, 2>{-1.0, 0.0};
   std::vector<int> nodes;
   std::vector<double> share;
-  const auto& top = mesh_.top;
-  for (std::size_t i = 0; i < top.size(); ++i) {
+  for (std::size_t i = 0; i < edge.size(); ++i) {
     double s = 0.0;
     // Consistent share of a unit pressure over the overlap of [x0, x1] with each adjacent edge
     // segment: the integral of the linear shape function of this node over the overlap.
     for (int side = -1; side <= 1; side += 2) {
       const std::size_t j = side < 0 ? i - 1 : i + 1;
-      if ((side < 0 && i == 0) || j >= top.size()) continue;
-      const double xa = x0_[top[i]], xb = x0_[top[j]];
+      if ((side < 0 && i == 0) || j >= edge.size()) continue;
+      const double xa = coord[edge[i]], xb = coord[edge[j]];
       const double lo = std::max(std::min(xa, xb), l.x0), hi = std::min(std::max(xa, xb), l.x1);
       if (!(hi > lo)) continue;
       auto N = [&](double xx) { return (xx - xb) / (xa - xb); };  // 1 at this node, 0 at the other
       s += 0.5 * (N(lo) + N(hi)) * (hi - lo);
     }
-    const double xi = x0_[top[i]];
+    const double xi = coord[edge[i]];
     const bool inside = xi >= l.x0 - 1e-12 && xi <= l.x1 + 1e-12;
     if (l.type == Load::Type::Pressure ? s > 0.0 : inside) {
-      nodes.push_back(top[i]);
+      nodes.push_back(edge[i]);
       share.push_back(s);
     }
   }
-  if (nodes.empty()) throw std::invalid_argument("load: interval [x0, x1] holds no top-edge node");
+  if (nodes.empty()) throw std::invalid_argument("load: the interval holds no node of its edge");
+  loads_.push_back(l);
   load_nodes_.push_back(nodes);
   load_share_.push_back(share);
+  load_normal_.push_back(inward);
   reaction_.push_back(0.0);
 }
 
@@ -295,14 +305,19 @@ void Model::step(double dt, double alpha) {
     const Load& l = loads_[k];
     const double v = l.magnitude(t + 0.5 * dt);
     if (l.type == Load::Type::Pressure) {
-      for (std::size_t i = 0; i < load_nodes_[k].size(); ++i) fy_ext_[load_nodes_[k][i]] -= v * load_share_[k][i];
+      const auto& nrm = load_normal_[k];
+      for (std::size_t i = 0; i < load_nodes_[k].size(); ++i) {
+        fx_ext_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[0];
+        fy_ext_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[1];
+      }
     }
   }
   // Reactions of velocity loads: the soil force on the prescribed nodes before the update.
   for (std::size_t k = 0; k < loads_.size(); ++k) {
     if (loads_[k].type != Load::Type::Velocity) continue;
     double r = 0.0;
-    for (int nd : load_nodes_[k]) r += fy_[nd] + mass_[nd] * gravity_[1];
+    const auto& nrm = load_normal_[k];
+    for (int nd : load_nodes_[k]) r -= (fx_[nd] + mass_[nd] * gravity_[0]) * nrm[0] + (fy_[nd] + mass_[nd] * gravity_[1]) * nrm[1];
     reaction_[k] = r;
   }
   const std::size_t n = nodes();
@@ -325,7 +340,8 @@ void Model::step(double dt, double alpha) {
     const Load& l = loads_[k];
     if (l.type != Load::Type::Velocity) continue;
     const double v = l.magnitude(t + 0.5 * dt);
-    for (int nd : load_nodes_[k]) vy_[nd] = -v;
+    const auto& nrm = load_normal_[k];
+    for (int nd : load_nodes_[k]) (nrm[0] != 0.0 ? vx_[nd] : vy_[nd]) = v * (nrm[0] != 0.0 ? nrm[0] : nrm[1]);
   }
   for (std::size_t i = 0; i < n; ++i) {
     dux_[i] = dt * vx_[i];
@@ -345,19 +361,21 @@ std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_st
     if ((k & 31) != 31) continue;
     // Unbalanced force of each free node component: soil + gravity + held reaction + pressure.
     std::fill(dux_.begin(), dux_.end(), 0.0);
+    std::fill(duy_.begin(), duy_.end(), 0.0);
     double ext = 0.0;
     for (std::size_t l = 0; l < loads_.size(); ++l) {
       if (loads_[l].type != Load::Type::Pressure) continue;
       const double v = loads_[l].magnitude(time_);
       for (std::size_t i = 0; i < load_nodes_[l].size(); ++i) {
-        dux_[load_nodes_[l][i]] -= v * load_share_[l][i];
+        dux_[load_nodes_[l][i]] += v * load_share_[l][i] * load_normal_[l][0];
+        duy_[load_nodes_[l][i]] += v * load_share_[l][i] * load_normal_[l][1];
         ext += std::fabs(v * load_share_[l][i]);
       }
     }
     double unbal = 0.0, scale = 0.0;
     for (std::size_t i = 0; i < nodes(); ++i) {
       const double gx = mass_[i] * gravity_[0], gy = mass_[i] * gravity_[1];
-      double fx = fx_[i] + gx + rx_[i], fy = fy_[i] + gy + ry_[i] + dux_[i];
+      double fx = fx_[i] + gx + rx_[i] + dux_[i], fy = fy_[i] + gy + ry_[i] + duy_[i];
       if (fix_[i] & 1u) fx = 0.0;
       if (fix_[i] & 2u) fy = 0.0;
       unbal = std::max(unbal, std::hypot(fx, fy));
@@ -403,8 +421,59 @@ double Model::load_force(std::size_t k) const {
 
 double Model::load_settlement(std::size_t k) const {
   double s = 0.0;
-  for (int nd : load_nodes_[k]) s -= uy_[nd];
+  const auto& nrm = load_normal_[k];
+  for (int nd : load_nodes_[k]) s += ux_[nd] * nrm[0] + uy_[nd] * nrm[1];
   return s / static_cast<double>(load_nodes_[k].size());
+}
+
+namespace {
+template <class T>
+void put_vec(std::ostream& o, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  o.write(reinterpret_cast<const char*>(&n), sizeof n);
+  o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+void get_vec(std::istream& in, std::vector<T>& v, const char* what) {
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || n != v.size()) throw std::runtime_error(std::string("checkpoint: ") + what + " does not match this model");
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  if (!in) throw std::runtime_error(std::string("checkpoint: truncated in ") + what);
+}
+}  // namespace
+
+void Model::save(std::ostream& o) const {
+  const std::uint64_t counts[3] = {nodes(), elements(), loads_.size()};
+  o.write(reinterpret_cast<const char*>(counts), sizeof counts);
+  o.write(reinterpret_cast<const char*>(&time_), sizeof time_);
+  o.write(reinterpret_cast<const char*>(&steps_), sizeof steps_);
+  const std::uint8_t dp = dashpots_ ? 1 : 0;
+  o.write(reinterpret_cast<const char*>(&dp), 1);
+  for (const auto* v : {&ux_, &uy_, &vx_, &vy_, &cx_, &cy_, &rx_, &ry_, &reaction_}) put_vec(o, *v);
+  put_vec(o, fix_);
+  put_vec(o, gp_);
+}
+
+void Model::load(std::istream& in) {
+  std::uint64_t counts[3] = {0, 0, 0};
+  in.read(reinterpret_cast<char*>(counts), sizeof counts);
+  if (!in || counts[0] != nodes() || counts[1] != elements() || counts[2] != loads_.size())
+    throw std::runtime_error("checkpoint: written for a different mesh or load set");
+  in.read(reinterpret_cast<char*>(&time_), sizeof time_);
+  in.read(reinterpret_cast<char*>(&steps_), sizeof steps_);
+  std::uint8_t dp = 0;
+  in.read(reinterpret_cast<char*>(&dp), 1);
+  dashpots_ = dp != 0;
+  const char* names[] = {"ux", "uy", "vx", "vy", "cx", "cy", "rx", "ry", "reactions"};
+  int k = 0;
+  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &cx_, &cy_, &rx_, &ry_, &reaction_}) get_vec(in, *v, names[k++]);
+  get_vec(in, fix_, "constraints");
+  get_vec(in, gp_, "stresses");
+  // Soil forces follow from the stresses.
+  std::fill(dux_.begin(), dux_.end(), 0.0);
+  std::fill(duy_.begin(), duy_.end(), 0.0);
+  compute_internal(dux_, duy_, false);
 }
 
 double Model::kinetic_energy() const {

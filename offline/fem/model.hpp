@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -34,10 +35,13 @@ enum class Fix : std::uint8_t { Free = 0, X = 1, Y = 2, XY = 3 };
 
 enum class EdgeBc { Free, Roller, Fixed, Viscous };
 
-// A load on an interval [x0, x1] of the top edge. Pressure (Pa, positive pushes down) or
-// vertical velocity (m/s, positive moves down). Time function: value x factor(t).
+// A load on an interval [x0, x1] of an edge (the coordinate along it: x on the top and bottom,
+// y on the left and right). Pressure (Pa, positive pushes into the body) or normal velocity
+// (m/s, positive moves into the body; the tangential motion stays free, a smooth platen).
+// Time function: value x factor(t).
 struct Load {
   enum class Type { Pressure, Velocity } type = Type::Pressure;
+  enum class Edge { Top, Bottom, Left, Right } edge = Edge::Top;
   double x0 = 0.0, x1 = 0.0, value = 0.0;
   enum class Time { Constant, Ramp, Haversine } time = Time::Ramp;
   double ramp_time = 0.0;                 // Ramp: linear from 0 to 1 over ramp_time
@@ -106,8 +110,8 @@ class Model {
   void set_initial_stress(const std::array<double, 4>& s);
 
   // Loads: force per metre on load k's interval (pressure: applied; velocity: reaction of the
-  // soil on the prescribed nodes, positive = soil pushes up), its mean pressure, and the mean
-  // downward displacement of its nodes.
+  // soil on the prescribed nodes, positive = soil pushes back out), its mean pressure, and the
+  // mean displacement of its nodes into the body (settlement, for the top edge).
   std::size_t load_count() const { return loads_.size(); }
   double load_force(std::size_t k) const;
   double load_pressure(std::size_t k) const { return load_force(k) / (loads_[k].x1 - loads_[k].x0); }
@@ -122,6 +126,13 @@ class Model {
   std::uint8_t fix(int n) const { return fix_[n]; }
   void set_fix(int n, Fix f) { fix_[n] = static_cast<std::uint8_t>(f); }
   double kinetic_energy() const;
+
+  // Checkpoint: the whole evolving state (displacements, velocities, stresses and plastic
+  // strains, dashpots and held reactions, constraints, time, steps), binary. load() needs a
+  // model built from the same mesh, material, edges and loads; throws std::runtime_error when
+  // the stream does not fit it.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
 
  private:
   void build();
@@ -144,6 +155,7 @@ class Model {
   std::vector<Load> loads_;
   std::vector<std::vector<int>> load_nodes_;       // nodes of each load's interval
   std::vector<std::vector<double>> load_share_;    // consistent nodal share of a unit pressure
+  std::vector<std::array<double, 2>> load_normal_;  // inward unit normal of each load's edge
   std::array<EdgeBc, 4> edge_{EdgeBc::Free, EdgeBc::Free, EdgeBc::Free, EdgeBc::Free};
   std::array<double, 2> gravity_{0.0, 0.0};
   bool dashpots_ = false;

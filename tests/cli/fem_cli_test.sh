@@ -38,6 +38,17 @@ s=$(tail -1 out/load_displacement.csv | cut -d, -f4)
 awk -v s="$s" 'BEGIN { M = 45e6 * (1 - 0.32) / ((1 + 0.32) * (1 - 2 * 0.32)); e = 100e3 / M;
   exit !(s > 0.995 * e && s < 1.005 * e) }' || fail "oedometer settlement $s m, expected 100e3 / M"
 echo "fem: oedometer settlement $s m"
+# Checkpoint and resume: the run split in three (stopped twice, resumed) ends bit for bit where
+# the uninterrupted run ends.
+"$exe" fem --case oedo.toml --out split --quiet --stop-after 300 > /dev/null || fail "split run 1"
+"$exe" fem --case oedo.toml --out split --quiet --resume --stop-after 400 > /dev/null || fail "split run 2"
+"$exe" fem --case oedo.toml --out split --quiet --resume > /dev/null || fail "split run 3"
+for f in nodes.csv elements.csv load_displacement.csv; do cmp -s out/$f split/$f || fail "resumed $f differs from the uninterrupted run"; done
+grep -q '"resumed_from": 700' split/run.json || fail "run.json does not record the resume point"
+sed 's/value = 100e3/value = 90e3/' oedo.toml > other.toml
+"$exe" fem --case other.toml --out split --quiet --resume > out.txt 2> err.txt; rc=$?
+[ $rc -eq 2 ] && grep -q "different case file" err.txt || fail "a checkpoint of another case was not refused (exit $rc)"
+echo "fem: stopped twice and resumed, identical to the uninterrupted run; a foreign checkpoint is refused"
 expect2() {
   local want=$1; shift
   "$@" > out.txt 2> err.txt; local rc=$?

@@ -95,6 +95,23 @@ TEST_CASE("oedometer: settlement = p H / M and K0 = nu / (1 - nu)", "[fem]") {
   }
 }
 
+TEST_CASE("a pressure on a side edge: lateral 1D compression u = p W / M", "[fem]") {
+  // The oedometer turned on its side: roller top, bottom and left, 50 kPa on the right edge.
+  Model m(rectangle(1.0, 0.5, 10, 2), elastic());
+  m.set_edges(EdgeBc::Roller, EdgeBc::Free, EdgeBc::Roller, EdgeBc::Roller);
+  Load l;
+  l.edge = Load::Edge::Right;
+  l.x0 = 0.0;
+  l.x1 = 0.5;  // y from 0 to 0.5
+  l.value = 50e3;
+  l.time = Load::Time::Constant;
+  m.add_load(l);
+  m.solve_static(0.8, 1e-9, 200000, m.stable_dt());
+  CHECK(m.load_settlement(0) == Approx(50e3 * 1.0 / m.material().constrained()).epsilon(1e-6));
+  CHECK(m.load_force(0) == Approx(50e3 * 0.5).epsilon(1e-12));
+  for (std::size_t e = 0; e < m.elements(); ++e) CHECK(m.element_stress(e)[0] == Approx(-50e3).epsilon(1e-6));
+}
+
 TEST_CASE("strip load on a deep elastic layer: sigma_z = (p/pi)[alpha + sin(alpha) cos(alpha + 2 delta)]", "[fem]") {
   // Half model (symmetry roller at x = 0) of a strip of half-width b = 1 m, p = 100 kPa, on a
   // layer 20 b wide and 20 b deep (fixed far boundaries), mesh graded toward the load. The
