@@ -18,7 +18,7 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
 
   add_executable(test_fem main.cpp fem/test_fem.cpp)
   target_link_libraries(test_fem PRIVATE ts_fem Catch2::Catch2 ts_warnings ts_native)
-  catch_discover_tests(test_fem TEST_PREFIX "fem:")
+  catch_discover_tests(test_fem TEST_PREFIX "fem:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
   add_test(NAME cli:fem
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_cli_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_cli_out)

@@ -1,5 +1,7 @@
 #include "fem/model.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -119,6 +121,18 @@ void Model::build() {
     for (int a = 0; a < 4; ++a) lmin[nd[a]] = std::min(lmin[nd[a]], L);
   }
   for (std::size_t i = 0; i < n; ++i) k_node_[i] = 4.0 * mass_[i] * std::pow(mat_.vp() / lmin[i], 2);
+  // Greedy colouring: an element takes the first colour none of its nodes has yet.
+  std::vector<std::uint32_t> node_colours(n, 0);  // bit c set: node touched by colour c
+  for (std::size_t e = 0; e < mesh_.elements.size(); ++e) {
+    std::uint32_t used = 0;
+    for (int nd : mesh_.elements[e]) used |= node_colours[nd];
+    int c = 0;
+    while (used & (1u << c)) ++c;
+    if (c >= 32) throw std::invalid_argument("mesh: a node is shared by too many elements");
+    if (static_cast<std::size_t>(c) >= colours_.size()) colours_.resize(static_cast<std::size_t>(c) + 1);
+    colours_[static_cast<std::size_t>(c)].push_back(static_cast<std::uint32_t>(e));
+    for (int nd : mesh_.elements[e]) node_colours[nd] |= 1u << c;
+  }
 }
 
 void Model::set_edges(EdgeBc left, EdgeBc right, EdgeBc bottom, EdgeBc top) {
@@ -209,7 +223,12 @@ void Model::set_initial_stress(const std::array<double, 4>& s) {
 void Model::compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update) {
   std::fill(fx_.begin(), fx_.end(), 0.0);
   std::fill(fy_.begin(), fy_.end(), 0.0);
-  for (std::size_t e = 0; e < geom_.size(); ++e) {
+  const bool parallel = geom_.size() >= 512 && omp_get_max_threads() > 1;
+#pragma omp parallel if (parallel)
+  for (const std::vector<std::uint32_t>& group : colours_) {
+#pragma omp for schedule(static)
+  for (std::size_t gi = 0; gi < group.size(); ++gi) {
+    const std::size_t e = group[gi];
     const auto& nd = mesh_.elements[e];
     const ElemGeom& g = geom_[e];
     double bbx[4] = {0, 0, 0, 0}, bby[4] = {0, 0, 0, 0};
@@ -253,6 +272,7 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
       fy_[nd[a]] += f[2 * a + 1];
     }
   }
+  }  // the implicit barrier of each group's loop separates the groups
 }
 
 void Model::internal_forces(std::vector<double>& fx, std::vector<double>& fy) const {

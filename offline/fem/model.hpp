@@ -151,6 +151,10 @@ class Model {
     double area;
   };
   std::vector<ElemGeom> geom_;
+  // Elements grouped so that no two of a group share a node: each group's force scatter runs
+  // in parallel without races, and every node sums its contributions in the same order
+  // whatever the thread count (results do not depend on it).
+  std::vector<std::vector<std::uint32_t>> colours_;
   std::vector<StressPoint> gp_;
   std::vector<Load> loads_;
   std::vector<std::vector<int>> load_nodes_;       // nodes of each load's interval

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <utility>
+
+#include <omp.h>
 
 #include "fem/material.hpp"
 #include "fem/model.hpp"
@@ -366,4 +369,31 @@ TEST_CASE("geostatic stage: sigma_v = rho g z, K0 = nu/(1 - nu), and a viscous b
   // The static displacement is ~ rho g H^2 / (2 M) = 0.56 mm; what is left after relaxing to a
   // ratio of 1e-9 moves the column by far less than a micrometre.
   CHECK(drift < 1e-7);
+}
+
+TEST_CASE("results do not depend on the thread count", "[fem][threads]") {
+  // Element colouring: every node sums its element forces in the same order whatever the
+  // number of threads, so 1 and 2 threads agree bit for bit (plastic strip load, 800 elements).
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    Model m(rectangle(1.0, 0.5, 40, 20, 0.5), Material{});
+    m.set_edges(EdgeBc::Roller, EdgeBc::Roller, EdgeBc::Fixed);
+    m.activate_dashpots();
+    Load l;
+    l.x0 = 0.4;
+    l.x1 = 0.6;
+    l.value = 300e3;
+    l.ramp_time = 0.02;
+    m.add_load(l);
+    const double dt = m.stable_dt();
+    for (int k = 0; k < 600; ++k) m.step(dt, 0.8);
+    int plastic = 0;
+    for (std::size_t e = 0; e < m.elements(); ++e) plastic += m.element_equivalent_plastic_strain(e) > 0.0;
+    return std::make_pair(m.uy(), plastic);
+  };
+  const auto a = run(1), b = run(2);
+  omp_set_num_threads(1);
+  CHECK(a.first == b.first);
+  CHECK(a.second == b.second);
+  CHECK(a.second > 10);  // the plastic branch is exercised
 }

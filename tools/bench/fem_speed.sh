@@ -3,7 +3,8 @@
 # Mohr-Coulomb mesh (same 80 x 40 mesh, weightless, a strip pushed into it at constant
 # velocity so most Gauss points of the plastic case go through the return mapping), their
 # ratio, and the time to the Prandtl limit load (phi = 14, c = 17 kPa; associated flow and the
-# seed paper's psi = 4, whose difference the run reports). Single thread. Best of REPEATS (3).
+# seed paper's psi = 4, whose difference the run reports). One thread, and the Mohr-Coulomb
+# mesh on two (element colouring). Best of REPEATS (3).
 # Usage: [REPEATS=N] tools/bench/fem_speed.sh
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -54,12 +55,14 @@ best_rate() {  # case file -> best element-steps/s
 }
 case_file elastic 80 40 5.0 2.5 0.2 4.0 0.3 0.05 > "$work/el.toml"
 case_file mohr_coulomb 80 40 5.0 2.5 0.2 4.0 0.3 0.05 > "$work/mc.toml"
-re=$(best_rate "$work/el.toml"); rp=$(best_rate "$work/mc.toml")
+re=$(OMP_NUM_THREADS=1 best_rate "$work/el.toml"); rp=$(OMP_NUM_THREADS=1 best_rate "$work/mc.toml")
+rp2=$(OMP_NUM_THREADS=2 OMP_WAIT_POLICY=PASSIVE best_rate "$work/mc.toml")
 "$exe" fem --case "$work/mc.toml" --out "$work/o" --quiet > /dev/null
 np=$(awk -F': ' '/plastic_elements/ { gsub(",", "", $2); print $2 }' "$work/o/run.json")
-awk -v a="$re" -v b="$rp" -v np="$np" 'BEGIN {
+awk -v a="$re" -v b="$rp" -v c="$rp2" -v np="$np" 'BEGIN {
   printf "elastic: %.1f ns per element-step; Mohr-Coulomb: %.1f ns (%d of 3200 elements plastic at the end); ratio %.2f\n",
-         1e9 / a, 1e9 / b, np, a / b }'
+         1e9 / a, 1e9 / b, np, a / b;
+  printf "Mohr-Coulomb on 2 threads: %.1f ns per element-step, speed-up %.2f\n", 1e9 / c, c / b }'
 for psi in 14.0 4.0; do
   case_file mohr_coulomb 48 30 5.0 2.5 0.2 $psi 0.8 0.05 > "$work/pr.toml"
   start=$(date +%s.%N)
