@@ -141,6 +141,7 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     ++counters_.rejected;
     return Outcome::Rejected;
   }
+  if (hook_ && (seg->pending || cur->pending)) hook_->before_change(*seg, cur);
   // Apply: each bin's cycles advance every band's curve by strain hardening.
   double cycles_all = 0.0, factor_cycles = 0.0;
   for (int k = 0; k < m.n_bins; ++k) {
@@ -211,6 +212,7 @@ bool Engine::maintenance(std::string_view segment_id, std::string_view kind, std
   Segment* s = find_segment(segment_id);
   if (!s) return false;
   if (kind != "tamping" && kind != "renewal") return false;
+  if (hook_ && s->pending) hook_->before_change(*s, nullptr);
   s->settlement_mm = {0.0, 0.0, 0.0};
   if (kind == "renewal") s->breakage_cycles = 0.0;
   s->last_maintenance_utime = utime;

@@ -53,7 +53,8 @@ struct Segment {
   double pending_cycles = 0.0;             // cycles not yet in the rate (same utime)
   std::int64_t last_maintenance_utime = 0;
   double last_receipt_wall_s = -1.0;
-  bool dirty = false;                      // changed since the last commit
+  bool dirty = false;                      // changed since the last commit began
+  bool pending = false;                    // in the commit in flight, row not yet written
   bool publish = false;                    // changed since the last prediction (in changed())
 };
 
@@ -65,6 +66,7 @@ struct Cursor {  // one per (source_id, segment_id)
   std::array<std::int64_t, kMaxBins> axles{};
   double last_receipt_wall_s = -1.0;
   bool dirty = false;
+  bool pending = false;
   std::uint32_t segment = UINT32_MAX;  // index of its segment (set by add_cursor; none if unknown)
 };
 
@@ -104,6 +106,15 @@ struct Prediction {
 struct TransparentHash {
   using is_transparent = void;
   std::size_t operator()(std::string_view s) const { return std::hash<std::string_view>{}(s); }
+};
+
+// Told before the engine changes a segment or cursor that an incremental commit still has to
+// write (the store writes the old row first, so the transaction holds the state of the moment
+// the commit began).
+class CommitHook {
+ public:
+  virtual ~CommitHook() = default;
+  virtual void before_change(Segment& s, Cursor* c) = 0;
 };
 
 class Engine {
@@ -154,6 +165,7 @@ class Engine {
   // Indices of the segments changed since the caller last cleared the list, each once, in the
   // order they changed; the publisher walks this instead of every segment.
   std::vector<std::uint32_t>& changed() { return changed_; }
+  void set_commit_hook(CommitHook* h) { hook_ = h; }
   int stale_sources(double now_wall_s) const;
   Segment* find_segment(std::string_view id);
 
@@ -170,6 +182,7 @@ class Engine {
   Counters counters_;
   std::vector<std::uint32_t> changed_;
   std::vector<AuditEntry> audit_;
+  CommitHook* hook_ = nullptr;
   bool audit_on_ = false;
   std::int64_t audit_overflow_ = 0;
   void mark_changed(Segment& s);

@@ -31,6 +31,7 @@
 namespace {
 
 volatile sig_atomic_t g_stop = 0;
+constexpr std::size_t kCommitRows = 400;
 void on_signal(int) { g_stop = 1; }
 
 double wall_s() {
@@ -194,6 +195,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (cfg.audit_log) engine.enable_audit(static_cast<std::size_t>(cfg.audit_buffer));
+    engine.set_commit_hook(store.get());
     malloc_trim(0);  // give back what loading the state used (it is not needed again)
     lcm::LCM out(cfg.lcm_url);
     if (!out.good()) {
@@ -258,7 +260,8 @@ int main(int argc, char** argv) {
     while (!g_stop) {
       const double now = wall_s();
       const double next = immediate ? std::min(next_commit, next_status) : std::min({next_pub, next_commit, next_status});
-      const int timeout_ms = std::max(0, static_cast<int>(std::ceil((next - now) * 1e3)));
+      // While a commit is in flight the loop does not sleep: it alternates reception and rows.
+      const int timeout_ms = store->commit_in_flight() ? 0 : std::max(0, static_cast<int>(std::ceil((next - now) * 1e3)));
       const int rc = poll(&pfd, 1, timeout_ms);
       if (rc > 0 && (pfd.revents & POLLIN)) {
         if (direct) {
@@ -277,8 +280,13 @@ int main(int argc, char** argv) {
         d.publish_predictions();
         next_pub = t + cfg.publish_interval_s;
       }
-      if (t >= next_commit) {
-        store->commit(engine);
+      // The commit is spread over the loop, kCommitRows rows (~1 ms) between receptions, so a
+      // 10,000-segment commit does not hold back messages for tens of milliseconds.
+      if (store->commit_in_flight()) {
+        store->continue_commit(engine, kCommitRows);
+      } else if (t >= next_commit) {
+        store->begin_commit(engine);
+        store->continue_commit(engine, kCommitRows);
         next_commit = t + cfg.commit_interval_s;
       }
       if (t >= next_status) {

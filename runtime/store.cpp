@@ -224,6 +224,8 @@ void Store::load(Engine& engine) {
     engine.add_segment(s);
   }
   sqlite3_finalize(st);
+  todo_seg_.reserve(engine.segments().size());
+  todo_cur_.reserve(2 * engine.segments().size() + 64);
   // Room for two sources per segment before the cursors arrive, so loading them never regrows
   // (and never holds two copies of) the table.
   engine.reserve_cursors(2 * engine.segments().size() + 64);
@@ -252,48 +254,106 @@ void Store::load(Engine& engine) {
   sqlite3_finalize(st);
 }
 
-void Store::commit(Engine& engine) {
+void Store::write_segment(const Engine& engine, const Segment& s) {
+  sqlite3_stmt* st = put_state_;
+  sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(st, 2, engine.calibration().id);
+  sqlite3_bind_int64(st, 3, s.axles_total);
+  sqlite3_bind_double(st, 4, engine.equivalent_cycles(s));
+  for (int b = 0; b < 3; ++b) sqlite3_bind_double(st, 5 + b, s.settlement_mm[static_cast<std::size_t>(b)]);
+  sqlite3_bind_double(st, 8, s.breakage_cycles);
+  sqlite3_bind_double(st, 9, s.rate_cycles_per_s);
+  sqlite3_bind_double(st, 10, s.mean_factor);
+  sqlite3_bind_double(st, 11, s.factor_weight);
+  sqlite3_bind_int64(st, 12, s.last_utime);
+  sqlite3_bind_double(st, 13, s.pending_cycles);
+  sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
+  const int rc = sqlite3_step(st);
+  sqlite3_reset(st);
+  if (rc != SQLITE_DONE) {
+    exec("ROLLBACK");
+    in_flight_ = false;
+    fail("writing segment state");
+  }
+}
+
+void Store::write_cursor(const Cursor& c) {
+  sqlite3_stmt* st = put_cursor_;
+  sqlite3_bind_text(st, 1, c.source_id.data(), static_cast<int>(c.source_id.size()), SQLITE_STATIC);
+  sqlite3_bind_text(st, 2, c.segment_id.data(), static_cast<int>(c.segment_id.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(st, 3, c.boot_id);
+  sqlite3_bind_int64(st, 4, c.seq);
+  sqlite3_bind_int(st, 5, c.n_bins);
+  sqlite3_bind_blob(st, 6, c.axle_load_t.data(), c.n_bins * 4, SQLITE_STATIC);
+  sqlite3_bind_blob(st, 7, c.axles.data(), c.n_bins * 8, SQLITE_STATIC);
+  const int rc = sqlite3_step(st);
+  sqlite3_reset(st);
+  if (rc != SQLITE_DONE) {
+    exec("ROLLBACK");
+    in_flight_ = false;
+    fail("writing source cursors");
+  }
+}
+
+void Store::begin_commit(Engine& engine) {
+  if (in_flight_) return;
   exec("BEGIN IMMEDIATE");
-  for (Segment& s : engine.segments()) {
-    if (!s.dirty) continue;
-    sqlite3_stmt* st = put_state_;
-    sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
-    sqlite3_bind_int64(st, 2, engine.calibration().id);
-    sqlite3_bind_int64(st, 3, s.axles_total);
-    sqlite3_bind_double(st, 4, engine.equivalent_cycles(s));
-    for (int b = 0; b < 3; ++b) sqlite3_bind_double(st, 5 + b, s.settlement_mm[static_cast<std::size_t>(b)]);
-    sqlite3_bind_double(st, 8, s.breakage_cycles);
-    sqlite3_bind_double(st, 9, s.rate_cycles_per_s);
-    sqlite3_bind_double(st, 10, s.mean_factor);
-    sqlite3_bind_double(st, 11, s.factor_weight);
-    sqlite3_bind_int64(st, 12, s.last_utime);
-    sqlite3_bind_double(st, 13, s.pending_cycles);
-    sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
-    if (sqlite3_step(st) != SQLITE_DONE) {
-      sqlite3_reset(st);
-      exec("ROLLBACK");
-      fail("writing segment state");
-    }
-    sqlite3_reset(st);
+  in_flight_ = true;
+  engine_ = &engine;
+  todo_seg_.clear();
+  todo_cur_.clear();
+  seg_pos_ = cur_pos_ = 0;
+  auto& segs = engine.segments();
+  for (std::size_t i = 0; i < segs.size(); ++i) {
+    if (!segs[i].dirty) continue;
+    segs[i].dirty = false;
+    segs[i].pending = true;
+    todo_seg_.push_back(static_cast<std::uint32_t>(i));
   }
-  for (Cursor& c : engine.cursors()) {
-    if (!c.dirty) continue;
-    sqlite3_stmt* st = put_cursor_;
-    sqlite3_bind_text(st, 1, c.source_id.data(), static_cast<int>(c.source_id.size()), SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, c.segment_id.data(), static_cast<int>(c.segment_id.size()), SQLITE_STATIC);
-    sqlite3_bind_int64(st, 3, c.boot_id);
-    sqlite3_bind_int64(st, 4, c.seq);
-    sqlite3_bind_int(st, 5, c.n_bins);
-    sqlite3_bind_blob(st, 6, c.axle_load_t.data(), c.n_bins * 4, SQLITE_STATIC);
-    sqlite3_bind_blob(st, 7, c.axles.data(), c.n_bins * 8, SQLITE_STATIC);
-    if (sqlite3_step(st) != SQLITE_DONE) {
-      sqlite3_reset(st);
-      exec("ROLLBACK");
-      fail("writing source cursors");
-    }
-    sqlite3_reset(st);
+  auto& curs = engine.cursors();
+  for (std::size_t i = 0; i < curs.size(); ++i) {
+    if (!curs[i].dirty) continue;
+    curs[i].dirty = false;
+    curs[i].pending = true;
+    todo_cur_.push_back(static_cast<std::uint32_t>(i));
   }
-  for (const AuditEntry& a : engine.audit()) {
+  audit_count_ = engine.audit().size();
+}
+
+void Store::before_change(Segment& s, Cursor* c) {
+  if (!in_flight_) return;
+  if (s.pending) {
+    write_segment(*engine_, s);
+    s.pending = false;
+  }
+  if (c && c->pending) {
+    write_cursor(*c);
+    c->pending = false;
+  }
+}
+
+bool Store::continue_commit(Engine& engine, std::size_t max_rows) {
+  if (!in_flight_) return true;
+  std::size_t rows = 0;
+  for (; seg_pos_ < todo_seg_.size() && rows < max_rows; ++seg_pos_) {
+    Segment& s = engine.segments()[todo_seg_[seg_pos_]];
+    if (!s.pending) continue;  // written by before_change
+    write_segment(engine, s);
+    s.pending = false;
+    ++rows;
+  }
+  for (; cur_pos_ < todo_cur_.size() && rows < max_rows; ++cur_pos_) {
+    Cursor& c = engine.cursors()[todo_cur_[cur_pos_]];
+    if (!c.pending) continue;
+    write_cursor(c);
+    c.pending = false;
+    ++rows;
+  }
+  if (seg_pos_ < todo_seg_.size() || cur_pos_ < todo_cur_.size()) return false;
+  // The increments applied before the commit began, and only those.
+  std::vector<AuditEntry>& audit = engine.audit();
+  for (std::size_t i = 0; i < audit_count_; ++i) {
+    const AuditEntry& a = audit[i];
     sqlite3_stmt* st = put_audit_;
     const Cursor& c = engine.cursors()[a.cursor];
     const Segment& s = engine.segments()[a.segment];
@@ -305,17 +365,26 @@ void Store::commit(Engine& engine) {
     sqlite3_bind_int64(st, 6, a.axles);
     sqlite3_bind_double(st, 7, a.cycles);
     sqlite3_bind_double(st, 8, a.settlement_mm);
-    if (sqlite3_step(st) != SQLITE_DONE) {
-      sqlite3_reset(st);
+    const int rc = sqlite3_step(st);
+    sqlite3_reset(st);
+    if (rc != SQLITE_DONE) {
       exec("ROLLBACK");
+      in_flight_ = false;
       fail("writing the audit log");
     }
-    sqlite3_reset(st);
   }
   exec("COMMIT");
-  engine.audit().clear();
-  for (Segment& s : engine.segments()) s.dirty = false;
-  for (Cursor& c : engine.cursors()) c.dirty = false;
+  in_flight_ = false;
+  // Keep the entries added meanwhile (no allocation: erase within capacity).
+  audit.erase(audit.begin(), audit.begin() + static_cast<std::ptrdiff_t>(audit_count_));
+  audit_count_ = 0;
+  return true;
+}
+
+void Store::commit(Engine& engine) {
+  if (in_flight_) continue_commit(engine, static_cast<std::size_t>(-1));
+  begin_commit(engine);
+  continue_commit(engine, static_cast<std::size_t>(-1));
 }
 
 void Store::record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime) {

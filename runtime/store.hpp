@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "engine.hpp"
 
@@ -18,12 +19,12 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-class Store {
+class Store : public CommitHook {
  public:
   static constexpr int kSchemaVersion = 2;
   // Opens (creating if missing) and migrates the database.
   explicit Store(const std::string& path);
-  ~Store();
+  ~Store() override;
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
@@ -34,7 +35,18 @@ class Store {
   void load(Engine& engine);
   // One transaction: every dirty segment state and cursor, and the audit entries, so state,
   // cursors and audit always agree after a crash. Clears the dirty flags and the audit buffer.
+  // Finishes a commit in flight first.
   void commit(Engine& engine);
+  // The same transaction spread over the daemon's loop so a large commit never stalls
+  // reception: begin_commit() opens it and takes the dirty rows as of now (marking them
+  // pending); continue_commit() writes up to max_rows of them and, when all are written, the
+  // audit entries of that moment and COMMIT (returns true then). Messages applied meanwhile
+  // first have their pending rows written unchanged (before_change, via Engine's hook), so the
+  // transaction holds exactly the state when it began; what they change goes in the next one.
+  void begin_commit(Engine& engine);
+  bool continue_commit(Engine& engine, std::size_t max_rows);
+  bool commit_in_flight() const { return in_flight_; }
+  void before_change(Segment& s, Cursor* c) override;
   void record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime);
   void checkpoint();  // PRAGMA wal_checkpoint(TRUNCATE)
 
@@ -48,6 +60,12 @@ class Store {
   sqlite3_stmt* put_cursor_ = nullptr;
   sqlite3_stmt* put_maint_ = nullptr;
   sqlite3_stmt* put_audit_ = nullptr;
+  Engine* engine_ = nullptr;             // of the commit in flight
+  bool in_flight_ = false;
+  std::vector<std::uint32_t> todo_seg_, todo_cur_;
+  std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0;
+  void write_segment(const Engine& e, const Segment& s);
+  void write_cursor(const Cursor& c);
   std::string path_;
   [[noreturn]] void fail(const std::string& what) const;
 };

@@ -77,6 +77,8 @@ m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")
 # add up to the stored axle count, however often the daemon was killed.
 audit_sum() { sqlite3 "$1.sqlite" "SELECT s.segment_id, s.axles_total, COALESCE((SELECT SUM(axles) FROM audit a WHERE a.segment_id = s.segment_id), 0) FROM segment_state s ORDER BY 1;"; }
 audit_sum crash | awk -F'|' '$2 != $3 { bad = 1; print "audit mismatch: " $0 } END { exit bad }' || fail "audit log and state disagree after the crashes"
-[ "$(sqlite3 live.sqlite 'SELECT COUNT(*) FROM audit')" = "$(sqlite3 replay.sqlite 'SELECT COUNT(*) FROM audit')" ] || fail "audit rows: replay differs from live"
-echo "audit: per segment the logged increments add up to the stored axles after the crashes; replay logs the same rows as live"
+# Live and replay log the same axles (the row counts may differ: lcm-logger can miss a message
+# under load, and the next cumulative count then carries its axles).
+[ "$(sqlite3 live.sqlite 'SELECT SUM(axles) FROM audit')" = "$(sqlite3 replay.sqlite 'SELECT SUM(axles) FROM audit')" ] || fail "audit: replay logs other axles than live"
+echo "audit: per segment the logged increments add up to the stored axles after the crashes; replay logs the same axles as live"
 echo "crash: $kills SIGKILLs, final state identical to the uninterrupted daemon (18000 axles)"

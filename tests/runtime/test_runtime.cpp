@@ -493,3 +493,52 @@ TEST_CASE("audit log: every applied increment is stored with the state it produc
   sqlite3_finalize(q);
   CHECK(st.load_calibration(0).id == 3);
 }
+
+TEST_CASE("incremental commit: the transaction holds the state of the moment it began", "[runtime][store]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_incremental.sqlite").string();
+  std::filesystem::remove(db);
+  Store st(db);
+  st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+          "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
+  st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L', 20, 30), ('seg-1', 'L', 20, 30), "
+          "('seg-2', 'L', 20, 30)");
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  e.enable_audit(8192);
+  e.set_commit_hook(&st);
+  for (const char* s : {"seg-0", "seg-1", "seg-2"}) feed(e, message(s, 1, {4, 0, 0}));
+  st.begin_commit(e);
+  CHECK_FALSE(st.continue_commit(e, 1));  // one row written, five to go
+  // Applied while the commit is in flight: their rows are written unchanged first.
+  feed(e, message("seg-0", 2, {9, 0, 0}));
+  feed(e, message("seg-2", 2, {6, 0, 0}));
+  CHECK(e.segments()[0].dirty);
+  // Another reader sees nothing of the open transaction.
+  auto read = [&](const char* sql) {
+    sqlite3* other = nullptr;
+    REQUIRE(sqlite3_open(db.c_str(), &other) == SQLITE_OK);
+    sqlite3_stmt* q = nullptr;
+    REQUIRE(sqlite3_prepare_v2(other, sql, -1, &q, nullptr) == SQLITE_OK);
+    std::string out;
+    while (sqlite3_step(q) == SQLITE_ROW) {
+      for (int c = 0; c < sqlite3_column_count(q); ++c) out += std::string(reinterpret_cast<const char*>(sqlite3_column_text(q, c))) + " ";
+      out += ";";
+    }
+    sqlite3_finalize(q);
+    sqlite3_close(other);
+    return out;
+  };
+  CHECK(read("SELECT COUNT(*) FROM segment_state") == "0 ;");
+  while (!st.continue_commit(e, 1)) {
+  }
+  // Exactly the state when the commit began: 4 axles each, seq 1, three audit rows.
+  CHECK(read("SELECT segment_id, axles_total FROM segment_state ORDER BY 1") == "seg-0 4 ;seg-1 4 ;seg-2 4 ;");
+  CHECK(read("SELECT segment_id, seq FROM source_cursor ORDER BY 2, 1") == "seg-0 1 ;seg-1 1 ;seg-2 1 ;");
+  CHECK(read("SELECT COUNT(*), SUM(axles) FROM audit") == "3 12 ;");
+  CHECK(e.audit().size() == 2);  // the two applied meanwhile wait for the next commit
+  st.commit(e);
+  CHECK(read("SELECT segment_id, axles_total FROM segment_state ORDER BY 1") == "seg-0 9 ;seg-1 4 ;seg-2 6 ;");
+  CHECK(read("SELECT segment_id, seq FROM source_cursor ORDER BY 1") == "seg-0 2 ;seg-1 1 ;seg-2 2 ;");
+  CHECK(read("SELECT COUNT(*), SUM(axles) FROM audit") == "5 19 ;");
+  e.set_commit_hook(nullptr);
+}
