@@ -39,7 +39,7 @@ Runner add_fem_command(CLI::App& app) {
     ro.resume = o->resume;
     ro.checkpoint_every = o->checkpoint_every;
     ro.stop_after = o->stop_after;
-    ro.fingerprint = fem::file_fingerprint(o->file);
+    ro.fingerprint = io::file_fingerprint(o->file);
     ro.stop = &g_fem_stop;
     // SIGINT/SIGTERM (a batch scheduler's notice): checkpoint at the next step and stop.
     std::signal(SIGINT, on_fem_signal);

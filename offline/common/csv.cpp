@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
@@ -24,6 +25,26 @@ CsvWriter::CsvWriter(const std::string& path, std::string_view header, Append) :
     put(header);
     put("\n");
   }
+}
+
+void CsvWriter::truncate_after(const std::string& path, double last) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) return;
+  std::string kept, line;
+  bool header = true;
+  int ch;
+  while ((ch = std::fgetc(f)) != EOF) {
+    line += static_cast<char>(ch);
+    if (ch != '\n') continue;
+    if (header || std::strtod(line.c_str(), nullptr) <= last) kept += line;
+    header = false;
+    line.clear();
+  }
+  std::fclose(f);
+  f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path + ": cannot rewrite");
+  std::fwrite(kept.data(), 1, kept.size(), f);
+  std::fclose(f);
 }
 
 CsvWriter::CsvWriter(CsvWriter&& other) noexcept { *this = std::move(other); }

@@ -18,6 +18,9 @@ class CsvWriter {
   // Appends to an existing file (a resumed run); writes the header only if the file is empty.
   struct Append {};
   CsvWriter(const std::string& path, std::string_view header, Append);
+  // Keeps the header and the rows whose first field is <= last (a step or time) of an existing
+  // file: what a resumed run rewrites after its checkpoint goes.
+  static void truncate_after(const std::string& path, double last);
   CsvWriter(CsvWriter&& other) noexcept;
   CsvWriter& operator=(CsvWriter&& other) noexcept;
   CsvWriter(const CsvWriter&) = delete;

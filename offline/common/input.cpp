@@ -1,5 +1,7 @@
 #include "common/input.hpp"
 
+#include <cstdio>
+
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -225,6 +227,22 @@ toml::table parse_toml_file(const std::string& file) {
     s << ": " << e.description();
     throw InputError(s.str());
   }
+}
+
+std::string file_fingerprint(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  std::uint64_t h = 1469598103934665603ULL;
+  if (f) {
+    int c;
+    while ((c = std::fgetc(f)) != EOF) {
+      h ^= static_cast<unsigned char>(c);
+      h *= 1099511628211ULL;
+    }
+    std::fclose(f);
+  }
+  char b[32];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
 }
 
 }  // namespace ts::io

@@ -70,6 +70,10 @@ class Table {
   mutable std::set<std::string, std::less<>> used_;
 };
 
+// 64-bit FNV-1a of a file's bytes, as 16 hex digits: identifies the scene or case a checkpoint
+// was written for.
+std::string file_fingerprint(const std::string& path);
+
 // Parses a TOML file; syntax errors become InputError with file, line and column.
 toml::table parse_toml_file(const std::string& file);
 

@@ -1,6 +1,8 @@
 #include "common/vtk.hpp"
 
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 
 namespace ts::io {
@@ -52,6 +54,22 @@ void write_vtp(const std::string& path, const VtkPolyData& d) {
   for (const VtkArray& a : d.cell_data) write_array(f, a);
   std::fprintf(f, "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
   if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
+}
+
+void PvdSeries::restore(double max_time) {
+  std::FILE* f = std::fopen(path_.c_str(), "r");
+  if (!f) return;
+  char line[1024];
+  while (std::fgets(line, sizeof line, f)) {
+    const char* ts = std::strstr(line, "timestep=\"");
+    const char* fs = std::strstr(line, "file=\"");
+    if (!ts || !fs) continue;
+    const double t = std::strtod(ts + 10, nullptr);
+    const char* end = std::strchr(fs + 6, '"');
+    if (!end || t > max_time * (1.0 + 1e-12) + 1e-300) continue;
+    entries_.emplace_back(t, std::string(fs + 6, end));
+  }
+  std::fclose(f);
 }
 
 void PvdSeries::add(double time, const std::string& relative_file) {

@@ -30,6 +30,8 @@ class PvdSeries {
   PvdSeries() = default;
   explicit PvdSeries(std::string path) : path_(std::move(path)) {}
   void add(double time, const std::string& relative_file);
+  // A resumed run: takes back the entries of the existing file up to `max_time`.
+  void restore(double max_time);
 
  private:
   std::string path_;

@@ -13,26 +13,27 @@ const char* mode_name(BondBreak m) {
 }  // namespace
 
 OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool servos,
-                           std::vector<MeasureRegion> measures)
-    : dir_(dir), vtk_(vtk), measures_(std::move(measures)) {
+                           std::vector<MeasureRegion> measures, std::int64_t resume_step,
+                           double resume_time, std::size_t events_written)
+    : dir_(dir), vtk_(vtk), measures_(std::move(measures)), events_written_(events_written) {
   std::filesystem::create_directories(dir);
-  discs_ = io::CsvWriter(dir + "/discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
-  walls_ = io::CsvWriter(dir + "/walls.csv",
-                         "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
-  energy_ = io::CsvWriter(dir + "/energy.csv",
-                          "step,time_s,kinetic,strain,friction,viscous,local_damping,"
-                          "gravity_work,boundary_work,balance,bond_strain,bond_break");
-  if (servos) {
-    servo_ = io::CsvWriter(dir + "/servo.csv",
-                           "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
-  }
-  if (!measures_.empty()) {
-    stress_ = io::CsvWriter(dir + "/stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
-  }
+  const bool resume = resume_step >= 0;
+  auto open = [&](const std::string& name, const char* header) {
+    const std::string path = dir + "/" + name;
+    if (!resume) return io::CsvWriter(path, header);
+    io::CsvWriter::truncate_after(path, static_cast<double>(resume_step));
+    return io::CsvWriter(path, header, io::CsvWriter::Append{});
+  };
+  discs_ = open("discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
+  walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
+  energy_ = open("energy.csv",
+                 "step,time_s,kinetic,strain,friction,viscous,local_damping,"
+                 "gravity_work,boundary_work,balance,bond_strain,bond_break");
+  if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
+  if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
   if (bonds) {
-    bonds_ = io::CsvWriter(dir + "/bonds.csv",
-                           "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
-    breaks_ = io::CsvWriter(dir + "/bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau");
+    bonds_ = open("bonds.csv", "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
+    breaks_ = open("bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau");
   }
   if (vtk_) {
     std::filesystem::create_directories(dir + "/vtk");
@@ -42,6 +43,9 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
     if (bonds) {
       bonds_pvd_ = io::PvdSeries(dir + "/vtk/bonds.pvd");
       breaks_pvd_ = io::PvdSeries(dir + "/vtk/bond_breaks.pvd");
+    }
+    if (resume) {
+      for (io::PvdSeries* p : {&discs_pvd_, &contacts_pvd_, &walls_pvd_, &bonds_pvd_, &breaks_pvd_}) p->restore(resume_time);
     }
   }
 }

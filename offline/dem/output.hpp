@@ -22,8 +22,12 @@ namespace ts::dem {
 
 class OutputWriter {
  public:
+  // resume_step >= 0: a resumed run; the rows after that step are dropped and the files
+  // appended to, the ParaView series keep their frames up to resume_time, and the bond-break
+  // events already in the world are taken as written.
   OutputWriter(const std::string& dir, bool vtk, bool bonds = false, bool servos = false,
-               std::vector<MeasureRegion> measures = {});
+               std::vector<MeasureRegion> measures = {}, std::int64_t resume_step = -1,
+               double resume_time = 0.0, std::size_t events_written = 0);
   void write_step(const World& w);          // discs, walls, energy rows
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv

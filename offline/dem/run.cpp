@@ -4,7 +4,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <stdexcept>
 
 #include "common/input.hpp"
 #include "common/progress.hpp"
@@ -20,13 +23,57 @@ void initialize_scene(Scene& scene) {
   }
 }
 
+namespace {
+constexpr char kHeader[8] = {'T', 'S', 'D', 'E', 'M', 'R', 'U', 'N'};
+
+void write_checkpoint(const std::string& dir, const std::string& fingerprint, const World& w) {
+  const std::string tmp = dir + "/checkpoint.bin.tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(kHeader, sizeof kHeader);
+    const std::uint64_t n = fingerprint.size();
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+    f.write(fingerprint.data(), static_cast<std::streamsize>(n));
+    w.save(f);
+    f.flush();
+    if (!f) throw std::runtime_error(tmp + ": cannot write the checkpoint");
+  }
+  std::filesystem::rename(tmp, dir + "/checkpoint.bin");
+}
+
+bool read_checkpoint(const std::string& dir, const std::string& fingerprint, World& w) {
+  const std::string path = dir + "/checkpoint.bin";
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return false;
+  char h[8];
+  f.read(h, sizeof h);
+  std::uint64_t n = 0;
+  f.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!f || std::memcmp(h, kHeader, sizeof h) != 0 || n > 256) throw io::InputError(path + ": not a tracksettle DEM checkpoint");
+  std::string fp(n, '\0');
+  f.read(fp.data(), static_cast<std::streamsize>(n));
+  if (fp != fingerprint)
+    throw io::InputError(path + ": written for a different scene file (fingerprint " + fp + ", this scene " + fingerprint +
+                         "); use another --out or drop --resume");
+  try {
+    w.load(f);
+  } catch (const std::runtime_error& e) {
+    throw io::InputError(path + ": " + e.what());
+  }
+  return true;
+}
+}  // namespace
+
 RunSummary run_scene(Scene& scene, const RunOptions& options) {
   World& w = scene.world;
   initialize_scene(scene);
   const RunSettings& rs = scene.run;
   const std::int64_t vtk_every = rs.vtk_every == 0 ? rs.output_every : rs.vtk_every;
   const bool vtk = options.vtk && vtk_every > 0;
-  OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures);
+  const bool resumed = options.resume && read_checkpoint(options.out_dir, options.fingerprint, w);
+  const std::int64_t done = resumed ? w.step_index() : 0;
+  OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures,
+                   resumed ? done : -1, w.time(), resumed ? w.bond_events.size() : 0);
   if (options.progress) {
     std::fprintf(stderr,
                  "dem: %zu discs, %zu walls, dt = %.4g s (stable-step estimate %.4g s), "
@@ -35,30 +82,53 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
                  w.settings.threads > 0 ? w.settings.threads : omp_get_max_threads(),
                  static_cast<long long>(rs.steps));
   }
-  out.write_step(w);
-  if (vtk) out.write_vtk(w);
+  if (resumed && options.progress)
+    std::fprintf(stderr, "dem: resuming at step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
+                 static_cast<long long>(rs.steps), w.time());
+  if (!resumed) {
+    out.write_step(w);
+    if (vtk) out.write_vtk(w);
+  }
+  const std::int64_t ck_every =
+      options.checkpoint_every > 0 ? options.checkpoint_every : (vtk ? vtk_every : 10 * rs.output_every);
   io::Progress progress("steps", rs.steps);
   progress.set_enabled(options.progress);
   const auto start = std::chrono::steady_clock::now();
-  for (std::int64_t k = 1; k <= rs.steps; ++k) {
+  bool finished = true;
+  std::int64_t k = done + 1;
+  for (; k <= rs.steps; ++k) {
     w.step();
     const bool last = k == rs.steps;
     if (k % rs.output_every == 0 || last) out.write_step(w);
     if (vtk && (k % vtk_every == 0 || last)) out.write_vtk(w);
+    if (k % ck_every == 0 && !last) {
+      out.flush();
+      write_checkpoint(options.out_dir, options.fingerprint, w);
+    }
     progress.update(k);
+    const bool stop = (options.stop && *options.stop) || (options.stop_after > 0 && k - done >= options.stop_after);
+    if (stop && !last) {
+      finished = false;
+      ++k;
+      break;
+    }
   }
+  const std::int64_t ran = k - 1 - done;
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  progress.finish(rs.steps);
-  out.write_contacts(w);
+  progress.finish(k - 1);
+  if (finished) out.write_contacts(w);
   out.flush();
+  write_checkpoint(options.out_dir, options.fingerprint, w);
 
   RunSummary s;
-  s.steps = rs.steps;
+  s.resumed_from = resumed ? done : -1;
+  s.finished = finished;
+  s.steps = ran;
   s.dt = w.dt();
   s.wall_seconds = seconds;
   s.disc_steps_per_second =
-      seconds > 0 ? static_cast<double>(rs.steps) * static_cast<double>(w.discs.size()) / seconds
+      seconds > 0 ? static_cast<double>(ran) * static_cast<double>(w.discs.size()) / seconds
                   : 0.0;
   s.contacts = w.active_contacts();
   s.wall_contacts = w.active_wall_contacts();
@@ -74,7 +144,8 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
        << ",\n  \"disc_steps_per_second\": " << s.disc_steps_per_second
        << ",\n  \"contacts\": " << s.contacts << ",\n  \"wall_contacts\": " << s.wall_contacts
        << ",\n  \"rebuilds\": " << s.rebuilds << ",\n  \"energy_balance_relative\": "
-       << s.energy_balance << "\n}\n";
+       << s.energy_balance << ",\n  \"step\": " << w.step_index() << ",\n  \"resumed_from\": " << s.resumed_from
+       << ",\n  \"finished\": " << (s.finished ? "true" : "false") << "\n}\n";
   return s;
 }
 

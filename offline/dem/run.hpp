@@ -11,6 +11,14 @@ struct RunOptions {
   std::string out_dir;
   bool vtk = true;
   bool progress = true;
+  // Checkpoint OUT/checkpoint.bin every this many steps (0: with each ParaView frame, or every
+  // 10 x output_every without ParaView output), at a stop and at the end; atomic (temporary
+  // file + rename).
+  std::int64_t checkpoint_every = 0;
+  bool resume = false;            // continue from OUT/checkpoint.bin when it exists
+  std::int64_t stop_after = 0;    // stop, checkpointed, after this many steps of this run
+  std::string fingerprint;        // of the scene file; a checkpoint of another is refused
+  const volatile int* stop = nullptr;  // set by a signal handler
 };
 
 struct RunSummary {
@@ -22,6 +30,8 @@ struct RunSummary {
   std::size_t wall_contacts = 0;
   std::int64_t rebuilds = 0;
   double energy_balance = 0.0;  // ledger balance / ledger scale at the end
+  std::int64_t resumed_from = -1;  // step the run continued from (-1: from the start)
+  bool finished = true;            // false: stopped early (resumable)
 };
 
 // Converts set-up errors found by World::initialize into InputErrors naming the scene.

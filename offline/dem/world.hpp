@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <iosfwd>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -126,6 +127,13 @@ class World {
   void set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2);
   // Recomputes forces at the current positions (after an external change of state).
   void refresh_forces() { compute_forces(); }
+
+  // Checkpoint of the whole evolving state (discs in their current order, walls, bonds,
+  // clumps, servo state, neighbour lists with their contact history, time, step, energy
+  // ledger), binary. load() needs a world initialized from the same scene; a resumed run then
+  // continues bit for bit as the uninterrupted one. Throws std::runtime_error on a mismatch.
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
 
  private:
   struct alignas(64) ThreadAcc {

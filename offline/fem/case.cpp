@@ -174,19 +174,6 @@ void write_vtu(const std::string& path, const Model& m) {
   if (!f || !(f << o.str())) throw std::runtime_error(path + ": cannot write");
 }
 
-std::string file_fingerprint(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::uint64_t h = 1469598103934665603ULL;
-  char ch;
-  while (f.get(ch)) {
-    h ^= static_cast<unsigned char>(ch);
-    h *= 1099511628211ULL;
-  }
-  char b[32];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
-
 namespace {
 
 constexpr char kMagic[8] = {'T', 'S', 'F', 'E', 'M', 'C', 'K', '1'};

@@ -58,8 +58,6 @@ struct RunReport {
 
 RunReport run_case(const Case& c, const std::string& out_dir, const RunOptions& opt);
 
-// 64-bit FNV-1a of a file's bytes (the case fingerprint for checkpoints).
-std::string file_fingerprint(const std::string& path);
 
 // Unstructured-grid ParaView file of the deformed mesh with displacement, velocity, stresses
 // and plastic strain.

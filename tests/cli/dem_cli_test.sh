@@ -51,4 +51,24 @@ set -e
 [ $rc -eq 2 ] && check "missing scene file exits 2" ok || check "missing scene file exits 2" "rc=$rc"
 [ $rc2 -eq 2 ] && check "missing --scene exits 2" ok || check "missing --scene exits 2" "rc=$rc2"
 [ $rc3 -eq 2 ] && check "unknown subcommand exits 2" ok || check "unknown subcommand exits 2" "rc=$rc3"
+
+# Checkpoint and resume: bonds (breaking), a clump, a servo and walls; the run split in three
+# (stopped twice, resumed) writes the same files, bit for bit, as the uninterrupted run.
+"$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_full" --quiet > /dev/null
+"$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --stop-after 1700 > /dev/null
+"$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume --stop-after 2300 > /dev/null
+"$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume > /dev/null
+r=ok
+for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv contacts.csv vtk/discs.pvd; do
+  cmp -s "$out/rs_full/$f" "$out/rs_part/$f" || r="$f differs after stop and resume"
+done
+nb=$(($(wc -l < "$out/rs_full/bond_breaks.csv") - 1))
+[ "$nb" -gt 0 ] || r="no bond broke: the test does not cover breakage"
+check "checkpoint/resume: split run bitwise equal to the uninterrupted one ($nb bond breaks)" "$r"
+set +e
+"$exe" dem --scene "$scenes/free_fall.toml" --out "$out/rs_part" --quiet --resume > /dev/null 2> "$out/rs_err.txt"; rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q "different scene file" "$out/rs_err.txt" && r=ok || r="a checkpoint of another scene was not refused (exit $rc)"
+check "checkpoint of another scene refused, exit 2" "$r"
+
 exit $fail
