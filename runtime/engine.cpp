@@ -28,6 +28,18 @@ void Engine::reserve_segments(std::size_t n) {
 void Engine::reserve_cursors(std::size_t n) {
   cursors_.reserve(n);
   cur_index_.reserve(n);
+  bin_load_.reserve(8 * n);  // room for 8 bins a cursor before the pools grow
+  bin_axles_.reserve(8 * n);
+}
+
+void Engine::ensure_bins(Cursor& c, int n) {
+  const std::uint32_t need = static_cast<std::uint32_t>(n);
+  if (need <= c.bins_cap) return;
+  // A new slot at the end (a restarted counter with more bins; the old slot is left unused).
+  c.bins_at = static_cast<std::uint32_t>(bin_load_.size());
+  c.bins_cap = need;
+  bin_load_.resize(bin_load_.size() + need, 0.0f);
+  bin_axles_.resize(bin_axles_.size() + need, 0);
 }
 
 void Engine::mark_changed(Segment& s) {
@@ -38,10 +50,17 @@ void Engine::mark_changed(Segment& s) {
   }
 }
 
-Cursor& Engine::add_cursor(const Cursor& c) {
+Cursor& Engine::add_cursor(const Cursor& c, const float* loads, const std::int64_t* axles) {
   key_.assign(c.source_id).append(1, '\n').append(c.segment_id);
   cur_index_[key_] = cursors_.size();
   cursors_.push_back(c);
+  Cursor& nc = cursors_.back();
+  nc.bins_cap = 0;
+  ensure_bins(nc, std::max(1, c.n_bins));
+  for (int k = 0; k < c.n_bins; ++k) {
+    bin_load_[nc.bins_at + static_cast<std::uint32_t>(k)] = loads ? loads[k] : 0.0f;
+    bin_axles_[nc.bins_at + static_cast<std::uint32_t>(k)] = axles ? axles[k] : 0;
+  }
   const Segment* s = find_segment(c.segment_id);
   cursors_.back().segment = s ? static_cast<std::uint32_t>(s - segments_.data()) : UINT32_MAX;
   return cursors_.back();
@@ -125,13 +144,15 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
         ++counters_.rejected;
         return Outcome::Rejected;
       }
+      const float* cl = loads(*cur);
+      const std::int64_t* ca = axles(*cur);
       for (int k = 0; k < m.n_bins; ++k) {
         const std::size_t u = static_cast<std::size_t>(k);
-        if (m.axle_load_t[u] != cur->axle_load_t[u] || m.axles[u] < cur->axles[u]) {
+        if (m.axle_load_t[u] != cl[k] || m.axles[u] < ca[k]) {
           ++counters_.rejected;
           return Outcome::Rejected;
         }
-        base[u] = cur->axles[u];
+        base[u] = ca[k];
       }
     }
   }
@@ -182,9 +203,10 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
   cur->boot_id = m.boot_id;
   cur->seq = m.seq;
   cur->n_bins = m.n_bins;
+  ensure_bins(*cur, m.n_bins);
   for (int k = 0; k < m.n_bins; ++k) {
-    cur->axle_load_t[static_cast<std::size_t>(k)] = m.axle_load_t[static_cast<std::size_t>(k)];
-    cur->axles[static_cast<std::size_t>(k)] = m.axles[static_cast<std::size_t>(k)];
+    bin_load_[cur->bins_at + static_cast<std::uint32_t>(k)] = m.axle_load_t[static_cast<std::size_t>(k)];
+    bin_axles_[cur->bins_at + static_cast<std::uint32_t>(k)] = m.axles[static_cast<std::size_t>(k)];
   }
   cur->last_receipt_wall_s = now_wall_s;
   cur->dirty = true;

@@ -62,8 +62,10 @@ struct Cursor {  // one per (source_id, segment_id)
   std::string source_id, segment_id;
   std::int64_t boot_id = 0, seq = 0;
   std::int32_t n_bins = 0;
-  std::array<float, kMaxBins> axle_load_t{};
-  std::array<std::int64_t, kMaxBins> axles{};
+  // Its bins (axle-load centres and cumulative counts) live in the engine's pools, n_bins
+  // values from bins_at (room for bins_cap): a cursor costs what its station reports, not
+  // kMaxBins (10,000 cursors of 3 bins: 0.4 MB instead of 3.8 MB).
+  std::uint32_t bins_at = 0, bins_cap = 0;
   double last_receipt_wall_s = -1.0;
   bool dirty = false;
   bool pending = false;
@@ -124,7 +126,10 @@ class Engine {
   // Set-up (not on the per-message path).
   Segment& add_segment(const Segment& s);
   void reserve_segments(std::size_t n);
-  Cursor& add_cursor(const Cursor& c);  // restored from the store
+  // A cursor with its n_bins bin values (restored from the store, or zeros when null).
+  Cursor& add_cursor(const Cursor& c, const float* loads = nullptr, const std::int64_t* axles = nullptr);
+  const float* loads(const Cursor& c) const { return bin_load_.data() + c.bins_at; }
+  const std::int64_t* axles(const Cursor& c) const { return bin_axles_.data() + c.bins_at; }
   void reserve_cursors(std::size_t n);
 
   // One message. now_wall_s: the receipt time on the wall clock (staleness only).
@@ -183,6 +188,9 @@ class Engine {
   std::vector<std::uint32_t> changed_;
   std::vector<AuditEntry> audit_;
   CommitHook* hook_ = nullptr;
+  std::vector<float> bin_load_;
+  std::vector<std::int64_t> bin_axles_;
+  void ensure_bins(Cursor& c, int n);
   bool audit_on_ = false;
   std::int64_t audit_overflow_ = 0;
   void mark_changed(Segment& s);

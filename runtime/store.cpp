@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <array>
 #include <cstring>
 
 namespace ts::runtime {
@@ -245,11 +246,13 @@ void Store::load(Engine& engine) {
       sqlite3_finalize(st);
       throw StoreError(path_ + ": source_cursor: corrupt row for source " + c.source_id);
     }
+    std::array<float, kMaxBins> loads{};
+    std::array<std::int64_t, kMaxBins> axles{};
     if (c.n_bins > 0) {
-      std::memcpy(c.axle_load_t.data(), sqlite3_column_blob(st, 5), static_cast<std::size_t>(nl));
-      std::memcpy(c.axles.data(), sqlite3_column_blob(st, 6), static_cast<std::size_t>(na));
+      std::memcpy(loads.data(), sqlite3_column_blob(st, 5), static_cast<std::size_t>(nl));
+      std::memcpy(axles.data(), sqlite3_column_blob(st, 6), static_cast<std::size_t>(na));
     }
-    engine.add_cursor(c);
+    engine.add_cursor(c, loads.data(), axles.data());
   }
   sqlite3_finalize(st);
 }
@@ -277,15 +280,15 @@ void Store::write_segment(const Engine& engine, const Segment& s) {
   }
 }
 
-void Store::write_cursor(const Cursor& c) {
+void Store::write_cursor(const Engine& engine, const Cursor& c) {
   sqlite3_stmt* st = put_cursor_;
   sqlite3_bind_text(st, 1, c.source_id.data(), static_cast<int>(c.source_id.size()), SQLITE_STATIC);
   sqlite3_bind_text(st, 2, c.segment_id.data(), static_cast<int>(c.segment_id.size()), SQLITE_STATIC);
   sqlite3_bind_int64(st, 3, c.boot_id);
   sqlite3_bind_int64(st, 4, c.seq);
   sqlite3_bind_int(st, 5, c.n_bins);
-  sqlite3_bind_blob(st, 6, c.axle_load_t.data(), c.n_bins * 4, SQLITE_STATIC);
-  sqlite3_bind_blob(st, 7, c.axles.data(), c.n_bins * 8, SQLITE_STATIC);
+  sqlite3_bind_blob(st, 6, engine.loads(c), c.n_bins * 4, SQLITE_STATIC);
+  sqlite3_bind_blob(st, 7, engine.axles(c), c.n_bins * 8, SQLITE_STATIC);
   const int rc = sqlite3_step(st);
   sqlite3_reset(st);
   if (rc != SQLITE_DONE) {
@@ -327,7 +330,7 @@ void Store::before_change(Segment& s, Cursor* c) {
     s.pending = false;
   }
   if (c && c->pending) {
-    write_cursor(*c);
+    write_cursor(*engine_, *c);
     c->pending = false;
   }
 }
@@ -345,7 +348,7 @@ bool Store::continue_commit(Engine& engine, std::size_t max_rows) {
   for (; cur_pos_ < todo_cur_.size() && rows < max_rows; ++cur_pos_) {
     Cursor& c = engine.cursors()[todo_cur_[cur_pos_]];
     if (!c.pending) continue;
-    write_cursor(c);
+    write_cursor(engine, c);
     c.pending = false;
     ++rows;
   }

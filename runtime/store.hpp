@@ -65,7 +65,7 @@ class Store : public CommitHook {
   std::vector<std::uint32_t> todo_seg_, todo_cur_;
   std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0;
   void write_segment(const Engine& e, const Segment& s);
-  void write_cursor(const Cursor& c);
+  void write_cursor(const Engine& e, const Cursor& c);
   std::string path_;
   [[noreturn]] void fail(const std::string& what) const;
 };

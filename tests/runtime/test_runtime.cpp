@@ -542,3 +542,37 @@ TEST_CASE("incremental commit: the transaction holds the state of the moment it 
   CHECK(read("SELECT COUNT(*), SUM(axles) FROM audit") == "5 19 ;");
   e.set_commit_hook(nullptr);
 }
+
+TEST_CASE("a counter restarted with more bins gets room for them; bins survive a restart", "[runtime][store]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_bins.sqlite").string();
+  std::filesystem::remove(db);
+  {
+    Store st(db);
+    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+            "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
+    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L', 20, 30)");
+    Engine e(st.load_calibration(0), Settings{});
+    st.load(e);
+    CHECK(feed(e, message("seg-0", 1, {2, 3, 4})) == Outcome::Applied);
+    // The station restarts (boot 2) reporting five bins: counts start again from zero.
+    CHECK(feed(e, message("seg-0", 1, {1, 1, 1, 1, 6}, 2, {10.f, 20.f, 30.f, 36.f, 40.f})) == Outcome::Applied);
+    CHECK(e.find_segment("seg-0")->axles_total == 9 + 10);
+    const Cursor& c = e.cursors()[0];
+    REQUIRE(c.n_bins == 5);
+    CHECK(e.loads(c)[4] == 40.f);
+    CHECK(e.axles(c)[4] == 6);
+    // Same boot, five bins, counts going up: applied against the stored five.
+    CHECK(feed(e, message("seg-0", 2, {1, 1, 1, 2, 6}, 2, {10.f, 20.f, 30.f, 36.f, 40.f})) == Outcome::Applied);
+    CHECK(e.find_segment("seg-0")->axles_total == 20);
+    st.commit(e);
+  }
+  Store st(db);
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  REQUIRE(e.cursors().size() == 1);
+  const Cursor& c = e.cursors()[0];
+  CHECK(c.n_bins == 5);
+  CHECK(e.loads(c)[0] == 10.f);
+  CHECK(e.axles(c)[3] == 2);
+  CHECK(feed(e, message("seg-0", 2, {1, 1, 1, 2, 6}, 2, {10.f, 20.f, 30.f, 36.f, 40.f})) == Outcome::Duplicate);
+}
