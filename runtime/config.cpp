@@ -96,6 +96,7 @@ RuntimeConfig load_runtime_config(const std::string& file) {
       t.num("publish_interval_s", c.publish_interval_s, 0.0, 3600.0);  // 0 = as soon as applied
       t.num("commit_interval_s", c.commit_interval_s, 1e-3, 3600.0);
       t.num("status_interval_s", c.status_interval_s, 1e-3, 3600.0);
+      t.num("coalesce_us", c.coalesce_us, 0.0, 10000.0);
       t.num("stale_after_s", c.model.stale_after_s, 1.0, 1e9);
     } else {
       r.fail(key, "unknown table");

@@ -28,6 +28,7 @@ struct RuntimeConfig {
   double publish_interval_s = 1.0;
   double commit_interval_s = 1.0;
   double status_interval_s = 1.0;
+  double coalesce_us = 0.0;  // direct udpm reader: wait after a small batch (0 = off, max 10,000)
   Settings model;
 };
 

@@ -9,6 +9,7 @@
 #include <malloc.h>
 #include <poll.h>
 #include <signal.h>
+#include <time.h>
 
 #include <chrono>
 #include <cmath>
@@ -266,8 +267,15 @@ int main(int argc, char** argv) {
       if (rc > 0 && (pfd.revents & POLLIN)) {
         if (direct) {
           const double t_rx = wall_s();
-          direct->drain([&](std::string_view ch, const void* p, std::size_t n) { d.on_datagram(ch, p, n, t_rx); },
-                        [&] { engine.count_malformed(); }, 64);
+          const int got = direct->drain([&](std::string_view ch, const void* p, std::size_t n) { d.on_datagram(ch, p, n, t_rx); },
+                                        [&] { engine.count_malformed(); }, 64);
+          // Coalescing: after a small batch, let datagrams gather for coalesce_us before the
+          // next poll, so each system call carries more of them (CPU per message against
+          // latency; 0 = off).
+          if (cfg.coalesce_us > 0.0 && got < ts::runtime::UdpmReceiver::kBatch) {
+            const timespec ts{0, static_cast<long>(cfg.coalesce_us * 1e3)};
+            nanosleep(&ts, nullptr);
+          }
         } else {
           for (int k = 0; k < 4096; ++k) {
             if (in.handleTimeout(0) <= 0) break;

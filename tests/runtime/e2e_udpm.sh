@@ -29,6 +29,7 @@ state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', se
 fail() { echo "FAIL: $*"; exit 1; }
 
 mkconf live; mkconf live_lcm lcm; mkconf replay; mkconf ref; mkconf crash
+echo "coalesce_us = 300" >> crash.toml  # [timing]: the killed daemon also coalesces its reads
 lcm-logger --lcm-url="$url" -q "$dir/traffic.log" & logger=$!
 "$rt" --config live.toml --quiet & live=$!
 "$rt" --config live_lcm.toml --quiet & live_lcm=$!

@@ -8,11 +8,13 @@
 # threads, user + system, from /proc), p50/p99/max latency, peak resident memory (VmHWM).
 # Peer in the same script: lcm-logger receiving the same stream alone (the cost of LCM's receive
 # path plus a disk write), so the daemon's CPU per message is also given as a ratio to it.
-# Two configurations: "latency" (publish_interval_s = 0: every applied count is published at
-# once) at moderate rates, and "throughput" (publish_interval_s = 1, the default) up to as fast
-# as the publisher can send (rate 0).
+# Three configurations: "latency" (publish_interval_s = 0: every applied count is published at
+# once) at moderate rates; "throughput" (publish_interval_s = 1, the default) up to as fast as
+# the publisher can send (rate 0); "coalesced" (throughput with coalesce_us = 500: the reader
+# lets datagrams gather after a small batch, fewer system calls per message, ~0.5-1 ms more
+# latency).
 # Usage: tools/bench/runtime_throughput.sh [seconds per rate]
-# Env: LATENCY_RATES, THROUGHPUT_RATES (lists), URL_OPTS (e.g. "&recv_buf_size=8388608").
+# Env: LATENCY_RATES, THROUGHPUT_RATES, COALESCED_RATES (lists), URL_OPTS (e.g. "&recv_buf_size=8388608").
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 secs=${1:-3}
@@ -27,7 +29,7 @@ url="udpm://239.255.76.67:$port?ttl=0${URL_OPTS:-}"
 hz=$(getconf CLK_TCK)
 cpu_ticks() { awk '{ print $14 + $15 }' "/proc/$1/stat"; }
 
-mkconf() {  # publish interval
+mkconf() {  # publish interval, coalesce_us
   cat > "$work/base.toml" <<EOC
 database = "$work/rt.sqlite"
 lcm_url = "$url"
@@ -35,6 +37,7 @@ lcm_url = "$url"
 publish_interval_s = $1
 commit_interval_s = 1.0
 status_interval_s = 0.5
+coalesce_us = ${2:-0}
 EOC
 }
 mkconf 1.0
@@ -50,10 +53,10 @@ strip -o "$work/rt.stripped" "$rt"
 size_kb=$(( $(stat -c %s "$work/rt.stripped") / 1024 ))
 echo "tracksettle-runtime: stripped binary ${size_kb} KiB; $nseg segments; $secs s per rate; $(nproc) cores"
 best_rate=0; best_cpu=0
-run_rates() {  # mode publish_interval rates...
-local mode=$1 pi=$2; shift 2
-mkconf "$pi"
-echo "-- $mode: publish_interval_s = $pi"
+run_rates() {  # mode publish_interval coalesce_us rates...
+local mode=$1 pi=$2 co=$3; shift 3
+mkconf "$pi" "$co"
+echo "-- $mode: publish_interval_s = $pi, coalesce_us = $co"
 printf '%-10s %10s %10s %8s %10s %9s %9s %9s %9s\n' offered sent received lost achieved cpu_us/msg p50_us p99_us rss_MiB
 for r in "$@"; do
   cp "$work/empty.sqlite" "$work/rt.sqlite"; rm -f "$work/rt.sqlite-wal" "$work/rt.sqlite-shm"
@@ -80,12 +83,13 @@ for r in "$@"; do
     'BEGIN { printf "%.0f %.2f\n", n / (e - s), (c1 - c0) / hz * 1e6 / n }')
   printf '%-10s %10d %10d %8d %10s %9s %9s %9s %9.1f\n' "${r/#0/max}" $n $got $((n - got)) $ach $cpu "$p50" "$p99" \
     "$(awk -v k=$rss_kb 'BEGIN { print k / 1024 }')"
-  if [ "$mode" = throughput ] && [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
+  if [ "$mode" != latency ] && [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
 done
 }
-run_rates latency 0.0 ${LATENCY_RATES:-10000 50000}
-run_rates throughput 1.0 ${THROUGHPUT_RATES:-50000 100000 0}
-echo "highest sustained rate with zero loss (throughput configuration): $best_rate msg/s (daemon CPU $best_cpu us/msg)"
+run_rates latency 0.0 0 ${LATENCY_RATES:-10000 50000}
+run_rates throughput 1.0 0 ${THROUGHPUT_RATES:-50000 100000 0}
+run_rates coalesced 1.0 500 ${COALESCED_RATES:-100000 0}
+echo "highest sustained rate with zero loss (throughput or coalesced): $best_rate msg/s (daemon CPU $best_cpu us/msg)"
 
 # Peer: lcm-logger alone on the same stream at that rate.
 if [ $best_rate -gt 0 ]; then
