@@ -44,6 +44,7 @@ Case load_case(const std::string& file) {
     if (!(c.height > 0.0)) m->fail("height", "must be > 0");
     if (c.nx < 1 || c.nx > 4000) m->fail("nx", "must be in [1, 4000]");
     if (c.ny < 1 || c.ny > 4000) m->fail("ny", "must be in [1, 4000]");
+    if (static_cast<long long>(c.nx) * c.ny > 2000000) m->fail("ny", "nx x ny must be at most 2,000,000 elements");
     if (!(c.grading > 0.01 && c.grading <= 100.0)) m->fail("grading", "must be in (0.01, 100]");
     if (!(c.x_grading > 0.01 && c.x_grading <= 100.0)) m->fail("x_grading", "must be in (0.01, 100]");
     m->finish();
@@ -281,8 +282,17 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
     // Geostatic stage: K0 = nu / (1 - nu) initial stresses would start closer; gravity is
     // simply switched on and the mesh relaxed with local damping to the stated ratio.
     r.static_steps = m.solve_static(c.static_damping, c.static_ratio, c.static_max_steps, r.dt);
-    if (!quiet) std::fprintf(stderr, "fem: geostatic stage: %lld steps to unbalanced-force ratio %g\n",
-                             static_cast<long long>(r.static_steps), c.static_ratio);
+    r.static_ratio = m.static_ratio();
+    r.static_converged = m.static_ratio() < c.static_ratio;
+    if (!r.static_converged) {
+      std::fprintf(stderr,
+                   "fem: warning: geostatic stage stopped at solver.static_max_steps = %lld with unbalanced-force "
+                   "ratio %.3g > solver.static_ratio = %g; the loading stage starts out of equilibrium\n",
+                   static_cast<long long>(c.static_max_steps), m.static_ratio(), c.static_ratio);
+    } else if (!quiet) {
+      std::fprintf(stderr, "fem: geostatic stage: %lld steps to unbalanced-force ratio %.3g (< %g)\n",
+                   static_cast<long long>(r.static_steps), m.static_ratio(), c.static_ratio);
+    }
     // Displacements from gravity are not settlement: start the loading stage from zero.
     std::fill(m.ux().begin(), m.ux().end(), 0.0);
     std::fill(m.uy().begin(), m.uy().end(), 0.0);
@@ -360,7 +370,8 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   std::ofstream j(out + "/run.json");
   j << "{\n  \"dt_s\": " << r.dt << ",\n  \"static_steps\": " << r.static_steps << ",\n  \"steps\": " << r.total_steps
     << ",\n  \"steps_this_run\": " << r.steps << ",\n  \"resumed_from\": " << r.resumed_from
-    << ",\n  \"finished\": " << (r.finished ? "true" : "false")
+    << ",\n  \"finished\": " << (r.finished ? "true" : "false") << ",\n  \"static_converged\": "
+    << (r.static_converged ? "true" : "false") << ",\n  \"static_ratio\": " << r.static_ratio
     << ",\n  \"elements\": " << m.elements() << ",\n  \"nodes\": " << m.nodes() << ",\n  \"wall_s\": " << r.wall_s
     << ",\n  \"element_steps_per_s\": " << r.element_steps_per_s << ",\n  \"plastic_elements\": " << r.plastic_points
     << ",\n  \"vp_m_per_s\": " << m.material().vp() << ",\n  \"vs_m_per_s\": " << m.material().vs() << "\n}\n";

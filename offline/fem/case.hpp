@@ -54,6 +54,8 @@ struct RunReport {
   double element_steps_per_s = 0.0;
   int plastic_points = 0;
   bool finished = true;            // false: stopped early, resumable with --resume
+  bool static_converged = true;    // the geostatic stage reached solver.static_ratio
+  double static_ratio = 0.0;
 };
 
 RunReport run_case(const Case& c, const std::string& out_dir, const RunOptions& opt);

@@ -402,6 +402,7 @@ std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_st
       scale += std::hypot(gx, gy) + std::hypot(fx_[i], fy_[i]);
     }
     scale = (scale + ext) / static_cast<double>(nodes());
+    static_ratio_ = scale > 0.0 ? unbal / scale : 0.0;
     if (scale > 0.0 && unbal / scale < ratio) {
       ++k;
       break;

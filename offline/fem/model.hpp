@@ -68,6 +68,8 @@ class Model {
   // gravity force, or / mean internal force when weightless) is below `ratio`; returns steps.
   // Afterwards the reactions on Viscous edges are kept and those edges become dashpots.
   std::int64_t solve_static(double alpha, double ratio, std::int64_t max_steps, double dt);
+  // The unbalanced-force ratio at the end of the last static stage (compare with its target).
+  double static_ratio() const { return static_ratio_; }
   // Switches Viscous edges to dashpots with the current reactions held (done by solve_static;
   // call directly when there is no static stage).
   void activate_dashpots();
@@ -163,6 +165,7 @@ class Model {
   std::array<EdgeBc, 4> edge_{EdgeBc::Free, EdgeBc::Free, EdgeBc::Free, EdgeBc::Free};
   std::array<double, 2> gravity_{0.0, 0.0};
   bool dashpots_ = false;
+  double static_ratio_ = 0.0;
   double time_ = 0.0;
   std::int64_t steps_ = 0;
   std::vector<double> dux_, duy_;
