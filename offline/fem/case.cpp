@@ -73,6 +73,7 @@ Case load_case(const std::string& file) {
     c.left = edge_bc(*b, "left", c.left);
     c.right = edge_bc(*b, "right", c.right);
     c.bottom = edge_bc(*b, "bottom", c.bottom);
+    c.top = edge_bc(*b, "top", c.top);
     b->finish();
   }
   for (const io::Table& l : top.tables("load")) {
@@ -244,7 +245,7 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   if (c.vtk) fs::create_directories(out + "/vtk");
   const auto t0 = std::chrono::steady_clock::now();
   Model m(rectangle(c.width, c.height, c.nx, c.ny, c.grading, c.x_grading), c.material);
-  m.set_edges(c.left, c.right, c.bottom);
+  m.set_edges(c.left, c.right, c.bottom, c.top);
   m.set_gravity(c.gravity[0], c.gravity[1]);
   RunReport r;
   r.dt = c.dt > 0.0 ? c.dt : m.stable_dt(c.safety);

@@ -18,7 +18,7 @@ struct Case {
   double width = 1.0, height = 0.5, grading = 1.0, x_grading = 1.0;
   int nx = 40, ny = 20;
   Material material;
-  EdgeBc left = EdgeBc::Roller, right = EdgeBc::Roller, bottom = EdgeBc::Fixed;
+  EdgeBc left = EdgeBc::Roller, right = EdgeBc::Roller, bottom = EdgeBc::Fixed, top = EdgeBc::Free;
   std::vector<Load> loads;
   double time = 0.0;               // loading stage duration (s); or steps
   std::int64_t steps = 0;
