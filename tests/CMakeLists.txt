@@ -20,6 +20,10 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_link_libraries(test_fem PRIVATE ts_fem Catch2::Catch2 ts_warnings ts_native)
   catch_discover_tests(test_fem TEST_PREFIX "fem:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
+  add_executable(test_coupled main.cpp coupled/test_interface.cpp)
+  target_link_libraries(test_coupled PRIVATE ts_coupled Catch2::Catch2 ts_warnings ts_native)
+  catch_discover_tests(test_coupled TEST_PREFIX "coupled:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
+
   add_test(NAME cli:fem
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_cli_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_cli_out)
 

@@ -125,6 +125,11 @@ class Model {
   // increment from the current stresses (for tests: a prescribed displacement field).
   void strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy);
   const std::vector<double>& mass() const { return mass_; }
+  // Soil (internal) force on each node from the current stresses; a fixed node's reaction is
+  // minus (soil + gravity + external).
+  const std::vector<double>& soil_fx() const { return fx_; }
+  const std::vector<double>& soil_fy() const { return fy_; }
+  const std::array<double, 2>& gravity() const { return gravity_; }
   std::uint8_t fix(int n) const { return fix_[n]; }
   void set_fix(int n, Fix f) { fix_[n] = static_cast<std::uint8_t>(f); }
   double kinetic_energy() const;

@@ -1,0 +1,54 @@
+#include "coupled/interface.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ts::coupled {
+
+Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, double friction)
+    : w_(world), m_(fe), nodes_(fe.mesh().top) {
+  std::int64_t next_id = 1;
+  for (const dem::Wall& wl : world.walls) next_id = std::max(next_id, wl.id + 1);
+  for (std::size_t k = 0; k + 1 < nodes_.size(); ++k) {
+    dem::Wall wall;
+    wall.id = next_id++;
+    wall.p1 = {fe.x(nodes_[k]), fe.y(nodes_[k])};
+    wall.p2 = {fe.x(nodes_[k + 1]), fe.y(nodes_[k + 1])};
+    wall.kn = kn;
+    wall.ks = ks;
+    wall.friction = friction;
+    walls_.push_back(world.walls.size());
+    world.walls.push_back(wall);
+  }
+  x_old_.resize(nodes_.size());
+  y_old_.resize(nodes_.size());
+  // Contact stiffness the nodes feel, for the FE stable step (two walls share a node).
+  for (int nd : nodes_) fe.add_stiffness(nd, 2.0 * std::max(kn, ks));
+}
+
+void Interface::step(double dt, double fe_damping) {
+  fx_ = fy_ = wall_fy_ = 0.0;
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    const dem::Wall& wl = w_.walls[walls_[k]];
+    wall_fy_ += wl.force.y;
+    m_.add_force(nodes_[k], wl.force_p1.x, wl.force_p1.y);
+    m_.add_force(nodes_[k + 1], wl.force_p2.x, wl.force_p2.y);
+    fx_ += wl.force_p1.x + wl.force_p2.x;
+    fy_ += wl.force_p1.y + wl.force_p2.y;
+  }
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    x_old_[i] = m_.x(nodes_[i]);
+    y_old_[i] = m_.y(nodes_[i]);
+  }
+  m_.step(dt, fe_damping);
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    const int a = nodes_[k], b = nodes_[k + 1];
+    w_.set_wall_nodes(walls_[k], {x_old_[k], y_old_[k]}, {x_old_[k + 1], y_old_[k + 1]},
+                      {m_.vx()[static_cast<std::size_t>(a)], m_.vy()[static_cast<std::size_t>(a)]},
+                      {m_.vx()[static_cast<std::size_t>(b)], m_.vy()[static_cast<std::size_t>(b)]});
+  }
+  w_.step();
+}
+
+
+}  // namespace ts::coupled

@@ -1,0 +1,61 @@
+// DEM-FE interface checks (numerics.md section 6 (a), (d)): a layer of discs settled under
+// gravity on an elastic FE block through walls slaved to the block's top nodes. The forces
+// handed to the nodes equal the forces the discs exert on the walls (to round-off); at rest the
+// vertical interface force equals the discs' weight, and the block's base reaction equals the
+// discs' weight plus the soil's.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "../dem/helpers.hpp"
+#include "coupled/interface.hpp"
+#include "fem/model.hpp"
+
+using namespace ts;
+
+TEST_CASE("discs settled on an FE block: interface force = their weight, base reaction = all weight", "[coupled]") {
+  fem::Material soil;
+  soil.model = fem::Material::Model::Elastic;  // E = 45 MPa, nu = 0.32, rho = 1850
+  fem::Model fe(fem::rectangle(0.3, 0.15, 12, 6), soil);
+  fe.set_edges(fem::EdgeBc::Roller, fem::EdgeBc::Roller, fem::EdgeBc::Fixed);
+  fe.set_gravity(0.0, -9.81);
+  fe.solve_static(0.8, 1e-8, 200000, fe.stable_dt());  // geostatic first (dashpots: none)
+
+  dem::World w;
+  w.settings.gravity = {0.0, -9.81};
+  w.settings.local_damping = 0.7;
+  const std::int32_t mat = test::add_material(w, 2700.0, 2e6, 2e6, 0.5);
+  double weight = 0.0;
+  for (int row = 0; row < 3; ++row)
+    for (int k = 0; k < 14; ++k) {
+      const double x = 0.0165 + 0.0205 * k + (row % 2 ? 0.005 : 0.0), y = 0.15 + 0.0105 + 0.021 * row;
+      test::add_disc(w, x, y, 0.01, mat);
+      weight += 2700.0 * M_PI * 1e-4 * 9.81;
+    }
+  // Frictionless side walls: all the weight goes down to the FE block.
+  test::add_wall(w, {0.0, 0.14}, {0.0, 0.4}, 2e6, 2e6, 0.0);
+  test::add_wall(w, {0.3, 0.14}, {0.3, 0.4}, 2e6, 2e6, 0.0);
+  coupled::Interface iface(w, fe, 2e6, 2e6, 0.5);
+  const double m_disc = 2700.0 * M_PI * 1e-4;
+  const double dt = std::min(fe.stable_dt(), 0.1 * std::sqrt(m_disc / 2e6));
+  w.settings.dt = dt;
+  w.initialize();
+  double max_mismatch = 0.0;
+  for (int k = 0; k < 8000; ++k) {
+    iface.step(dt, 0.8);
+    // (a) forces to the nodes = forces on the walls, every step (the shape-function split).
+    max_mismatch = std::max(max_mismatch, std::fabs(iface.node_force_y() - iface.wall_force_y()));
+  }
+  INFO("interface force " << iface.node_force_y() << " N/m, disc weight " << weight << " N/m");
+  CHECK(max_mismatch <= 1e-9 * weight);
+  // (d) At rest (local damping on both sides), the interface carries the discs' weight (1e-4:
+  // what is left of the settling motion after 8,000 steps; measured 3e-6).
+  CHECK(-iface.node_force_y() == Approx(weight).epsilon(1e-4));
+  // Base reaction of the fixed nodes = -(soil force + gravity) there = soil + disc weight.
+  double reaction = 0.0, soil_weight = 0.0;
+  for (int nd : fe.mesh().bottom) reaction -= fe.soil_fy()[static_cast<std::size_t>(nd)] + fe.mass()[static_cast<std::size_t>(nd)] * -9.81;
+  for (double mnode : fe.mass()) soil_weight += mnode * 9.81;
+  INFO("base reaction " << reaction << " N/m, soil + discs " << soil_weight + weight);
+  CHECK(reaction == Approx(soil_weight + weight).epsilon(1e-4));
+  CHECK(soil_weight == Approx(1850.0 * 9.81 * 0.3 * 0.15).epsilon(1e-12));
+}
