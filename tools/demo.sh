@@ -67,5 +67,5 @@ echo
 echo "demo: done. Outputs in $out:"
 echo "  deposition/  discs.csv walls.csv energy.csv run.json, vtk/*.pvd (ParaView; glyph discs by 'radius')"
 echo "  sample/      sample.toml (a scene), sample.json, layers.csv, psd.csv, grains.csv, vtk/*.pvd"
-echo "  fit/         record.json summary.txt fit.svg conditions.svg fits.csv bands.csv per_condition.csv"
+echo "  fit/         report.html (open in a browser) record.json summary.txt fit.svg conditions.svg fits.csv bands.csv"
 echo "  runtime.sqlite (calibration, segments, segment_state), runtime.toml, listen.txt"

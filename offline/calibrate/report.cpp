@@ -218,6 +218,7 @@ void write_outputs(const Campaign& c, const std::string& dir) {
   };
   put("record.json", record_json(c));
   put("summary.txt", summary_table(c));
+  put("report.html", report_html(c));
   {
     io::CsvWriter w(dir + "/fits.csv", "rank,law,params,n_load,k_confinement,j_frequency,aic,aicc,bic,rmse,r2,runs_z,points,parameters,chosen");
     for (std::size_t i = 0; i < c.fits.size(); ++i) {
@@ -288,6 +289,96 @@ void write_outputs(const Campaign& c, const std::string& dir) {
     }
     p.write(dir + "/conditions.svg");
   }
+}
+
+std::string report_html(const Campaign& c) {
+  auto esc = [](const std::string& t) {
+    std::string o;
+    for (char ch : t) {
+      if (ch == '<') o += "&lt;";
+      else if (ch == '>') o += "&gt;";
+      else if (ch == '&') o += "&amp;";
+      else o += ch;
+    }
+    return o;
+  };
+  auto num = [](double v, const char* f = "%.4g") {
+    char b[48];
+    std::snprintf(b, sizeof b, f, v);
+    return std::string(b);
+  };
+  const Fit& b = c.best();
+  const CampaignOptions& o = c.options;
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>tracksettle calibration</title>\n"
+       "<style>body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
+       "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}td.l{text-align:left}"
+       "tr.chosen{background:#e8f0ff}.note{color:#555}</style></head><body>\n";
+  h << "<h1>Calibration: " << laws::info(b.family).name << " law</h1>\n";
+  h << "<p class=\"note\">" << esc(c.created_utc) << ", tracksettle " << esc(c.code_version) << ". Data: "
+    << esc(data_text(c)) << ". Reference: q = " << num(o.fit.ref.deviator_kpa) << " kPa, s3 = " << num(o.fit.ref.confining_kpa)
+    << " kPa, f = " << num(o.fit.ref.frequency_hz) << " Hz; strain &times; " << num(o.read.thickness_mm)
+    << " mm. Weights even in ln N.</p>\n";
+  h << "<h2>Families, joint fit, ranked by AIC</h2>\n<table><tr><th>rank</th><th>law</th><th>AIC</th><th>BIC</th>"
+       "<th>RMSE (mm)</th><th>R&sup2;</th><th>runs z</th><th>n (load)</th><th>k (confinement)</th><th>j (frequency)</th>"
+       "<th>parameters at the reference</th></tr>\n";
+  for (std::size_t i = 0; i < c.fits.size(); ++i) {
+    const Fit& f = c.fits[i];
+    h << "<tr" << (i == c.chosen ? " class=\"chosen\"" : "") << "><td>" << i + 1 << "</td><td class=\"l\">"
+      << laws::info(f.family).name << "</td><td>" << num(f.aic, "%.1f") << "</td><td>" << num(f.bic, "%.1f") << "</td><td>"
+      << num(f.rmse) << "</td><td>" << num(f.r2, "%.4f") << "</td><td>" << num(f.runs_z, "%.2f") << "</td>";
+    for (std::size_t k = 0; k < 3; ++k) h << "<td>" << num(f.exponent[k], "%.3f") << (f.exponent_free[k] ? "" : " (fixed)") << "</td>";
+    h << "<td class=\"l\">" << esc(f.law.to_text()) << (f.at_bound ? " (a parameter at a bound)" : "") << "</td></tr>\n";
+  }
+  h << "</table>\n<h2>Chosen law: parameters</h2>\n<table><tr><th>parameter</th><th>value</th><th>std. error</th>"
+       "<th>95 % interval</th><th>bootstrap P10</th><th>P50</th><th>P90</th></tr>\n";
+  for (std::size_t j = 0; j < b.theta.size(); ++j) {
+    const double hw = b.t975 * b.std_error[j];
+    h << "<tr><td class=\"l\">" << esc(b.names[j]) << "</td><td>" << num(b.theta[j]) << "</td><td>" << num(b.std_error[j])
+      << "</td><td>[" << num(b.theta[j] - hw) << ", " << num(b.theta[j] + hw) << "]</td>";
+    for (const auto* v : {&c.bands.theta_p10, &c.bands.theta_p50, &c.bands.theta_p90})
+      h << "<td>" << (j < v->size() ? num((*v)[j]) : std::string("&ndash;")) << "</td>";
+    h << "</tr>\n";
+  }
+  h << "</table>\n<p>Band laws stored for the runtime: P10 <code>" << esc(c.bands.law_p10.to_text()) << "</code>, P50 <code>"
+    << esc(b.law.to_text()) << "</code>, P90 <code>" << esc(c.bands.law_p90.to_text()) << "</code> (" << c.bands.replicates
+    << " bootstrap replicates). Cycles to " << num(c.bands.limit) << " mm at the reference: P10 " << num(c.bands.n_limit_p10)
+    << ", P50 " << num(c.bands.n_limit_p50) << ", P90 " << num(c.bands.n_limit_p90) << ".</p>\n";
+  h << "<h2>Plots</h2>\n<p><img src=\"fit.svg\" alt=\"reference curve and band\"></p>\n"
+       "<p><img src=\"conditions.svg\" alt=\"each condition with the joint model\"></p>\n";
+  if (!c.per_condition.empty()) {
+    h << "<h2>Each condition on its own (RMSE, mm; best by AIC in bold)</h2>\n<table><tr><th>condition</th>";
+    for (laws::Family f : settlement_families()) h << "<th>" << laws::info(f).name << "</th>";
+    h << "<th>joint model RMSE</th></tr>\n";
+    for (const ConditionFits& cf : c.per_condition) {
+      const Series& s = c.settlement[cf.series];
+      std::size_t bi = 0;
+      for (std::size_t k = 1; k < cf.fits.size(); ++k)
+        if (cf.fits[k].aic < cf.fits[bi].aic) bi = k;
+      h << "<tr><td class=\"l\">" << esc(s.label) << "</td>";
+      for (std::size_t k = 0; k < cf.fits.size(); ++k)
+        h << "<td>" << (k == bi ? "<b>" : "") << num(cf.fits[k].rmse) << (k == bi ? "</b>" : "") << "</td>";
+      double ss = 0.0;
+      for (std::size_t i = 0; i < s.n.size(); ++i) ss += std::pow(b.predict(s, s.n[i]) - s.y[i], 2);
+      h << "<td>" << num(std::sqrt(ss / static_cast<double>(s.n.size()))) << "</td></tr>\n";
+    }
+    h << "</table>\n";
+  }
+  if (!c.breakage_fits.empty()) {
+    h << "<h2>Breakage</h2>\n<table><tr><th>law</th><th>parameters</th><th>RMSE</th><th>AIC</th></tr>\n";
+    for (const Fit& f : c.breakage_fits)
+      h << "<tr><td class=\"l\">" << laws::info(f.family).name << "</td><td class=\"l\">" << esc(f.law.to_text()) << "</td><td>"
+        << num(f.rmse) << "</td><td>" << num(f.aic, "%.1f") << "</td></tr>\n";
+    h << "</table>\n";
+  }
+  if (!c.skipped.empty()) {
+    h << "<p class=\"note\">Left out: ";
+    for (std::size_t i = 0; i < c.skipped.size(); ++i) h << (i ? "; " : "") << esc(c.skipped[i]);
+    h << ".</p>\n";
+  }
+  h << "<p class=\"note\">Full record: <a href=\"record.json\">record.json</a>; data and model values: "
+       "<a href=\"data.csv\">data.csv</a>.</p>\n</body></html>\n";
+  return h.str();
 }
 
 std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {

@@ -14,7 +14,9 @@ namespace ts::calibrate {
 std::string record_json(const Campaign& c);
 // Fixed-width text: every family jointly, ranked by AIC, and the per-condition fits.
 std::string summary_table(const Campaign& c);
-// Writes record.json, summary.txt, fits.csv, per_condition.csv, bands.csv, data.csv,
+// A one-page HTML report (tables of the ranking, parameters and conditions, the two plots).
+std::string report_html(const Campaign& c);
+// Writes record.json, summary.txt, report.html, fits.csv, per_condition.csv, bands.csv, data.csv,
 // fit.svg (reference curve, band, data scaled to the reference) and conditions.svg (each
 // condition's data and model curve) into `dir` (created). Throws std::runtime_error.
 void write_outputs(const Campaign& c, const std::string& dir);

@@ -7,10 +7,11 @@ exe=$1; data=$2; dir=$3
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
 fail() { echo "FAIL: $*"; exit 1; }
 "$exe" fit --data "$data" --out out --store rt.sqlite --bootstrap 40 --quiet > fit.txt || fail "fit exit code $?"
-for f in record.json summary.txt fits.csv per_condition.csv bands.csv data.csv fit.svg conditions.svg; do
+for f in record.json summary.txt report.html fits.csv per_condition.csv bands.csv data.csv fit.svg conditions.svg; do
   [ -s "out/$f" ] || fail "out/$f missing"
 done
 grep -q "<- chosen" fit.txt || fail "no chosen law in the summary"
+grep -q 'class="chosen"' out/report.html && grep -q 'src="fit.svg"' out/report.html || fail "report.html lacks the ranking or the plot"
 [ "$(sqlite3 rt.sqlite 'SELECT COUNT(*) FROM calibration')" = 1 ] || fail "calibration not stored"
 law=$(sqlite3 rt.sqlite 'SELECT law FROM calibration')
 grep -q "\"law\": \"$law\"" out/record.json || fail "stored law $law is not the record's"
