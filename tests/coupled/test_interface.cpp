@@ -59,3 +59,37 @@ TEST_CASE("discs settled on an FE block: interface force = their weight, base re
   CHECK(reaction == Approx(soil_weight + weight).epsilon(1e-4));
   CHECK(soil_weight == Approx(1850.0 * 9.81 * 0.3 * 0.15).epsilon(1e-12));
 }
+
+TEST_CASE("a DEM layer pressing an FE layer: settlement p H / M (numerics.md section 7, item 13 ii)", "[coupled]") {
+  // Twelve discs, one on the middle of each FE top edge segment, each pushed down by p x 25 mm:
+  // the wall-force split hands every interior node F and the end nodes F/2, the consistent
+  // load of a uniform pressure p on the weightless, laterally confined layer: 1D compression,
+  // settlement p H / M with M = K + 4G/3 = 64.4 MPa.
+  fem::Material soil;
+  soil.model = fem::Material::Model::Elastic;
+  fem::Model fe(fem::rectangle(0.3, 0.15, 12, 6), soil);
+  fe.set_edges(fem::EdgeBc::Roller, fem::EdgeBc::Roller, fem::EdgeBc::Fixed);
+  fe.activate_dashpots();
+  dem::World w;
+  w.settings.local_damping = 0.7;
+  const std::int32_t mat = test::add_material(w, 2700.0, 2e7, 2e7, 0.5);
+  const double p = 50e3, r = 0.0125;
+  for (int k = 0; k < 12; ++k) {
+    const std::size_t i = test::add_disc(w, r + 2 * r * k, 0.15 + r, r, mat);
+    w.discs.ext_fy[i] = -p * 2 * r;
+  }
+  test::add_wall(w, {0.0, 0.14}, {0.0, 0.3}, 2e7, 2e7, 0.0);
+  test::add_wall(w, {0.3, 0.14}, {0.3, 0.3}, 2e7, 2e7, 0.0);
+  coupled::Interface iface(w, fe, 2e7, 2e7, 0.5);
+  const double dt = std::min(fe.stable_dt(), 0.1 * std::sqrt(2700.0 * M_PI * r * r / 2e7));
+  w.settings.dt = dt;
+  w.initialize();
+  for (int k = 0; k < 20000; ++k) iface.step(dt, 0.8);
+  double s = 0.0;
+  for (int nd : fe.mesh().top) s -= fe.uy()[static_cast<std::size_t>(nd)];
+  s /= static_cast<double>(fe.mesh().top.size());
+  const double expected = p * 0.15 / soil.constrained();
+  INFO("settlement " << s << " m, p H / M = " << expected << ", interface force " << iface.node_force_y());
+  CHECK(-iface.node_force_y() == Approx(p * 0.3).epsilon(1e-4));
+  CHECK(s == Approx(expected).epsilon(1e-5));  // at rest after 20,000 damped steps
+}
