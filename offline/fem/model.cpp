@@ -82,7 +82,8 @@ void Model::build() {
   const std::size_t n = mesh_.x.size();
   x0_ = mesh_.x;
   y0_ = mesh_.y;
-  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &mass_, &fx_, &fy_, &fx_ext_, &fy_ext_, &k_extra_, &k_node_, &cx_, &cy_, &rx_, &ry_, &dux_, &duy_})
+  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &mass_, &fx_, &fy_, &fx_ext_, &fy_ext_, &k_extra_, &k_node_, &cx_, &cy_, &rx_, &ry_,
+                  &dux_, &duy_, &px_, &py_})
     v->assign(n, 0.0);
   fix_.assign(n, 0);
   geom_.resize(mesh_.elements.size());
@@ -115,10 +116,16 @@ void Model::build() {
       g.area += det;
       for (int a = 0; a < 4; ++a) mass_[nd[a]] += mat_.density * det * 0.25 * (1.0 + kXi[a] * kGx[q]) * (1.0 + kEta[a] * kGy[q]);
     }
+    g.bbx = g.bby = {0.0, 0.0, 0.0, 0.0};
+    for (int q = 0; q < 4; ++q)
+      for (int a = 0; a < 4; ++a) {
+        g.bbx[a] += g.w[q] * g.bx[q][a] / g.area;
+        g.bby[a] += g.w[q] * g.by[q][a] / g.area;
+      }
     const double d1 = std::hypot(x0_[nd[2]] - x0_[nd[0]], y0_[nd[2]] - y0_[nd[0]]);
     const double d2 = std::hypot(x0_[nd[3]] - x0_[nd[1]], y0_[nd[3]] - y0_[nd[1]]);
-    const double L = g.area / std::max(d1, d2);
-    for (int a = 0; a < 4; ++a) lmin[nd[a]] = std::min(lmin[nd[a]], L);
+    g.length = g.area / std::max(d1, d2);
+    for (int a = 0; a < 4; ++a) lmin[nd[a]] = std::min(lmin[nd[a]], g.length);
   }
   for (std::size_t i = 0; i < n; ++i) k_node_[i] = 4.0 * mass_[i] * std::pow(mat_.vp() / lmin[i], 2);
   // Greedy colouring: an element takes the first colour none of its nodes has yet.
@@ -200,12 +207,7 @@ void Model::add_load(const Load& l) {
 
 double Model::stable_dt(double safety) const {
   double dt = std::numeric_limits<double>::infinity();
-  for (std::size_t e = 0; e < geom_.size(); ++e) {
-    const auto& nd = mesh_.elements[e];
-    const double d1 = std::hypot(x0_[nd[2]] - x0_[nd[0]], y0_[nd[2]] - y0_[nd[0]]);
-    const double d2 = std::hypot(x0_[nd[3]] - x0_[nd[1]], y0_[nd[3]] - y0_[nd[1]]);
-    dt = std::min(dt, geom_[e].area / std::max(d1, d2) / mat_.vp());
-  }
+  for (const ElemGeom& g : geom_) dt = std::min(dt, g.length / mat_.vp());
   for (std::size_t i = 0; i < mass_.size(); ++i)
     if (k_extra_[i] > 0.0) dt = std::min(dt, 2.0 * std::sqrt(mass_[i] / (k_node_[i] + k_extra_[i])));
   return safety * dt;
@@ -213,9 +215,7 @@ double Model::stable_dt(double safety) const {
 
 void Model::set_initial_stress(const std::array<double, 4>& s) {
   for (StressPoint& p : gp_) p.s = s;
-  std::fill(dux_.begin(), dux_.end(), 0.0);
-  std::fill(duy_.begin(), duy_.end(), 0.0);
-  compute_internal(dux_, duy_, false);
+  compute_internal(dux_, duy_, false);  // forces from the stresses; no increment read
 }
 
 // Soil forces on the nodes (-sum B-bar^T sigma w) into fx_, fy_; with update, the stresses are
@@ -231,12 +231,8 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
     const std::size_t e = group[gi];
     const auto& nd = mesh_.elements[e];
     const ElemGeom& g = geom_[e];
-    double bbx[4] = {0, 0, 0, 0}, bby[4] = {0, 0, 0, 0};
-    for (int q = 0; q < 4; ++q)
-      for (int a = 0; a < 4; ++a) {
-        bbx[a] += g.w[q] * g.bx[q][a] / g.area;
-        bby[a] += g.w[q] * g.by[q][a] / g.area;
-      }
+    const auto& bbx = g.bbx;
+    const auto& bby = g.bby;
     double ux[4], uy[4];
     if (update) {
       for (int a = 0; a < 4; ++a) {
@@ -273,11 +269,6 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
     }
   }
   }  // the implicit barrier of each group's loop separates the groups
-}
-
-void Model::internal_forces(std::vector<double>& fx, std::vector<double>& fy) const {
-  fx = fx_;
-  fy = fy_;
 }
 
 void Model::strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy) {
@@ -320,16 +311,17 @@ void Model::activate_dashpots() {
 
 void Model::step(double dt, double alpha) {
   const double t = time_;
-  // Loads at the middle of the step.
+  // Pressure loads at the middle of the step, into px_, py_ (kept for the static check).
+  for (std::size_t k = 0; k < loads_.size(); ++k)
+    for (int nd : load_nodes_[k]) px_[nd] = py_[nd] = 0.0;
   for (std::size_t k = 0; k < loads_.size(); ++k) {
     const Load& l = loads_[k];
+    if (l.type != Load::Type::Pressure) continue;
     const double v = l.magnitude(t + 0.5 * dt);
-    if (l.type == Load::Type::Pressure) {
-      const auto& nrm = load_normal_[k];
-      for (std::size_t i = 0; i < load_nodes_[k].size(); ++i) {
-        fx_ext_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[0];
-        fy_ext_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[1];
-      }
+    const auto& nrm = load_normal_[k];
+    for (std::size_t i = 0; i < load_nodes_[k].size(); ++i) {
+      px_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[0];
+      py_[load_nodes_[k][i]] += v * load_share_[k][i] * nrm[1];
     }
   }
   // Reactions of velocity loads: the soil force on the prescribed nodes before the update.
@@ -342,7 +334,8 @@ void Model::step(double dt, double alpha) {
   }
   const std::size_t n = nodes();
   for (std::size_t i = 0; i < n; ++i) {
-    double f[2] = {fx_[i] + fx_ext_[i] + rx_[i] + mass_[i] * gravity_[0], fy_[i] + fy_ext_[i] + ry_[i] + mass_[i] * gravity_[1]};
+    double f[2] = {fx_[i] + fx_ext_[i] + px_[i] + rx_[i] + mass_[i] * gravity_[0],
+                   fy_[i] + fy_ext_[i] + py_[i] + ry_[i] + mass_[i] * gravity_[1]};
     double* v[2] = {&vx_[i], &vy_[i]};
     const double c[2] = {cx_[i], cy_[i]};
     for (int d = 0; d < 2; ++d) {
@@ -380,22 +373,13 @@ std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_st
     step(dt, alpha);
     if ((k & 31) != 31) continue;
     // Unbalanced force of each free node component: soil + gravity + held reaction + pressure.
-    std::fill(dux_.begin(), dux_.end(), 0.0);
-    std::fill(duy_.begin(), duy_.end(), 0.0);
     double ext = 0.0;
-    for (std::size_t l = 0; l < loads_.size(); ++l) {
-      if (loads_[l].type != Load::Type::Pressure) continue;
-      const double v = loads_[l].magnitude(time_);
-      for (std::size_t i = 0; i < load_nodes_[l].size(); ++i) {
-        dux_[load_nodes_[l][i]] += v * load_share_[l][i] * load_normal_[l][0];
-        duy_[load_nodes_[l][i]] += v * load_share_[l][i] * load_normal_[l][1];
-        ext += std::fabs(v * load_share_[l][i]);
-      }
-    }
+    for (std::size_t l = 0; l < loads_.size(); ++l)
+      for (int nd : load_nodes_[l]) ext += std::hypot(px_[nd], py_[nd]);
     double unbal = 0.0, scale = 0.0;
     for (std::size_t i = 0; i < nodes(); ++i) {
       const double gx = mass_[i] * gravity_[0], gy = mass_[i] * gravity_[1];
-      double fx = fx_[i] + gx + rx_[i] + dux_[i], fy = fy_[i] + gy + ry_[i] + duy_[i];
+      double fx = fx_[i] + gx + rx_[i] + px_[i], fy = fy_[i] + gy + ry_[i] + py_[i];
       if (fix_[i] & 1u) fx = 0.0;
       if (fix_[i] & 2u) fy = 0.0;
       unbal = std::max(unbal, std::hypot(fx, fy));
@@ -492,9 +476,7 @@ void Model::load(std::istream& in) {
   get_vec(in, fix_, "constraints");
   get_vec(in, gp_, "stresses");
   // Soil forces follow from the stresses.
-  std::fill(dux_.begin(), dux_.end(), 0.0);
-  std::fill(duy_.begin(), duy_.end(), 0.0);
-  compute_internal(dux_, duy_, false);
+  compute_internal(dux_, duy_, false);  // forces from the stresses; no increment read
 }
 
 double Model::kinetic_energy() const {

@@ -119,8 +119,6 @@ class Model {
   double load_pressure(std::size_t k) const { return load_force(k) / (loads_[k].x1 - loads_[k].x0); }
   double load_settlement(std::size_t k) const;
 
-  // Internal force only (for tests): f_int from the current stresses, without updating them.
-  void internal_forces(std::vector<double>& fx, std::vector<double>& fy) const;
   // Recomputes the Gauss-point stresses from the displacements as one elastic/plastic strain
   // increment from the current stresses (for tests: a prescribed displacement field).
   void strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy);
@@ -149,13 +147,16 @@ class Model {
   Material mat_;
   Constants k_;
   std::vector<double> x0_, y0_, ux_, uy_, vx_, vy_, mass_, fx_, fy_, fx_ext_, fy_ext_, k_extra_, k_node_;
+  std::vector<double> px_, py_;  // pressure loads of the last step (kept for the static check)
   std::vector<double> cx_, cy_, rx_, ry_;  // dashpot coefficients, held reactions
   std::vector<std::uint8_t> fix_;
   // Per element: shape-function derivatives at the 4 Gauss points (b-bar folded in) and weights.
   struct ElemGeom {
     std::array<std::array<double, 4>, 4> bx, by;  // [gauss][node]
     std::array<double, 4> w;                      // det J x weight
+    std::array<double, 4> bbx, bby;               // element means of bx, by (mean dilatation)
     double area;
+    double length;                                // area / longest diagonal (stable step)
   };
   std::vector<ElemGeom> geom_;
   // Elements grouped so that no two of a group share a node: each group's force scatter runs

@@ -62,8 +62,8 @@ TEST_CASE("patch test: a linear displacement field gives exactly constant stress
     CHECK(p.s[3] == Approx(szz).epsilon(1e-10));
   }
   // Interior nodes are in equilibrium to round-off (force scale |s| x element size ~ 1e3 N).
-  std::vector<double> fx, fy;
-  m.internal_forces(fx, fy);
+  const std::vector<double>& fx = m.soil_fx();
+  const std::vector<double>& fy = m.soil_fy();
   for (std::size_t i = 0; i < m.nodes(); ++i) {
     const bool boundary = i < 5 || i >= 20 || i % 5 == 0 || i % 5 == 4;
     if (boundary) continue;
