@@ -133,6 +133,19 @@ std::vector<double> Table::numbers(std::string_view key) const {
   return out;
 }
 
+std::size_t Table::choice(std::string_view key, std::initializer_list<std::string_view> words, std::size_t fallback) const {
+  if (!has(key)) return fallback;
+  const std::string v = string(key);
+  std::size_t i = 0;
+  std::string list;
+  for (std::string_view w : words) {
+    if (v == w) return i;
+    list += (i == 0 ? "" : (i + 1 == words.size() ? " or " : ", ")) + std::string(w);
+    ++i;
+  }
+  fail(key, "expected " + list);
+}
+
 std::vector<std::string> Table::strings(std::string_view key) const {
   const toml::node& n = required(key);
   const toml::array* a = n.as_array();

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -44,6 +45,9 @@ class Table {
   std::vector<double> numbers(std::string_view key) const;
   std::vector<std::int64_t> integers(std::string_view key) const;
   std::vector<std::string> strings(std::string_view key) const;
+  // One of a fixed set of words: its index in `words`; `fallback` when the key is absent.
+  // Anything else fails with "expected a, b or c".
+  std::size_t choice(std::string_view key, std::initializer_list<std::string_view> words, std::size_t fallback) const;
   // A number or the literal string `word` (e.g. dt = "auto"); nullopt means the word.
   std::optional<double> number_or_word(std::string_view key, std::string_view word,
                                        double fallback) const;

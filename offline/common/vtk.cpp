@@ -1,5 +1,6 @@
 #include "common/vtk.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -66,7 +67,8 @@ void PvdSeries::restore(double max_time) {
     if (!ts || !fs) continue;
     const double t = std::strtod(ts + 10, nullptr);
     const char* end = std::strchr(fs + 6, '"');
-    if (!end || t > max_time * (1.0 + 1e-12) + 1e-300) continue;
+    // The file holds 9 significant digits: allow their rounding.
+    if (!end || t > max_time + 1e-8 * std::fabs(max_time)) continue;
     entries_.emplace_back(t, std::string(fs + 6, end));
   }
   std::fclose(f);

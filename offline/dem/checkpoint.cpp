@@ -1,8 +1,8 @@
-// World::save / World::load: every member that evolves during a run, in declaration order.
-// Derived tables that initialize() rebuilds from the scene (contact parameter tables, material
-// data) are not written; the neighbour lists and their per-pair history are, so the resumed
-// run needs no rebuild and follows the same arithmetic as the uninterrupted one.
-#include <cstring>
+// World::save / World::load: every member that evolves during a run, listed once (state_io) for
+// both directions. Derived tables that initialize() rebuilds from the scene (contact parameter
+// tables, material data) are not written; the neighbour lists and their per-pair history are,
+// so the resumed run needs no rebuild and follows the same arithmetic as the uninterrupted one.
+#include <cstdint>
 #include <istream>
 #include <ostream>
 #include <stdexcept>
@@ -14,8 +14,6 @@
 namespace ts::dem {
 namespace {
 
-constexpr char kMagic[8] = {'T', 'S', 'D', 'E', 'M', 'C', 'K', '1'};
-
 struct Writer {
   std::ostream& o;
   template <class T>
@@ -26,10 +24,11 @@ struct Writer {
   template <class T>
   void vec(const std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
-    const std::uint64_t n = v.size();
-    pod(n);
-    if (n) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    pod(static_cast<std::uint64_t>(v.size()));
+    if (!v.empty()) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
   }
+  template <class T>
+  void same(const std::vector<T>& v, const char*) { vec(v); }
 };
 
 struct Reader {
@@ -48,7 +47,7 @@ struct Reader {
     if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
     if (!in) throw std::runtime_error("checkpoint: truncated");
   }
-  // An array whose length is fixed by the scene: a different length is another scene.
+  // An array whose length the scene fixes: another length means another scene.
   template <class T>
   void same(std::vector<T>& v, const char* what) {
     const std::size_t before = v.size();
@@ -57,129 +56,73 @@ struct Reader {
   }
 };
 
-template <class IO, class D>
-void discs_io(IO& io, D& d) {
+}  // namespace
+
+template <class Self, class IO>
+void World::state_io(Self& w, IO& io) {
+  auto& d = w.discs;
   for (auto* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.theta, &d.fx, &d.fy, &d.moment, &d.radius, &d.mass, &d.inertia,
                   &d.inv_mass, &d.inv_inertia, &d.x_build, &d.y_build, &d.ext_fx, &d.ext_fy, &d.ext_m})
+    io.same(*v, "disc");
+  io.same(d.material, "disc");
+  io.same(d.fixed, "disc");
+  io.same(d.clump, "disc");
+  io.same(d.id, "disc");
+  io.same(d.tag, "disc");
+  io.same(d.grain, "disc");
+  io.same(w.walls, "wall");
+  for (auto* v : {&w.bonds.fn, &w.bonds.fs, &w.bonds.moment}) io.same(*v, "bond");
+  io.same(w.bonds.state, "bond");
+  auto& c = w.clumps;
+  for (auto* v : {&c.x, &c.y, &c.theta, &c.vx, &c.vy, &c.omega, &c.fx, &c.fy, &c.moment, &c.rx, &c.ry}) io.vec(*v);
+  for (auto& s : w.servos) {
+    io.pod(s.velocity);
+    io.pod(s.displacement);
+    io.pod(s.measured);
+    io.pod(s.target);
+  }
+  io.vec(w.bond_events);
+  io.vec(w.pairs_.row_start);
+  io.vec(w.pairs_.j);
+  io.vec(w.pairs_.image);
+  io.vec(w.wall_pairs_.row_start);
+  io.vec(w.wall_pairs_.wall);
+  io.vec(w.pair_i_);
+  for (auto* v : {&w.pair_fs_, &w.pair_fdn_, &w.pair_fds_, &w.out_fx_, &w.out_fy_, &w.out_mi_, &w.out_mj_}) io.vec(*v);
+  io.vec(w.rev_start_);
+  io.vec(w.rev_pair_);
+  io.vec(w.wall_disc_);
+  for (auto* v : {&w.wall_fs_, &w.wall_fdn_, &w.wall_fds_, &w.wfx_, &w.wfy_, &w.wmd_, &w.wcx_, &w.wcy_, &w.wxi_, &w.wov_, &w.wpow_})
     io.vec(*v);
-  io.vec(d.material);
-  io.vec(d.fixed);
-  io.vec(d.clump);
-  io.vec(d.id);
-  io.vec(d.tag);
-  io.vec(d.grain);
+  io.vec(w.wactive_);
+  io.vec(w.bond_ia_);
+  io.vec(w.bond_ib_);
+  for (auto* v : {&w.bfx_, &w.bfy_, &w.bma_, &w.bmb_}) io.vec(*v);
+  io.vec(w.bond_row_);
+  io.vec(w.bond_entry_);
+  io.vec(w.bond_flag_);
+  io.vec(w.index_of_tag_);
+  for (auto* v : {&w.dt_, &w.dt_estimate_, &w.skin_, &w.max_damping_ratio_, &w.time_, &w.time_base_, &w.wall_power_, &w.max_disp_,
+                  &w.max_wall_disp_})
+    io.pod(*v);
+  for (auto* v : {&w.step_base_, &w.step_, &w.rebuilds_}) io.pod(*v);
+  io.pod(w.first_kick_);
+  io.pod(w.any_dashpot_);
+  io.pod(w.contacts_);
+  io.pod(w.wall_contacts_);
+  io.pod(w.ledger_);
 }
-
-}  // namespace
 
 void World::save(std::ostream& o) const {
   Writer w{o};
-  o.write(kMagic, sizeof kMagic);
-  const std::uint64_t counts[5] = {discs.size(), walls.size(), bonds.size(), clumps.size(), servos.size()};
-  for (std::uint64_t c : counts) w.pod(c);
-  discs_io(w, discs);
-  w.vec(walls);
-  for (auto* v : {&bonds.fn, &bonds.fs, &bonds.moment}) w.vec(*v);
-  w.vec(bonds.state);
-  for (auto* v : {&clumps.x, &clumps.y, &clumps.theta, &clumps.vx, &clumps.vy, &clumps.omega, &clumps.fx, &clumps.fy,
-                  &clumps.moment, &clumps.rx, &clumps.ry})
-    w.vec(*v);
-  for (const Servo& s : servos) {
-    w.pod(s.velocity);
-    w.pod(s.displacement);
-    w.pod(s.measured);
-    w.pod(s.target);
-  }
-  w.vec(bond_events);
-  w.vec(pairs_.row_start);
-  w.vec(pairs_.j);
-  w.vec(pairs_.image);
-  w.vec(wall_pairs_.row_start);
-  w.vec(wall_pairs_.wall);
-  w.vec(pair_i_);
-  for (auto* v : {&pair_fs_, &pair_fdn_, &pair_fds_, &out_fx_, &out_fy_, &out_mi_, &out_mj_}) w.vec(*v);
-  w.vec(rev_start_);
-  w.vec(rev_pair_);
-  w.vec(wall_disc_);
-  for (auto* v : {&wall_fs_, &wall_fdn_, &wall_fds_, &wfx_, &wfy_, &wmd_, &wcx_, &wcy_, &wxi_, &wov_, &wpow_}) w.vec(*v);
-  w.vec(wactive_);
-  w.vec(bond_ia_);
-  w.vec(bond_ib_);
-  for (auto* v : {&bfx_, &bfy_, &bma_, &bmb_}) w.vec(*v);
-  w.vec(bond_row_);
-  w.vec(bond_entry_);
-  w.vec(bond_flag_);
-  w.vec(index_of_tag_);
-  for (double v : {dt_, dt_estimate_, skin_, max_damping_ratio_, time_, time_base_, wall_power_, max_disp_, max_wall_disp_})
-    w.pod(v);
-  for (std::int64_t v : {step_base_, step_, rebuilds_}) w.pod(v);
-  const std::uint8_t flags = static_cast<std::uint8_t>((first_kick_ ? 1 : 0) | (any_dashpot_ ? 2 : 0));
-  w.pod(flags);
-  const std::uint64_t c2[2] = {contacts_, wall_contacts_};
-  w.pod(c2);
-  w.pod(ledger_);
+  state_io(*this, w);
   if (!o) throw std::runtime_error("checkpoint: write failed");
 }
 
 void World::load(std::istream& in) {
   if (!initialized_) throw std::runtime_error("checkpoint: load into an initialized world of the same scene");
   Reader r{in};
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kMagic, sizeof magic) != 0) throw std::runtime_error("checkpoint: not a tracksettle DEM checkpoint");
-  std::uint64_t counts[5];
-  for (std::uint64_t& c : counts) r.pod(c);
-  if (counts[0] != discs.size() || counts[1] != walls.size() || counts[2] != bonds.size() || counts[3] != clumps.size() ||
-      counts[4] != servos.size())
-    throw std::runtime_error("checkpoint: written for a scene with other discs, walls, bonds, clumps or servos");
-  discs_io(r, discs);
-  if (discs.x.size() != counts[0]) throw std::runtime_error("checkpoint: disc arrays differ from this scene");
-  r.same(walls, "wall");
-  for (auto* v : {&bonds.fn, &bonds.fs, &bonds.moment}) r.same(*v, "bond");
-  r.same(bonds.state, "bond");
-  for (auto* v : {&clumps.x, &clumps.y, &clumps.theta, &clumps.vx, &clumps.vy, &clumps.omega, &clumps.fx, &clumps.fy,
-                  &clumps.moment})
-    r.same(*v, "clump");
-  r.vec(clumps.rx);
-  r.vec(clumps.ry);
-  for (Servo& s : servos) {
-    r.pod(s.velocity);
-    r.pod(s.displacement);
-    r.pod(s.measured);
-    r.pod(s.target);
-  }
-  r.vec(bond_events);
-  r.vec(pairs_.row_start);
-  r.vec(pairs_.j);
-  r.vec(pairs_.image);
-  r.vec(wall_pairs_.row_start);
-  r.vec(wall_pairs_.wall);
-  r.vec(pair_i_);
-  for (auto* v : {&pair_fs_, &pair_fdn_, &pair_fds_, &out_fx_, &out_fy_, &out_mi_, &out_mj_}) r.vec(*v);
-  r.vec(rev_start_);
-  r.vec(rev_pair_);
-  r.vec(wall_disc_);
-  for (auto* v : {&wall_fs_, &wall_fdn_, &wall_fds_, &wfx_, &wfy_, &wmd_, &wcx_, &wcy_, &wxi_, &wov_, &wpow_}) r.vec(*v);
-  r.vec(wactive_);
-  r.vec(bond_ia_);
-  r.vec(bond_ib_);
-  for (auto* v : {&bfx_, &bfy_, &bma_, &bmb_}) r.vec(*v);
-  r.vec(bond_row_);
-  r.vec(bond_entry_);
-  r.vec(bond_flag_);
-  r.vec(index_of_tag_);
-  for (double* v : {&dt_, &dt_estimate_, &skin_, &max_damping_ratio_, &time_, &time_base_, &wall_power_, &max_disp_, &max_wall_disp_})
-    r.pod(*v);
-  for (std::int64_t* v : {&step_base_, &step_, &rebuilds_}) r.pod(*v);
-  std::uint8_t flags = 0;
-  r.pod(flags);
-  first_kick_ = flags & 1;
-  any_dashpot_ = flags & 2;
-  std::uint64_t c2[2];
-  r.pod(c2);
-  contacts_ = static_cast<std::size_t>(c2[0]);
-  wall_contacts_ = static_cast<std::size_t>(c2[1]);
-  r.pod(ledger_);
+  state_io(*this, r);
 }
 
 }  // namespace ts::dem

@@ -4,11 +4,11 @@
 
 #include <chrono>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <fstream>
-#include <stdexcept>
+#include <istream>
+#include <ostream>
 
+#include "common/checkpoint.hpp"
 #include "common/input.hpp"
 #include "common/progress.hpp"
 #include "dem/output.hpp"
@@ -24,44 +24,7 @@ void initialize_scene(Scene& scene) {
 }
 
 namespace {
-constexpr char kHeader[8] = {'T', 'S', 'D', 'E', 'M', 'R', 'U', 'N'};
-
-void write_checkpoint(const std::string& dir, const std::string& fingerprint, const World& w) {
-  const std::string tmp = dir + "/checkpoint.bin.tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(kHeader, sizeof kHeader);
-    const std::uint64_t n = fingerprint.size();
-    f.write(reinterpret_cast<const char*>(&n), sizeof n);
-    f.write(fingerprint.data(), static_cast<std::streamsize>(n));
-    w.save(f);
-    f.flush();
-    if (!f) throw std::runtime_error(tmp + ": cannot write the checkpoint");
-  }
-  std::filesystem::rename(tmp, dir + "/checkpoint.bin");
-}
-
-bool read_checkpoint(const std::string& dir, const std::string& fingerprint, World& w) {
-  const std::string path = dir + "/checkpoint.bin";
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return false;
-  char h[8];
-  f.read(h, sizeof h);
-  std::uint64_t n = 0;
-  f.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!f || std::memcmp(h, kHeader, sizeof h) != 0 || n > 256) throw io::InputError(path + ": not a tracksettle DEM checkpoint");
-  std::string fp(n, '\0');
-  f.read(fp.data(), static_cast<std::streamsize>(n));
-  if (fp != fingerprint)
-    throw io::InputError(path + ": written for a different scene file (fingerprint " + fp + ", this scene " + fingerprint +
-                         "); use another --out or drop --resume");
-  try {
-    w.load(f);
-  } catch (const std::runtime_error& e) {
-    throw io::InputError(path + ": " + e.what());
-  }
-  return true;
-}
+constexpr char kMagic[9] = "TSDEMCK2";  // the checkpoint of a DEM scene (common/checkpoint.hpp)
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {
@@ -70,7 +33,11 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   const RunSettings& rs = scene.run;
   const std::int64_t vtk_every = rs.vtk_every == 0 ? rs.output_every : rs.vtk_every;
   const bool vtk = options.vtk && vtk_every > 0;
-  const bool resumed = options.resume && read_checkpoint(options.out_dir, options.fingerprint, w);
+  const bool resumed = options.checkpoint.resume && io::read_checkpoint(options.out_dir, kMagic, options.checkpoint.fingerprint,
+                                                             [&](std::istream& in) { w.load(in); });
+  auto checkpoint = [&] {
+    io::write_checkpoint(options.out_dir, kMagic, options.checkpoint.fingerprint, [&](std::ostream& o) { w.save(o); });
+  };
   const std::int64_t done = resumed ? w.step_index() : 0;
   OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures,
                    resumed ? done : -1, w.time(), resumed ? w.bond_events.size() : 0);
@@ -90,7 +57,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
     if (vtk) out.write_vtk(w);
   }
   const std::int64_t ck_every =
-      options.checkpoint_every > 0 ? options.checkpoint_every : (vtk ? vtk_every : 10 * rs.output_every);
+      options.checkpoint.every > 0 ? options.checkpoint.every : (vtk ? vtk_every : 10 * rs.output_every);
   io::Progress progress("steps", rs.steps);
   progress.set_enabled(options.progress);
   const auto start = std::chrono::steady_clock::now();
@@ -103,11 +70,10 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
     if (vtk && (k % vtk_every == 0 || last)) out.write_vtk(w);
     if (k % ck_every == 0 && !last) {
       out.flush();
-      write_checkpoint(options.out_dir, options.fingerprint, w);
+      checkpoint();
     }
     progress.update(k);
-    const bool stop = (options.stop && *options.stop) || (options.stop_after > 0 && k - done >= options.stop_after);
-    if (stop && !last) {
+    if (options.checkpoint.stop_now(k - done) && !last) {
       finished = false;
       ++k;
       break;
@@ -119,7 +85,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   progress.finish(k - 1);
   if (finished) out.write_contacts(w);
   out.flush();
-  write_checkpoint(options.out_dir, options.fingerprint, w);
+  checkpoint();
 
   RunSummary s;
   s.resumed_from = resumed ? done : -1;

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "common/checkpoint.hpp"
 #include "dem/scene.hpp"
 
 namespace ts::dem {
@@ -11,14 +12,9 @@ struct RunOptions {
   std::string out_dir;
   bool vtk = true;
   bool progress = true;
-  // Checkpoint OUT/checkpoint.bin every this many steps (0: with each ParaView frame, or every
-  // 10 x output_every without ParaView output), at a stop and at the end; atomic (temporary
-  // file + rename).
-  std::int64_t checkpoint_every = 0;
-  bool resume = false;            // continue from OUT/checkpoint.bin when it exists
-  std::int64_t stop_after = 0;    // stop, checkpointed, after this many steps of this run
-  std::string fingerprint;        // of the scene file; a checkpoint of another is refused
-  const volatile int* stop = nullptr;  // set by a signal handler
+  // Checkpoint OUT/checkpoint.bin every checkpoint.every steps (0: with each ParaView frame, or
+  // every 10 x output_every without ParaView output), at a stop and at the end.
+  io::CheckpointOptions checkpoint;
 };
 
 struct RunSummary {

@@ -170,6 +170,9 @@ class World {
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
   void set_threads(int threads);
+  // The checkpointed members, in one list for save and load (checkpoint.cpp).
+  template <class Self, class IO>
+  static void state_io(Self& w, IO& io);
   const ContactParams& pair_params(std::size_t i, std::size_t j) const {
     return pair_table_[static_cast<std::size_t>(discs.material[i]) * materials.size() +
                        static_cast<std::size_t>(discs.material[j])];

@@ -3,12 +3,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "common/checkpoint.hpp"
 #include "common/csv.hpp"
 #include "common/input.hpp"
 #include "common/progress.hpp"
@@ -17,14 +16,9 @@
 namespace ts::fem {
 namespace {
 
+// Words in the order of the enum's values.
 EdgeBc edge_bc(const io::Table& t, const char* key, EdgeBc fallback) {
-  if (!t.has(key)) return fallback;
-  const std::string v = t.string(key);
-  if (v == "fixed") return EdgeBc::Fixed;
-  if (v == "roller") return EdgeBc::Roller;
-  if (v == "free") return EdgeBc::Free;
-  if (v == "viscous") return EdgeBc::Viscous;
-  t.fail(key, "expected fixed, roller, free or viscous");
+  return static_cast<EdgeBc>(t.choice(key, {"free", "roller", "fixed", "viscous"}, static_cast<std::size_t>(fallback)));
 }
 
 }  // namespace
@@ -50,10 +44,7 @@ Case load_case(const std::string& file) {
     m->finish();
   }
   if (auto m = top.table("material")) {
-    const std::string model = m->string_or("model", "mohr_coulomb");
-    if (model == "elastic") c.material.model = Material::Model::Elastic;
-    else if (model == "mohr_coulomb") c.material.model = Material::Model::MohrCoulomb;
-    else m->fail("model", "expected mohr_coulomb or elastic");
+    c.material.model = static_cast<Material::Model>(m->choice("model", {"elastic", "mohr_coulomb"}, 1));
     Material& a = c.material;
     a.E = m->number_or("E", a.E);
     a.nu = m->number_or("nu", a.nu);
@@ -76,18 +67,15 @@ Case load_case(const std::string& file) {
     c.top = edge_bc(*b, "top", c.top);
     b->finish();
   }
+  // The enum orders the words of each choice below follow (static_cast from the index).
+  static_assert(static_cast<int>(EdgeBc::Viscous) == 3 && static_cast<int>(Material::Model::MohrCoulomb) == 1 &&
+                static_cast<int>(Load::Type::Velocity) == 1 && static_cast<int>(Load::Edge::Right) == 3 &&
+                static_cast<int>(Load::Time::Haversine) == 2);
   for (const io::Table& l : top.tables("load")) {
     Load d;
-    const std::string type = l.string_or("type", "pressure");
-    if (type == "pressure") d.type = Load::Type::Pressure;
-    else if (type == "velocity") d.type = Load::Type::Velocity;
-    else l.fail("type", "expected pressure or velocity");
+    d.type = static_cast<Load::Type>(l.choice("type", {"pressure", "velocity"}, 0));
     const std::string edge = l.string_or("edge", "top");
-    if (edge == "top") d.edge = Load::Edge::Top;
-    else if (edge == "bottom") d.edge = Load::Edge::Bottom;
-    else if (edge == "left") d.edge = Load::Edge::Left;
-    else if (edge == "right") d.edge = Load::Edge::Right;
-    else l.fail("edge", "expected top, bottom, left or right");
+    d.edge = static_cast<Load::Edge>(l.choice("edge", {"top", "bottom", "left", "right"}, 0));
     const bool across = d.edge == Load::Edge::Top || d.edge == Load::Edge::Bottom;
     const char* k0 = across ? "x0" : "y0";
     const char* k1 = across ? "x1" : "y1";
@@ -99,20 +87,15 @@ Case load_case(const std::string& file) {
     d.value = l.number("value");
     if (!(d.x1 > d.x0)) l.fail(k1, std::string("must be > ") + k0);
     if (d.x0 < 0.0 || d.x1 > len) l.fail(k1, "the interval must lie on the " + edge + " edge [0, " + (across ? "width" : "height") + "]");
-    const std::string fn = l.string_or("time_function", l.has("frequency_hz") ? "haversine" : "ramp");
-    if (fn == "ramp") {
-      d.time = Load::Time::Ramp;
+    d.time = static_cast<Load::Time>(
+        l.choice("time_function", {"constant", "ramp", "haversine"}, l.has("frequency_hz") ? 2 : 1));
+    if (d.time == Load::Time::Ramp) {
       d.ramp_time = l.number_or("ramp_time", 0.0);
       if (!(d.ramp_time >= 0.0)) l.fail("ramp_time", "must be >= 0");
-    } else if (fn == "constant") {
-      d.time = Load::Time::Constant;
-    } else if (fn == "haversine") {
-      d.time = Load::Time::Haversine;
+    } else if (d.time == Load::Time::Haversine) {
       d.frequency_hz = l.number("frequency_hz");
       d.min_value = l.number_or("min_value", 0.0);
       if (!(d.frequency_hz > 0.0)) l.fail("frequency_hz", "must be > 0");
-    } else {
-      l.fail("time_function", "expected ramp, constant or haversine");
     }
     l.finish();
     c.loads.push_back(d);
@@ -177,65 +160,7 @@ void write_vtu(const std::string& path, const Model& m) {
 }
 
 namespace {
-
-constexpr char kMagic[8] = {'T', 'S', 'F', 'E', 'M', 'C', 'K', '1'};
-
-void write_checkpoint(const std::string& out, const std::string& fingerprint, std::int64_t done, const Model& m) {
-  const std::string tmp = out + "/checkpoint.bin.tmp", fin = out + "/checkpoint.bin";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(kMagic, sizeof kMagic);
-    const std::uint64_t n = fingerprint.size();
-    f.write(reinterpret_cast<const char*>(&n), sizeof n);
-    f.write(fingerprint.data(), static_cast<std::streamsize>(n));
-    f.write(reinterpret_cast<const char*>(&done), sizeof done);
-    m.save(f);
-    f.flush();
-    if (!f) throw std::runtime_error(tmp + ": cannot write the checkpoint");
-  }
-  std::filesystem::rename(tmp, fin);
-}
-
-// Reads the checkpoint into m; returns the loading steps it had done, or -1 if none exists.
-std::int64_t read_checkpoint(const std::string& out, const std::string& fingerprint, Model& m) {
-  const std::string fin = out + "/checkpoint.bin";
-  std::ifstream f(fin, std::ios::binary);
-  if (!f) return -1;
-  char magic[8];
-  f.read(magic, sizeof magic);
-  if (!f || std::memcmp(magic, kMagic, sizeof magic) != 0) throw io::InputError(fin + ": not a tracksettle FE checkpoint");
-  std::uint64_t n = 0;
-  f.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!f || n > 256) throw io::InputError(fin + ": corrupt checkpoint header");
-  std::string fp(n, '\0');
-  f.read(fp.data(), static_cast<std::streamsize>(n));
-  if (fp != fingerprint)
-    throw io::InputError(fin + ": written for a different case file (fingerprint " + fp + ", this case " + fingerprint +
-                         "); use another --out or drop --resume");
-  std::int64_t done = 0;
-  f.read(reinterpret_cast<char*>(&done), sizeof done);
-  try {
-    m.load(f);
-  } catch (const std::runtime_error& e) {
-    throw io::InputError(fin + ": " + e.what());
-  }
-  return done;
-}
-
-// Keeps the rows of a CSV whose first field (time) is at most t (a resumed run rewrites the rest).
-void truncate_csv_after(const std::string& path, double t) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::string line, kept;
-  bool header = true;
-  while (std::getline(in, line)) {
-    if (header || std::strtod(line.c_str(), nullptr) <= t * (1.0 + 1e-12)) kept += line + "\n";
-    header = false;
-  }
-  in.close();
-  std::ofstream(path, std::ios::trunc) << kept;
-}
-
+constexpr char kMagic[9] = "TSFEMCK2";  // the checkpoint of an FE case (common/checkpoint.hpp)
 }  // namespace
 
 RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt) {
@@ -268,17 +193,25 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   // Resuming: the loads are part of the model the checkpoint was written for. Otherwise they are
   // added after the geostatic stage (which is gravity alone).
   std::int64_t done = -1;
-  if (opt.resume && std::filesystem::exists(out + "/checkpoint.bin")) {
+  auto checkpoint = [&](std::int64_t at) {
+    io::write_checkpoint(out, kMagic, opt.checkpoint.fingerprint, [&](std::ostream& o) {
+      o.write(reinterpret_cast<const char*>(&at), sizeof at);
+      m.save(o);
+    });
+  };
+  if (opt.checkpoint.resume && std::filesystem::exists(out + "/checkpoint.bin")) {
     for (const Load& l : c.loads) m.add_load(l);
-    done = read_checkpoint(out, opt.fingerprint, m);
+    io::read_checkpoint(out, kMagic, opt.checkpoint.fingerprint, [&](std::istream& in) {
+      in.read(reinterpret_cast<char*>(&done), sizeof done);
+      m.load(in);
+    });
   }
   if (done >= 0) {
     r.resumed_from = done;
     if (!quiet) std::fprintf(stderr, "fem: resuming at loading step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
                              static_cast<long long>(steps), m.time());
-    truncate_csv_after(out + "/load_displacement.csv", m.time());
-    for (std::int64_t s = 0; s <= done; s += every_frame)
-      if (std::filesystem::exists(out + "/vtk/" + frame_name(s))) pvd.add(static_cast<double>(s) * r.dt, frame_name(s));
+    io::CsvWriter::truncate_after(out + "/load_displacement.csv", m.time());
+    if (c.vtk) pvd.restore(m.time());
   } else if (c.gravity[0] != 0.0 || c.gravity[1] != 0.0) {
     // Geostatic stage: K0 = nu / (1 - nu) initial stresses would start closer; gravity is
     // simply switched on and the mesh relaxed with local damping to the stated ratio.
@@ -321,7 +254,7 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   if (r.resumed_from < 0) row();
   io::Progress progress("fem", steps);
   progress.set_enabled(!quiet);
-  const std::int64_t ck_every = opt.checkpoint_every > 0 ? opt.checkpoint_every : every_frame;
+  const std::int64_t ck_every = opt.checkpoint.every > 0 ? opt.checkpoint.every : every_frame;
   const auto t1 = std::chrono::steady_clock::now();
   const std::int64_t first = done + 1;
   std::int64_t s = first;
@@ -333,11 +266,10 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
     }
     if (s % ck_every == 0 && s < steps) {
       ld.flush();
-      write_checkpoint(out, opt.fingerprint, s, m);
+      checkpoint(s);
     }
     progress.update(s);
-    const bool stop_now = (opt.stop && *opt.stop) || (opt.stop_after > 0 && s - first + 1 >= opt.stop_after);
-    if (stop_now && s < steps) {
+    if (opt.checkpoint.stop_now(s - first + 1) && s < steps) {
       ++s;
       r.finished = false;
       break;
@@ -350,7 +282,7 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   r.total_steps = last;
   r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(r.steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
   ld.flush();
-  write_checkpoint(out, opt.fingerprint, last, m);
+  checkpoint(last);
   {
     io::CsvWriter w(out + "/nodes.csv", "id,x,y,ux,uy,vx,vy");
     for (std::size_t i = 0; i < m.nodes(); ++i) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/checkpoint.hpp"
 #include "fem/model.hpp"
 
 namespace ts::fem {
@@ -38,14 +39,9 @@ Case load_case(const std::string& file);
 
 struct RunOptions {
   bool quiet = false;
-  // Checkpoint DIR/checkpoint.bin every this many loading steps (0: with every ParaView frame,
-  // i.e. every 10 x output_every), at a stop and at the end; written to a temporary file and
-  // renamed, so a crash never leaves a torn checkpoint.
-  std::int64_t checkpoint_every = 0;
-  bool resume = false;             // continue from DIR/checkpoint.bin if it is there
-  std::int64_t stop_after = 0;     // stop (checkpointed) after this many steps of this run
-  std::string fingerprint;         // identifies the case; a checkpoint of another is refused
-  const volatile int* stop = nullptr;  // set by a signal handler: checkpoint and stop
+  // Checkpoint DIR/checkpoint.bin every checkpoint.every loading steps (0: with every ParaView
+  // frame, i.e. every 10 x output_every), at a stop and at the end.
+  io::CheckpointOptions checkpoint;
 };
 
 struct RunReport {

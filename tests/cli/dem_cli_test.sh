@@ -68,7 +68,7 @@ check "checkpoint/resume: split run bitwise equal to the uninterrupted one ($nb 
 set +e
 "$exe" dem --scene "$scenes/free_fall.toml" --out "$out/rs_part" --quiet --resume > /dev/null 2> "$out/rs_err.txt"; rc=$?
 set -e
-[ $rc -eq 2 ] && grep -q "different scene file" "$out/rs_err.txt" && r=ok || r="a checkpoint of another scene was not refused (exit $rc)"
+[ $rc -eq 2 ] && grep -q "different input file" "$out/rs_err.txt" && r=ok || r="a checkpoint of another scene was not refused (exit $rc)"
 check "checkpoint of another scene refused, exit 2" "$r"
 
 exit $fail

@@ -47,7 +47,7 @@ for f in nodes.csv elements.csv load_displacement.csv; do cmp -s out/$f split/$f
 grep -q '"resumed_from": 700' split/run.json || fail "run.json does not record the resume point"
 sed 's/value = 100e3/value = 90e3/' oedo.toml > other.toml
 "$exe" fem --case other.toml --out split --quiet --resume > out.txt 2> err.txt; rc=$?
-[ $rc -eq 2 ] && grep -q "different case file" err.txt || fail "a checkpoint of another case was not refused (exit $rc)"
+[ $rc -eq 2 ] && grep -q "different input file" err.txt || fail "a checkpoint of another case was not refused (exit $rc)"
 echo "fem: stopped twice and resumed, identical to the uninterrupted run; a foreign checkpoint is refused"
 expect2() {
   local want=$1; shift

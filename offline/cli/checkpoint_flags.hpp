@@ -1,0 +1,20 @@
+// The checkpoint flags of the long-running commands (dem, fem): --checkpoint-every,
+// --stop-after, --resume; SIGINT/SIGTERM checkpoint and stop (exit 130).
+#pragma once
+
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "common/checkpoint.hpp"
+
+namespace ts::cli {
+
+// `unit` names the steps in the help ("steps", "loading steps").
+void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit);
+// Before the run: the input's fingerprint, and the signal handlers that ask for a stop.
+void arm_checkpoint(io::CheckpointOptions& c, const std::string& input_file);
+// After a run that stopped early: says how to go on; 130 after a signal, else 0.
+int stopped_early(const char* command, const std::string& out_dir);
+
+}  // namespace ts::cli
