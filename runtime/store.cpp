@@ -257,6 +257,15 @@ void Store::load(Engine& engine) {
   sqlite3_finalize(st);
 }
 
+void Store::step_in_commit(sqlite3_stmt* st, const char* what) {
+  const int rc = sqlite3_step(st);
+  sqlite3_reset(st);
+  if (rc == SQLITE_DONE) return;
+  exec("ROLLBACK");
+  in_flight_ = false;
+  fail(what);
+}
+
 void Store::write_segment(const Engine& engine, const Segment& s) {
   sqlite3_stmt* st = put_state_;
   sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
@@ -271,13 +280,7 @@ void Store::write_segment(const Engine& engine, const Segment& s) {
   sqlite3_bind_int64(st, 12, s.last_utime);
   sqlite3_bind_double(st, 13, s.pending_cycles);
   sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
-  const int rc = sqlite3_step(st);
-  sqlite3_reset(st);
-  if (rc != SQLITE_DONE) {
-    exec("ROLLBACK");
-    in_flight_ = false;
-    fail("writing segment state");
-  }
+  step_in_commit(st, "writing segment state");
 }
 
 void Store::write_cursor(const Engine& engine, const Cursor& c) {
@@ -289,13 +292,7 @@ void Store::write_cursor(const Engine& engine, const Cursor& c) {
   sqlite3_bind_int(st, 5, c.n_bins);
   sqlite3_bind_blob(st, 6, engine.loads(c), c.n_bins * 4, SQLITE_STATIC);
   sqlite3_bind_blob(st, 7, engine.axles(c), c.n_bins * 8, SQLITE_STATIC);
-  const int rc = sqlite3_step(st);
-  sqlite3_reset(st);
-  if (rc != SQLITE_DONE) {
-    exec("ROLLBACK");
-    in_flight_ = false;
-    fail("writing source cursors");
-  }
+  step_in_commit(st, "writing source cursors");
 }
 
 void Store::begin_commit(Engine& engine) {
@@ -368,13 +365,7 @@ bool Store::continue_commit(Engine& engine, std::size_t max_rows) {
     sqlite3_bind_int64(st, 6, a.axles);
     sqlite3_bind_double(st, 7, a.cycles);
     sqlite3_bind_double(st, 8, a.settlement_mm);
-    const int rc = sqlite3_step(st);
-    sqlite3_reset(st);
-    if (rc != SQLITE_DONE) {
-      exec("ROLLBACK");
-      in_flight_ = false;
-      fail("writing the audit log");
-    }
+    step_in_commit(st, "writing the audit log");
   }
   exec("COMMIT");
   in_flight_ = false;

@@ -66,6 +66,8 @@ class Store : public CommitHook {
   std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0;
   void write_segment(const Engine& e, const Segment& s);
   void write_cursor(const Engine& e, const Cursor& c);
+  // One row of the open commit; on failure rolls it back and throws StoreError naming `what`.
+  void step_in_commit(sqlite3_stmt* st, const char* what);
   std::string path_;
   [[noreturn]] void fail(const std::string& what) const;
 };

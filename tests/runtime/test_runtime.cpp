@@ -89,6 +89,19 @@ std::vector<unsigned char> encode(const tracksettle::load_count_t& m) {
   return buf;
 }
 
+// A new runtime database in the temporary directory: a log-law calibration (id 1, exponent 1)
+// and segments seg-0 .. seg-(n-1) with 20/30 mm limits.
+std::string fresh_db(const char* name, int n_segments) {
+  const std::string db = (std::filesystem::temp_directory_path() / name).string();
+  std::filesystem::remove(db);
+  Store st(db);
+  st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+          "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
+  for (int k = 0; k < n_segments; ++k)
+    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-" + std::to_string(k) + "', 'L', 20, 30)");
+  return db;
+}
+
 Outcome feed(Engine& e, const tracksettle::load_count_t& m) {
   const auto buf = encode(m);
   LoadCount lc;
@@ -495,13 +508,8 @@ TEST_CASE("audit log: every applied increment is stored with the state it produc
 }
 
 TEST_CASE("incremental commit: the transaction holds the state of the moment it began", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_incremental.sqlite").string();
-  std::filesystem::remove(db);
+  const std::string db = fresh_db("ts_runtime_incremental.sqlite", 3);
   Store st(db);
-  st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
-          "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
-  st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L', 20, 30), ('seg-1', 'L', 20, 30), "
-          "('seg-2', 'L', 20, 30)");
   Engine e(st.load_calibration(0), Settings{});
   st.load(e);
   e.enable_audit(8192);
@@ -544,13 +552,9 @@ TEST_CASE("incremental commit: the transaction holds the state of the moment it 
 }
 
 TEST_CASE("a counter restarted with more bins gets room for them; bins survive a restart", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_bins.sqlite").string();
-  std::filesystem::remove(db);
+  const std::string db = fresh_db("ts_runtime_bins.sqlite", 1);
   {
     Store st(db);
-    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
-            "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
-    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L', 20, 30)");
     Engine e(st.load_calibration(0), Settings{});
     st.load(e);
     CHECK(feed(e, message("seg-0", 1, {2, 3, 4})) == Outcome::Applied);
