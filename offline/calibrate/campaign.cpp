@@ -107,25 +107,11 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
     nmax = 1e6;
     for (const Series& s : c.settlement) nmax = std::max(nmax, s.n.back());
   }
-  if (opt.bootstrap > 0) {
-    FitOptions fo = opt.fit;
-    fo.family = best.family;
-    c.bands = bootstrap(c.settlement, fo, best, opt.bootstrap, nmax, opt.limit_mm);
-    if (log) log("bootstrap: " + std::to_string(opt.bootstrap) + " replicates of " + laws::info(best.family).name);
-  } else {
-    // Without a bootstrap the band collapses onto the best fit (stated in the record).
-    c.bands.limit = opt.limit_mm;
-    for (int g = 0; g < 61; ++g) {
-      const double n = std::pow(nmax, g / 60.0);
-      c.bands.n.push_back(n);
-      const double v = best.law.value(n);
-      c.bands.p10.push_back(v);
-      c.bands.p50.push_back(v);
-      c.bands.p90.push_back(v);
-    }
-    c.bands.law_p10 = c.bands.law_p90 = best.law;
-    c.bands.n_limit_p10 = c.bands.n_limit_p50 = c.bands.n_limit_p90 = best.law.inverse(opt.limit_mm);
-  }
+  FitOptions band_opt = opt.fit;
+  band_opt.family = best.family;
+  c.bands = bootstrap(c.settlement, band_opt, best, opt.bootstrap, nmax, opt.limit_mm);
+  if (log && opt.bootstrap > 0)
+    log("bootstrap: " + std::to_string(opt.bootstrap) + " replicates of " + laws::info(best.family).name);
   if (opt.breakage != "none" && !c.breakage.empty()) {
     std::vector<laws::Family> fams;
     if (opt.breakage != "log") fams.push_back(laws::Family::BreakageHyperbolic);

@@ -13,6 +13,7 @@ namespace ts::calibrate {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // ln(v / ref) for a condition factor; a condition not given (NaN) contributes no factor.
 double log_ratio(double v, double ref) { return std::isfinite(v) && v > 0.0 ? std::log(v / ref) : 0.0; }
@@ -302,14 +303,21 @@ Fit fit_from(const std::vector<Series>& data, const FitOptions& opt, const std::
   return finish(data, opt, P, u);
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+// P10, P50, P90 of v (one sort; linear interpolation between order statistics, nearest one
+// when a neighbour is infinite).
+std::array<double, 3> p10_p50_p90(std::vector<double> v) {
+  if (v.empty()) return {kNaN, kNaN, kNaN};
   std::sort(v.begin(), v.end());
-  const double h = q * static_cast<double>(v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(v.size() - 1, lo + 1);
-  if (std::isinf(v[hi]) || std::isinf(v[lo])) return v[h - static_cast<double>(lo) < 0.5 ? lo : hi];
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  std::array<double, 3> out{};
+  const double qs[3] = {0.10, 0.50, 0.90};
+  for (int k = 0; k < 3; ++k) {
+    const double h = qs[k] * static_cast<double>(v.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(h));
+    const std::size_t hi = std::min(v.size() - 1, lo + 1);
+    out[static_cast<std::size_t>(k)] = std::isinf(v[hi]) || std::isinf(v[lo]) ? v[h - static_cast<double>(lo) < 0.5 ? lo : hi]
+                                                                              : v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  }
+  return out;
 }
 
 }  // namespace
@@ -336,6 +344,21 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
   Bands b;
   b.limit = limit;
   b.replicates = replicates;
+  b.law_p50 = best.law;
+  const int grid = 61;
+  for (int g = 0; g < grid; ++g) b.n.push_back(std::pow(std::max(n_max, 10.0), static_cast<double>(g) / (grid - 1)));
+  if (replicates <= 0) {
+    // No bootstrap: the band collapses onto the best fit (the record says so).
+    for (double n : b.n) {
+      const double v = best.law.value(n);
+      b.p10.push_back(v);
+      b.p50.push_back(v);
+      b.p90.push_back(v);
+    }
+    b.law_p10 = b.law_p90 = best.law;
+    b.n_limit_p10 = b.n_limit_p50 = b.n_limit_p90 = limit > 0.0 ? best.law.inverse(limit) : 0.0;
+    return b;
+  }
   std::mt19937_64 rng(opt.seed);
   // Residuals of the best fit per series, and the relative misfits rho the band draws from:
   // with three or more conditions, each condition's least-squares ratio of data to model
@@ -367,8 +390,6 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
     }
   }
   std::discrete_distribution<std::size_t> pick_rel(relw.begin(), relw.end());
-  const int grid = 61;
-  for (int g = 0; g < grid; ++g) b.n.push_back(std::pow(std::max(n_max, 10.0), static_cast<double>(g) / (grid - 1)));
   std::vector<std::vector<double>> curves(static_cast<std::size_t>(grid));
   std::vector<double> nlim;
   FitOptions lo = opt;
@@ -388,22 +409,24 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
     if (limit > 0.0) nlim.push_back(f.law.inverse(limit / (1.0 + rho)));
   }
   for (int g = 0; g < grid; ++g) {
-    const auto& c = curves[static_cast<std::size_t>(g)];
-    b.p10.push_back(percentile(c, 0.10));
-    b.p50.push_back(percentile(c, 0.50));
-    b.p90.push_back(percentile(c, 0.90));
+    const auto q = p10_p50_p90(curves[static_cast<std::size_t>(g)]);
+    b.p10.push_back(q[0]);
+    b.p50.push_back(q[1]);
+    b.p90.push_back(q[2]);
   }
   for (std::size_t j = 0; j < best.theta.size(); ++j) {
     std::vector<double> col;
     for (const auto& t : b.theta_samples) col.push_back(t[j]);
-    b.theta_p10.push_back(percentile(col, 0.10));
-    b.theta_p50.push_back(percentile(col, 0.50));
-    b.theta_p90.push_back(percentile(col, 0.90));
+    const auto q = p10_p50_p90(std::move(col));
+    b.theta_p10.push_back(q[0]);
+    b.theta_p50.push_back(q[1]);
+    b.theta_p90.push_back(q[2]);
   }
   if (limit > 0.0) {
-    b.n_limit_p10 = percentile(nlim, 0.10);
-    b.n_limit_p50 = percentile(nlim, 0.50);
-    b.n_limit_p90 = percentile(nlim, 0.90);
+    const auto q = p10_p50_p90(std::move(nlim));
+    b.n_limit_p10 = q[0];
+    b.n_limit_p50 = q[1];
+    b.n_limit_p90 = q[2];
   }
   // The runtime needs laws for the band edges: the family fitted to each percentile curve
   // (at the reference, so no factors), from the best law.

@@ -82,6 +82,7 @@ struct Bands {
   std::vector<double> n;                  // log-spaced grid
   std::vector<double> p10, p50, p90;      // prediction band of S(N) at the reference
   laws::Law law_p10, law_p90;             // the family fitted to the P10 and P90 curves
+  laws::Law law_p50;                      // the best fit (stored as the runtime's P50 law)
   std::vector<std::vector<double>> theta_samples;  // bootstrap parameter sets
   std::vector<double> theta_p10, theta_p50, theta_p90;  // their percentiles
   double limit = 0.0;                     // S_limit for N(S_limit)

@@ -84,16 +84,11 @@ std::string fit_json(const Fit& f, const std::string& indent) {
 
 std::string data_text(const Campaign& c) {
   std::string d;
-  for (const auto& list : {c.options.csv_files}) {
-    for (const std::string& f : list) d += (d.empty() ? "" : ", ") + f;
-  }
+  for (const std::string& f : c.options.csv_files) d += (d.empty() ? "" : ", ") + f;
   if (!c.options.db.empty()) d += (d.empty() ? "" : ", ") + c.options.db;
   return d + " (" + std::to_string(c.settlement.size()) + " settlement conditions, " +
          std::to_string(c.breakage.size()) + " breakage)";
 }
-
-// The law stored for the runtime: millimetres (the fitter's unit) at the reference condition.
-const laws::Law& stored_p50(const Campaign& c) { return c.best().law; }
 
 }  // namespace
 
@@ -130,7 +125,7 @@ std::string record_json(const Campaign& c) {
                                "model is >= 10 % of its top; P10/P90 laws fitted to the percentile curves"
                              : "none (no bootstrap): bands equal the best fit")
     << ", \"replicates\": " << b.replicates << ",\n    \"law_p10\": " << jstr(b.law_p10.to_text())
-    << ", \"law_p50\": " << jstr(stored_p50(c).to_text()) << ", \"law_p90\": " << jstr(b.law_p90.to_text())
+    << ", \"law_p50\": " << jstr(c.bands.law_p50.to_text()) << ", \"law_p90\": " << jstr(b.law_p90.to_text())
     << ",\n    \"n\": " << jarr(b.n) << ",\n    \"p10_mm\": " << jarr(b.p10) << ",\n    \"p50_mm\": " << jarr(b.p50)
     << ",\n    \"p90_mm\": " << jarr(b.p90) << ",\n    \"theta_p10\": " << jarr(b.theta_p10) << ", \"theta_p50\": " << jarr(b.theta_p50)
     << ", \"theta_p90\": " << jarr(b.theta_p90) << ",\n    \"limit_mm\": " << jnum(b.limit) << ", \"cycles_to_limit\": {\"p10\": "
@@ -292,16 +287,7 @@ void write_outputs(const Campaign& c, const std::string& dir) {
 }
 
 std::string report_html(const Campaign& c) {
-  auto esc = [](const std::string& t) {
-    std::string o;
-    for (char ch : t) {
-      if (ch == '<') o += "&lt;";
-      else if (ch == '>') o += "&gt;";
-      else if (ch == '&') o += "&amp;";
-      else o += ch;
-    }
-    return o;
-  };
+  const auto esc = io::xml_escape;
   auto num = [](double v, const char* f = "%.4g") {
     char b[48];
     std::snprintf(b, sizeof b, f, v);
@@ -391,7 +377,7 @@ std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {
       "breakage_params, data, code_version, record_json) VALUES(?,?,?,?,?,?,?,?,?,?,?)";
   if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK)
     throw std::runtime_error(db_path + ": cannot prepare the calibration insert: " + sqlite3_errmsg(db));
-  const std::string p10 = c.bands.law_p10.to_text(), p50 = stored_p50(c).to_text(), p90 = c.bands.law_p90.to_text();
+  const std::string p10 = c.bands.law_p10.to_text(), p50 = c.bands.law_p50.to_text(), p90 = c.bands.law_p90.to_text();
   const std::string data = data_text(c);
   std::string blaw, bpar;
   if (!c.breakage_fits.empty()) {

@@ -1,4 +1,6 @@
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,7 +16,7 @@ namespace ts::cli {
 Runner add_fit_command(CLI::App& app) {
   auto o = std::make_shared<calibrate::CampaignOptions>();
   struct Extra {
-    std::string out, store, global = "direct", local = "lbfgs";
+    std::string out, store;
     bool quiet = false;
   };
   auto x = std::make_shared<Extra>();
@@ -28,18 +30,36 @@ Runner add_fit_command(CLI::App& app) {
   sub->add_option("--out", x->out, "Output directory (record.json, summary.txt, CSVs, SVG plots)")->required();
   sub->add_option("--store", x->store, "Runtime SQLite database: append the calibration to table `calibration`");
   sub->add_option("--exclude", o->exclude, "Leave out conditions whose label contains this text (repeatable)");
-  sub->add_option("--thickness-mm", o->read.thickness_mm, "Layer thickness turning strain into settlement")->capture_default_str();
+  // CLI11's PositiveNumber prints the whole double range in its message; this says it plainly.
+  const CLI::Validator positive(
+      [](std::string& v) { return std::strtod(v.c_str(), nullptr) > 0.0 ? std::string() : std::string("must be > 0"); }, "> 0");
+  sub->add_option("--thickness-mm", o->read.thickness_mm, "Layer thickness turning strain into settlement")
+      ->check(positive)
+      ->capture_default_str();
   sub->add_option("--quantity", o->read.quantities, "Settlement quantities to read (axial_strain, settlement_mm, ...)")
       ->capture_default_str();
   sub->add_option("--ref-deviator-kpa", o->fit.ref.deviator_kpa, "Reference cyclic deviator stress (runtime's q_ref)")
+      ->check(positive)
       ->capture_default_str();
-  sub->add_option("--ref-confining-kpa", o->fit.ref.confining_kpa, "Reference confinement")->capture_default_str();
-  sub->add_option("--ref-frequency-hz", o->fit.ref.frequency_hz, "Reference loading frequency")->capture_default_str();
+  sub->add_option("--ref-confining-kpa", o->fit.ref.confining_kpa, "Reference confinement")
+      ->check(positive)
+      ->capture_default_str();
+  sub->add_option("--ref-frequency-hz", o->fit.ref.frequency_hz, "Reference loading frequency")
+      ->check(positive)
+      ->capture_default_str();
   sub->add_option("--load-exponent", o->fit.load_exponent, "Load exponent n when the data hold one load level")
+      ->check(CLI::Range(0.0, 6.0))
       ->capture_default_str();
   sub->add_flag("!--no-factors", o->fit.fit_exponents, "Fit no condition exponents (n fixed, k = j = 0)");
-  sub->add_option("--global", x->global, "Global stage: direct (DIRECT-L), crs2 (CRS2, seeded), none")->capture_default_str();
-  sub->add_option("--local", x->local, "Local stage: lbfgs (analytic gradient) or bobyqa")->capture_default_str();
+  const std::map<std::string, calibrate::Global> globals = {
+      {"direct", calibrate::Global::DirectL}, {"crs2", calibrate::Global::Crs2}, {"none", calibrate::Global::None}};
+  const std::map<std::string, calibrate::Local> locals = {{"lbfgs", calibrate::Local::Lbfgs}, {"bobyqa", calibrate::Local::Bobyqa}};
+  sub->add_option("--global", o->fit.global, "Global stage: direct (DIRECT-L), crs2 (CRS2, seeded), none")
+      ->transform(CLI::CheckedTransformer(globals))
+      ->default_str("direct");
+  sub->add_option("--local", o->fit.local, "Local stage: lbfgs (analytic gradient) or bobyqa")
+      ->transform(CLI::CheckedTransformer(locals))
+      ->default_str("lbfgs");
   sub->add_option("--seed", o->fit.seed, "Seed of CRS2 and of the bootstrap")->capture_default_str();
   sub->add_option("--bootstrap", o->bootstrap, "Bootstrap replicates for the P10/P90 bands (0 = none)")->capture_default_str();
   sub->add_option("--limit-mm", o->limit_mm, "Settlement limit for the cycles-to-limit percentiles")->capture_default_str();
@@ -50,16 +70,6 @@ Runner add_fit_command(CLI::App& app) {
   sub->add_flag("--quiet", x->quiet, "No progress output");
   return [sub, o, x]() -> int {
     if (!sub->parsed()) return -1;
-    if (x->global == "direct") o->fit.global = calibrate::Global::DirectL;
-    else if (x->global == "crs2") o->fit.global = calibrate::Global::Crs2;
-    else if (x->global == "none") o->fit.global = calibrate::Global::None;
-    else throw io::InputError("--global " + x->global + ": expected direct, crs2 or none");
-    if (x->local == "lbfgs") o->fit.local = calibrate::Local::Lbfgs;
-    else if (x->local == "bobyqa") o->fit.local = calibrate::Local::Bobyqa;
-    else throw io::InputError("--local " + x->local + ": expected lbfgs or bobyqa");
-    for (double v : {o->fit.ref.deviator_kpa, o->fit.ref.confining_kpa, o->fit.ref.frequency_hz, o->read.thickness_mm})
-      if (!(v > 0.0)) throw io::InputError("--ref-* and --thickness-mm must be > 0");
-    if (!(o->fit.load_exponent >= 0.0 && o->fit.load_exponent <= 6.0)) throw io::InputError("--load-exponent must be in [0, 6]");
     calibrate::Campaign c;
     try {
       c = calibrate::run_campaign(*o, [&](const std::string& line) {

@@ -146,30 +146,33 @@ std::size_t Table::choice(std::string_view key, std::initializer_list<std::strin
   fail(key, "expected " + list);
 }
 
-std::vector<std::string> Table::strings(std::string_view key) const {
-  const toml::node& n = required(key);
+// An array of one TOML type: each element converted by get (an optional), else fail with
+// "expected an array of <what>".
+template <class T, class Get>
+std::vector<T> array_of(const Table& t, const toml::node& n, std::string_view key, const char* what, Get get) {
   const toml::array* a = n.as_array();
-  if (!a) fail(key, "expected an array of strings");
-  std::vector<std::string> out;
+  if (!a) t.fail(key, std::string("expected an array of ") + what);
+  std::vector<T> out;
   for (const toml::node& e : *a) {
-    auto v = e.as_string();
-    if (!v) fail(key, "expected an array of strings");
-    out.push_back(v->get());
+    auto v = get(e);
+    if (!v) t.fail(key, std::string("expected an array of ") + what);
+    out.push_back(*v);
   }
   return out;
 }
 
+std::vector<std::string> Table::strings(std::string_view key) const {
+  return array_of<std::string>(*this, required(key), key, "strings", [](const toml::node& e) {
+    const auto* v = e.as_string();
+    return v ? std::optional<std::string>(v->get()) : std::nullopt;
+  });
+}
+
 std::vector<std::int64_t> Table::integers(std::string_view key) const {
-  const toml::node& n = required(key);
-  const toml::array* a = n.as_array();
-  if (!a) fail(key, "expected an array of integers");
-  std::vector<std::int64_t> out;
-  for (const toml::node& e : *a) {
-    auto v = e.as_integer();
-    if (!v) fail(key, "expected an array of integers");
-    out.push_back(v->get());
-  }
-  return out;
+  return array_of<std::int64_t>(*this, required(key), key, "integers", [](const toml::node& e) {
+    const auto* v = e.as_integer();
+    return v ? std::optional<std::int64_t>(v->get()) : std::nullopt;
+  });
 }
 
 std::array<double, 2> Table::vec2(std::string_view key) const {

@@ -9,9 +9,8 @@
 #include <stdexcept>
 
 namespace ts::io {
-namespace {
 
-std::string esc(const std::string& s) {
+std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     if (c == '<') o += "&lt;";
@@ -21,6 +20,8 @@ std::string esc(const std::string& s) {
   }
   return o;
 }
+
+namespace {
 
 // "Nice" linear ticks: 1, 2 or 5 x 10^k steps, about 6 of them.
 std::vector<double> nice_ticks(double lo, double hi) {
@@ -90,7 +91,7 @@ void SvgPlot::write(const std::string& path) const {
   std::ostringstream o;
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << L + pw / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" << esc(title_) << "</text>\n";
+  o << "<text x=\"" << L + pw / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" << xml_escape(title_) << "</text>\n";
   // Grid and ticks.
   if (log_x_) {
     for (int e = static_cast<int>(lx0); e <= static_cast<int>(lx1); ++e) {
@@ -112,8 +113,8 @@ void SvgPlot::write(const std::string& path) const {
     o << "<text x=\"" << L - 6 << "\" y=\"" << y + 4 << "\" text-anchor=\"end\">" << num(v) << "</text>\n";
   }
   o << "<rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << pw << "\" height=\"" << ph << "\" fill=\"none\" stroke=\"black\"/>\n";
-  o << "<text x=\"" << L + pw / 2 << "\" y=\"" << H - 15 << "\" text-anchor=\"middle\">" << esc(xl_) << "</text>\n";
-  o << "<text transform=\"translate(20," << T + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << esc(yl_) << "</text>\n";
+  o << "<text x=\"" << L + pw / 2 << "\" y=\"" << H - 15 << "\" text-anchor=\"middle\">" << xml_escape(xl_) << "</text>\n";
+  o << "<text transform=\"translate(20," << T + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << xml_escape(yl_) << "</text>\n";
   o << "<g clip-path=\"url(#plot)\">\n<clipPath id=\"plot\"><rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << pw
     << "\" height=\"" << ph << "\"/></clipPath>\n";
   auto ok = [&](double x, double y) { return std::isfinite(x) && std::isfinite(y) && (!log_x_ || x > 0.0); };
@@ -150,7 +151,7 @@ void SvgPlot::write(const std::string& path) const {
         << "\" stroke-width=\"2\"" << (it.dashed ? " stroke-dasharray=\"6,4\"" : "") << "/>\n";
     else
       o << "<circle cx=\"" << lx + 9 << "\" cy=\"" << ly << "\" r=\"3\" fill=\"" << it.color << "\"/>\n";
-    o << "<text x=\"" << lx + 24 << "\" y=\"" << ly + 4 << "\" font-size=\"10\">" << esc(it.label) << "</text>\n";
+    o << "<text x=\"" << lx + 24 << "\" y=\"" << ly + 4 << "\" font-size=\"10\">" << xml_escape(it.label) << "</text>\n";
     ly += 15;
   }
   o << "</svg>\n";

@@ -7,6 +7,9 @@
 
 namespace ts::io {
 
+// Text for XML/HTML: &, < and > escaped (SVG plots, HTML reports).
+std::string xml_escape(const std::string& s);
+
 class SvgPlot {
  public:
   SvgPlot(std::string title, std::string x_label, std::string y_label, bool log_x);

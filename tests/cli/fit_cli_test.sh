@@ -38,6 +38,8 @@ expect2 "short.csv:3" "$exe" fit --data short.csv --out o2 --store rt.sqlite
 expect2 "--law" "$exe" fit --data "$data" --law cubic --out o2 --store rt.sqlite
 expect2 "--global" "$exe" fit --data "$data" --global simplex --out o2
 expect2 "no input" "$exe" fit --out o2
+expect2 "--thickness-mm: must be > 0" "$exe" fit --data "$data" --thickness-mm -3 --out o2
+expect2 "--load-exponent" "$exe" fit --data "$data" --load-exponent 9 --out o2
 expect2 "missing.csv" "$exe" fit --data missing.csv --out o2
 [ "$(sqlite3 rt.sqlite 'SELECT COUNT(*) FROM calibration')" = 1 ] || fail "a failed fit changed the stored calibrations"
 echo "bad input: exit 2 with the input named, stored calibration kept"
