@@ -113,6 +113,7 @@ TEST_CASE("joint fit recovers load, confinement and frequency exponents", "[cali
   FitOptions o;
   o.family = Family::Log;
   const Fit f = fit_law(data, o);
+  // 2 %: the issue's recovery criterion at low noise (here 0.2 % of each curve's maximum).
   CHECK(f.exponent_free[0]);
   CHECK(f.exponent_free[1]);
   CHECK(f.exponent_free[2]);
@@ -143,6 +144,8 @@ TEST_CASE("weights are even in ln N: a curve sampled every cycle is not won by i
   const double L = std::log(1e4);
   CHECK(d2 / total == Approx(0.5 * (std::log(101.0) + std::log(100.0) - std::log(11.0) - std::log(10.0)) / L).epsilon(1e-9));
   CHECK(d4 / total == Approx(0.5 * (2.0 * std::log(10000.0) - std::log(1001.0) - std::log(1000.0)) / L).epsilon(1e-9));
+  // And so about a quarter each: the exact shares above differ from 1/4 by the half intervals at
+  // the decade edges, 1.9 % for the coarsest decade (ln(101 x 100 / 11 / 10) / 2 vs ln 10).
   CHECK(d2 / total == Approx(0.25).epsilon(0.02));
   CHECK(d4 / total == Approx(0.25).epsilon(0.02));
 }
@@ -192,8 +195,10 @@ TEST_CASE("leave one condition out: the joint fit predicts a condition it was no
   // hyperbolic joint fit on the other 13, with its load, confinement and frequency factors,
   // predicts it. Measured (this data, this law): held-out RMSE 6-31 % of the curve's final
   // value, median 14 %; worst at the edges of the design (s3 = 10 kPa, q = 370 kPa), where it
-  // extrapolates. Bars: every condition under 35 %, the median under 20 %, and in total the
-  // factors beat a pooled fit that ignores the conditions (one curve for all) by 2x in RMSE.
+  // extrapolates. There is no closed form for a prediction error, so the bars are set from what
+  // a user can act on, above the measured values: every condition under 35 % (a third of the
+  // settlement), the median under 20 %, and, the real test, in total the factors beat a pooled
+  // fit that ignores the conditions (one curve for all) by 2x in RMSE (measured 2.5x).
   ReadOptions ro;
   std::vector<Series> all;
   for (Series& s : read_csv(kSun, ro))
@@ -255,7 +260,10 @@ TEST_CASE("bootstrap bands are ordered and cover about 80 % of the data between 
   CHECK(cover < 0.95);
   CHECK(b.n_limit_p10 <= b.n_limit_p50);
   CHECK(b.n_limit_p50 <= b.n_limit_p90);
-  // The P10 band edge reaches 15 mm later than the P90 edge, the median in between, near the fit.
+  // The median of N(15 mm) lies near the best fit's N(15 mm). Its spread: at 15 mm the curve is
+  // in its linear stage, d ln S / d ln N = beta N / S = 0.2, so 5 % scatter in S is 25 % in N;
+  // the median of 200 replicates has a standard error of 1.25 x 25 % / sqrt(200) = 2.2 %. 20 %
+  // (nine standard errors) catches a biased band, not the sampling.
   CHECK(b.n_limit_p50 == Approx(f.law.inverse(15.0)).epsilon(0.2));
 }
 
@@ -291,6 +299,9 @@ TEST_CASE("results database: runs and cycles are read, settlement and breakage f
   co.bootstrap = 20;
   co.per_condition = false;
   Campaign c = run_campaign(co, nullptr);
+  // The data are exact but written with std::to_string (6 decimals): 5e-8 relative on settlement,
+  // but 1e-6 absolute on breakage values of 5e-5 at N = 1, which weighs on N_h: 1 % for the
+  // settlement law and exponent and B_inf, 2 % for N_h.
   REQUIRE(c.settlement.size() == 2);
   REQUIRE(c.breakage.size() == 2);
   CHECK(c.best().family == Family::Log);  // the data are exactly log-linear

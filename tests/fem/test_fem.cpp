@@ -55,6 +55,9 @@ TEST_CASE("patch test: a linear displacement field gives exactly constant stress
   const double K = mat.bulk(), G = mat.shear();
   const double l = K - 2 * G / 3, dd = K + 4 * G / 3;
   const double sxx = dd * exx + l * eyy, syy = l * exx + dd * eyy, sxy = G * gxy, szz = l * (exx + eyy);
+  // 1e-10: the strain is a sum of four nodal terms through a distorted Jacobian; round-off is
+  // ~1e-15 relative, so this leaves five orders for the accumulation and no room for a wrong
+  // B-bar (which would err by O(1) on a distorted element).
   for (const StressPoint& p : m.gauss_points()) {
     CHECK(p.s[0] == Approx(sxx).epsilon(1e-10));
     CHECK(p.s[1] == Approx(syy).epsilon(1e-10));
@@ -87,7 +90,7 @@ TEST_CASE("oedometer: settlement = p H / M and K0 = nu / (1 - nu)", "[fem]") {
   const std::int64_t steps = m.solve_static(0.8, 1e-9, 200000, dt);
   INFO("static steps " << steps);
   const double M = m.material().constrained();
-  CHECK(M == Approx(64.4e6).epsilon(1e-3));
+  CHECK(M == Approx(64.4e6).epsilon(1e-3));  // numerics.md section 7 quotes M to 3 figures
   // Converged to an unbalanced ratio of 1e-9: 1e-6 relative is far above what remains.
   CHECK(m.load_settlement(0) == Approx(100e3 * 1.0 / M).epsilon(1e-6));
   for (std::size_t e = 0; e < m.elements(); ++e) {
@@ -172,7 +175,7 @@ TEST_CASE("return mapping: every returned state is on or inside the yield surfac
   std::array<double, 3> s = {1e6, 1e6, 1e6};
   return_principal(m, s);
   CHECK(s[0] == Approx(17e3 / std::tan(14.0 * kPi / 180.0)).epsilon(1e-12));
-  CHECK(s[0] == Approx(68.18e3).epsilon(1e-3));
+  CHECK(s[0] == Approx(68.18e3).epsilon(1e-3));  // numerics.md section 5.3: 68.2 kPa (3 figures)
   // Tension cut-off at 0: no principal stress stays tensile.
   Material t = m;
   t.tension_cutoff = 0.0;
@@ -226,7 +229,9 @@ TEST_CASE("one Mohr-Coulomb element in plane-strain compression: peak and plasti
   CHECK(syy == Approx(s3 * Nphi + 2 * 17e3 * std::sqrt(Nphi)).epsilon(1e-3));
   const auto ep = m.element_plastic_strain(0);
   const double dxx = ep[0] - ep_at_yield[0], dyy = ep[1] - ep_at_yield[1];
-  CHECK(dxx / dyy == Approx(-Npsi).epsilon(1e-3));
+  // On the main plane the return's plastic strain is D^-1 (Db) dgamma = b dgamma, b = (1 + sin psi,
+  // 0, sin psi - 1): the ratio is exact up to round-off.
+  CHECK(dxx / dyy == Approx(-Npsi).epsilon(1e-9));
   CHECK(std::fabs(ep[3]) < 1e-9 * std::fabs(dyy) + 1e-15);  // sigma_zz stays intermediate
 }
 
@@ -251,7 +256,9 @@ TEST_CASE("a 1D S wave meets a dashpot base with under 5 % reflection and a fixe
       const double v = m.vx()[static_cast<std::size_t>(gauge)];
       if (t < t_ref - 0.5 * T) inc = std::max(inc, std::fabs(v)); else ref = std::max(ref, std::fabs(v));
     }
-    CHECK(inc == Approx(P / (m.material().density * vs)).epsilon(0.03));  // v = tau / (rho V_s)
+    // v = tau / (rho V_s) (1D impedance); 1 %: the mesh's dispersion at 40 elements per pulse and
+    // the peak sampled once a step (measured 0.05 %).
+    CHECK(inc == Approx(P / (m.material().density * vs)).epsilon(0.01));
     INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << ref / inc);
     if (base == EdgeBc::Viscous) CHECK(ref / inc < 0.05);
     else CHECK(ref / inc > 0.95);
@@ -281,7 +288,9 @@ TEST_CASE("a 1D P wave meets a dashpot base with under 5 % reflection and a fixe
       if (t < t_ref - 0.5 * T) inc = std::max(inc, std::fabs(v)); else ref = std::max(ref, std::fabs(v));
     }
     // Incident peak of a pressure pulse: v = P / (rho V_p) (1D impedance).
-    CHECK(inc == Approx(P / (m.material().density * vp)).epsilon(0.03));
+    // 1 %: the mesh's dispersion at 37 elements per pulse and the peak sampled once a step
+    // (measured 0.15 %).
+    CHECK(inc == Approx(P / (m.material().density * vp)).epsilon(0.01));
     INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << ref / inc);
     if (base == EdgeBc::Viscous) CHECK(ref / inc < 0.05);
     else CHECK(ref / inc > 0.95);
@@ -336,7 +345,7 @@ TEST_CASE("Prandtl strip footing reaches q_u = c N_c within 5 %", "[fem][prandtl
   const double phi = 14.0 * kPi / 180.0;
   const double Nq = std::exp(kPi * std::tan(phi)) * std::pow(std::tan(kPi / 4 + phi / 2), 2);
   const double Nc = (Nq - 1) / std::tan(phi);
-  CHECK(Nc == Approx(10.37).epsilon(1e-3));
+  CHECK(Nc == Approx(10.37).epsilon(1e-3));  // numerics.md section 7 item 10 quotes 10.37
   const double q14 = prandtl(17e3, 14.0, 14.0);
   const double q0 = prandtl(17e3, 0.0, 0.0);
   INFO("phi = 14: " << q14 << " Pa vs " << 17e3 * Nc << "; phi = 0: " << q0 << " vs " << (2 + kPi) * 17e3);
