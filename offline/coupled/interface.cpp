@@ -27,13 +27,12 @@ Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, do
 }
 
 void Interface::step(double dt, double fe_damping) {
-  fx_ = fy_ = wall_fy_ = 0.0;
+  fy_ = wall_fy_ = 0.0;
   for (std::size_t k = 0; k < walls_.size(); ++k) {
     const dem::Wall& wl = w_.walls[walls_[k]];
     wall_fy_ += wl.force.y;
     m_.add_force(nodes_[k], wl.force_p1.x, wl.force_p1.y);
     m_.add_force(nodes_[k + 1], wl.force_p2.x, wl.force_p2.y);
-    fx_ += wl.force_p1.x + wl.force_p2.x;
     fy_ += wl.force_p1.y + wl.force_p2.y;
   }
   for (std::size_t i = 0; i < nodes_.size(); ++i) {

@@ -31,7 +31,6 @@ class Interface {
 
   // Checks, for the forces handed over at the last step: their sum over the nodes, and the
   // discs' total force on the walls they came from (equal to round-off).
-  double node_force_x() const { return fx_; }
   double node_force_y() const { return fy_; }
   double wall_force_y() const { return wall_fy_; }
   const std::vector<std::size_t>& walls() const { return walls_; }
@@ -43,7 +42,7 @@ class Interface {
   std::vector<int> nodes_;           // FE top-edge nodes, in order
   std::vector<std::size_t> walls_;   // DEM wall k spans nodes_[k], nodes_[k + 1]
   std::vector<double> x_old_, y_old_;
-  double fx_ = 0.0, fy_ = 0.0, wall_fy_ = 0.0;
+  double fy_ = 0.0, wall_fy_ = 0.0;
 };
 
 }  // namespace ts::coupled

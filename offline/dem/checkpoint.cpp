@@ -2,61 +2,10 @@
 // both directions. Derived tables that initialize() rebuilds from the scene (contact parameter
 // tables, material data) are not written; the neighbour lists and their per-pair history are,
 // so the resumed run needs no rebuild and follows the same arithmetic as the uninterrupted one.
-#include <cstdint>
-#include <istream>
-#include <ostream>
-#include <stdexcept>
-#include <string>
-#include <type_traits>
-
+#include "common/checkpoint.hpp"
 #include "dem/world.hpp"
 
 namespace ts::dem {
-namespace {
-
-struct Writer {
-  std::ostream& o;
-  template <class T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    o.write(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  template <class T>
-  void vec(const std::vector<T>& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    pod(static_cast<std::uint64_t>(v.size()));
-    if (!v.empty()) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
-  }
-  template <class T>
-  void same(const std::vector<T>& v, const char*) { vec(v); }
-};
-
-struct Reader {
-  std::istream& in;
-  template <class T>
-  void pod(T& v) {
-    in.read(reinterpret_cast<char*>(&v), sizeof v);
-    if (!in) throw std::runtime_error("checkpoint: truncated");
-  }
-  template <class T>
-  void vec(std::vector<T>& v) {
-    std::uint64_t n = 0;
-    pod(n);
-    if (n > (std::uint64_t{1} << 34) / sizeof(T)) throw std::runtime_error("checkpoint: corrupt array length");
-    v.resize(static_cast<std::size_t>(n));
-    if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-    if (!in) throw std::runtime_error("checkpoint: truncated");
-  }
-  // An array whose length the scene fixes: another length means another scene.
-  template <class T>
-  void same(std::vector<T>& v, const char* what) {
-    const std::size_t before = v.size();
-    vec(v);
-    if (v.size() != before) throw std::runtime_error(std::string("checkpoint: ") + what + " count differs from this scene");
-  }
-};
-
-}  // namespace
 
 template <class Self, class IO>
 void World::state_io(Self& w, IO& io) {
@@ -114,14 +63,14 @@ void World::state_io(Self& w, IO& io) {
 }
 
 void World::save(std::ostream& o) const {
-  Writer w{o};
+  io::BinaryWriter w{o};
   state_io(*this, w);
   if (!o) throw std::runtime_error("checkpoint: write failed");
 }
 
 void World::load(std::istream& in) {
   if (!initialized_) throw std::runtime_error("checkpoint: load into an initialized world of the same scene");
-  Reader r{in};
+  io::BinaryReader r{in};
   state_io(*this, r);
 }
 

@@ -1,12 +1,12 @@
 #include "fem/model.hpp"
 
+#include "common/checkpoint.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <istream>
-#include <ostream>
 #include <stdexcept>
 
 namespace ts::fem {
@@ -431,58 +431,27 @@ double Model::load_settlement(std::size_t k) const {
   return s / static_cast<double>(load_nodes_[k].size());
 }
 
-namespace {
-template <class T>
-void put_vec(std::ostream& o, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  o.write(reinterpret_cast<const char*>(&n), sizeof n);
-  o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+template <class Self, class IO>
+void Model::state_io(Self& m, IO& io) {
+  for (auto* v : {&m.ux_, &m.uy_, &m.vx_, &m.vy_, &m.cx_, &m.cy_, &m.rx_, &m.ry_}) io.same(*v, "node");
+  io.same(m.reaction_, "load");
+  io.same(m.fix_, "node");
+  io.same(m.gp_, "element");
+  io.pod(m.time_);
+  io.pod(m.steps_);
+  io.pod(m.dashpots_);
 }
-template <class T>
-void get_vec(std::istream& in, std::vector<T>& v, const char* what) {
-  std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!in || n != v.size()) throw std::runtime_error(std::string("checkpoint: ") + what + " does not match this model");
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw std::runtime_error(std::string("checkpoint: truncated in ") + what);
-}
-}  // namespace
 
 void Model::save(std::ostream& o) const {
-  const std::uint64_t counts[3] = {nodes(), elements(), loads_.size()};
-  o.write(reinterpret_cast<const char*>(counts), sizeof counts);
-  o.write(reinterpret_cast<const char*>(&time_), sizeof time_);
-  o.write(reinterpret_cast<const char*>(&steps_), sizeof steps_);
-  const std::uint8_t dp = dashpots_ ? 1 : 0;
-  o.write(reinterpret_cast<const char*>(&dp), 1);
-  for (const auto* v : {&ux_, &uy_, &vx_, &vy_, &cx_, &cy_, &rx_, &ry_, &reaction_}) put_vec(o, *v);
-  put_vec(o, fix_);
-  put_vec(o, gp_);
+  io::BinaryWriter w{o};
+  state_io(*this, w);
+  if (!o) throw std::runtime_error("checkpoint: write failed");
 }
 
 void Model::load(std::istream& in) {
-  std::uint64_t counts[3] = {0, 0, 0};
-  in.read(reinterpret_cast<char*>(counts), sizeof counts);
-  if (!in || counts[0] != nodes() || counts[1] != elements() || counts[2] != loads_.size())
-    throw std::runtime_error("checkpoint: written for a different mesh or load set");
-  in.read(reinterpret_cast<char*>(&time_), sizeof time_);
-  in.read(reinterpret_cast<char*>(&steps_), sizeof steps_);
-  std::uint8_t dp = 0;
-  in.read(reinterpret_cast<char*>(&dp), 1);
-  dashpots_ = dp != 0;
-  const char* names[] = {"ux", "uy", "vx", "vy", "cx", "cy", "rx", "ry", "reactions"};
-  int k = 0;
-  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &cx_, &cy_, &rx_, &ry_, &reaction_}) get_vec(in, *v, names[k++]);
-  get_vec(in, fix_, "constraints");
-  get_vec(in, gp_, "stresses");
-  // Soil forces follow from the stresses.
-  compute_internal(dux_, duy_, false);  // forces from the stresses; no increment read
-}
-
-double Model::kinetic_energy() const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < nodes(); ++i) e += 0.5 * mass_[i] * (vx_[i] * vx_[i] + vy_[i] * vy_[i]);
-  return e;
+  io::BinaryReader r{in};
+  state_io(*this, r);
+  compute_internal(dux_, duy_, false);  // the soil forces follow from the stresses
 }
 
 }  // namespace ts::fem

@@ -107,7 +107,6 @@ class Model {
   std::array<double, 4> element_stress(std::size_t e) const;
   std::array<double, 4> element_plastic_strain(std::size_t e) const;
   double element_equivalent_plastic_strain(std::size_t e) const;
-  StressPoint& gauss(std::size_t e, int g) { return gp_[4 * e + static_cast<std::size_t>(g)]; }
   std::vector<StressPoint>& gauss_points() { return gp_; }
   void set_initial_stress(const std::array<double, 4>& s);
 
@@ -128,9 +127,7 @@ class Model {
   const std::vector<double>& soil_fx() const { return fx_; }
   const std::vector<double>& soil_fy() const { return fy_; }
   const std::array<double, 2>& gravity() const { return gravity_; }
-  std::uint8_t fix(int n) const { return fix_[n]; }
   void set_fix(int n, Fix f) { fix_[n] = static_cast<std::uint8_t>(f); }
-  double kinetic_energy() const;
 
   // Checkpoint: the whole evolving state (displacements, velocities, stresses and plastic
   // strains, dashpots and held reactions, constraints, time, steps), binary. load() needs a
@@ -141,6 +138,8 @@ class Model {
 
  private:
   void build();
+  template <class Self, class IO>
+  static void state_io(Self& m, IO& io);  // the checkpointed members, one list for save and load
   void compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update);
   void apply_edges(bool static_stage);
   Mesh mesh_;
