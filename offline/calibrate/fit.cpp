@@ -394,8 +394,8 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
   std::vector<double> nlim;
   FitOptions lo = opt;
   lo.global = Global::None;
+  std::vector<Series> boot = data;  // its values are redrawn for each replicate
   for (int r = 0; r < replicates; ++r) {
-    std::vector<Series> boot = data;
     for (std::size_t si = 0; si < data.size(); ++si) {
       std::uniform_int_distribution<std::size_t> pick(0, res[si].size() - 1);
       for (std::size_t i = 0; i < boot[si].n.size(); ++i)

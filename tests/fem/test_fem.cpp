@@ -235,65 +235,65 @@ TEST_CASE("one Mohr-Coulomb element in plane-strain compression: peak and plasti
   CHECK(std::fabs(ep[3]) < 1e-9 * std::fabs(dyy) + 1e-15);  // sigma_zz stays intermediate
 }
 
+namespace {
+// A sin^2 traction pulse of amplitude 10 kPa on the top of a 1-element-wide, 200-element column
+// (P: normal pulse, 20 m, 0.02 s, roller sides; S: tangential pulse, 12 m, 0.03 s, sides that
+// move horizontally only), base viscous or fixed. Gauge at mid-height: the incident and the
+// reflected velocity peaks, and the 1D impedance value P / (rho V) of the incident one.
+struct Pulse {
+  double incident, reflected, expected;
+};
+Pulse pulse(bool shear, EdgeBc base) {
+  const double H = shear ? 12.0 : 20.0, T = shear ? 0.03 : 0.02, P = 10e3;
+  Model m(rectangle(0.1, H, 1, 200), elastic());
+  m.set_edges(shear ? EdgeBc::Free : EdgeBc::Roller, shear ? EdgeBc::Free : EdgeBc::Roller, base);
+  m.activate_dashpots();
+  if (shear) {
+    for (const auto* side : {&m.mesh().left, &m.mesh().right})
+      for (int nd : *side) m.set_fix(nd, base == EdgeBc::Fixed && nd == side->front() ? Fix::XY : Fix::Y);
+  }
+  const double dt = m.stable_dt(), V = shear ? m.material().vs() : m.material().vp();
+  const std::size_t gauge = static_cast<std::size_t>(m.mesh().left[100]);
+  const double t_ref = 1.5 * H / V;  // the reflection reaches the gauge
+  Pulse r{0.0, 0.0, P / (m.material().density * V)};
+  for (int k = 0; k * dt < t_ref + 2 * T + 0.02; ++k) {
+    const double t = k * dt;
+    const double p = t < T ? P * std::pow(std::sin(kPi * t / T), 2) : 0.0;
+    for (int nd : m.mesh().top) m.add_force(nd, shear ? p * 0.05 : 0.0, shear ? 0.0 : -p * 0.05);
+    m.step(dt, 0.0);
+    const double v = std::fabs(shear ? m.vx()[gauge] : m.vy()[gauge]);
+    double& peak = t < t_ref - 0.5 * T ? r.incident : r.reflected;
+    peak = std::max(peak, v);
+  }
+  return r;
+}
+}  // namespace
+
 TEST_CASE("a 1D S wave meets a dashpot base with under 5 % reflection and a fixed base with full", "[fem][waves]") {
-  // As the P-wave case, with a horizontal sin^2 traction pulse; the sides may move horizontally
-  // only (so the column shears), the base dashpot's shear part rho V_s absorbs.
+  // The base dashpot's shear part rho V_s absorbs: R = (1 - beta)/(1 + beta) = 0; a fixed base
+  // reflects fully, |R| = 1 (numerics.md section 7, item 12).
   for (EdgeBc base : {EdgeBc::Viscous, EdgeBc::Fixed}) {
-    Model m(rectangle(0.1, 12.0, 1, 200), elastic());
-    m.set_edges(EdgeBc::Free, EdgeBc::Free, base);
-    m.activate_dashpots();
-    for (int nd : m.mesh().left) m.set_fix(nd, base == EdgeBc::Fixed && nd == m.mesh().left.front() ? Fix::XY : Fix::Y);
-    for (int nd : m.mesh().right) m.set_fix(nd, base == EdgeBc::Fixed && nd == m.mesh().right.front() ? Fix::XY : Fix::Y);
-    const double dt = m.stable_dt(), T = 0.03, P = 10e3, vs = m.material().vs();
-    const int gauge = m.mesh().left[100];
-    double inc = 0.0, ref = 0.0;
-    const double t_ref = 6.0 / vs + 12.0 / vs;
-    for (int k = 0; k * dt < t_ref + 2 * T + 0.02; ++k) {
-      const double t = k * dt;
-      const double p = t < T ? P * std::pow(std::sin(kPi * t / T), 2) : 0.0;
-      for (int nd : m.mesh().top) m.add_force(nd, p * 0.05, 0.0);
-      m.step(dt, 0.0);
-      const double v = m.vx()[static_cast<std::size_t>(gauge)];
-      if (t < t_ref - 0.5 * T) inc = std::max(inc, std::fabs(v)); else ref = std::max(ref, std::fabs(v));
-    }
+    const Pulse r = pulse(true, base);
     // v = tau / (rho V_s) (1D impedance); 1 %: the mesh's dispersion at 40 elements per pulse and
     // the peak sampled once a step (measured 0.05 %).
-    CHECK(inc == Approx(P / (m.material().density * vs)).epsilon(0.01));
-    INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << ref / inc);
-    if (base == EdgeBc::Viscous) CHECK(ref / inc < 0.05);
-    else CHECK(ref / inc > 0.95);
+    CHECK(r.incident == Approx(r.expected).epsilon(0.01));
+    INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << r.reflected / r.incident);
+    if (base == EdgeBc::Viscous) CHECK(r.reflected / r.incident < 0.05);
+    else CHECK(r.reflected / r.incident > 0.95);
   }
 }
 
 TEST_CASE("a 1D P wave meets a dashpot base with under 5 % reflection and a fixed base with full", "[fem][waves]") {
-  // Column 0.1 m wide, 20 m high (200 elements, 37 per pulse length), roller sides; a
-  // sin^2 pressure pulse of 0.02 s on the top. Gauge at mid-height: incident and reflected
-  // velocity peaks. Lysmer-Kuhlemeyer dashpot c = rho V_p: R = (1 - beta)/(1 + beta) = 0;
-  // fixed base: the velocity reflects inverted, |R| = 1 (numerics.md section 7, item 12).
+  // Lysmer-Kuhlemeyer dashpot c = rho V_p: R = (1 - beta)/(1 + beta) = 0; fixed base: the
+  // velocity reflects inverted, |R| = 1 (numerics.md section 7, item 12).
   for (EdgeBc base : {EdgeBc::Viscous, EdgeBc::Fixed}) {
-    Model m(rectangle(0.1, 20.0, 1, 200), elastic());
-    m.set_edges(EdgeBc::Roller, EdgeBc::Roller, base);
-    m.activate_dashpots();
-    const double dt = m.stable_dt(), T = 0.02, P = 10e3;
-    const int gauge = m.mesh().left[100];
-    const double vp = m.material().vp();
-    double inc = 0.0, ref = 0.0;
-    const double t_ref = 10.0 / vp + 20.0 / vp;  // reflection reaches the gauge
-    for (int k = 0; k * dt < t_ref + 2 * T + 0.02; ++k) {
-      const double t = k * dt;
-      const double p = t < T ? P * std::pow(std::sin(kPi * t / T), 2) : 0.0;
-      for (int nd : m.mesh().top) m.add_force(nd, 0.0, -p * 0.05);
-      m.step(dt, 0.0);
-      const double v = m.vy()[static_cast<std::size_t>(gauge)];
-      if (t < t_ref - 0.5 * T) inc = std::max(inc, std::fabs(v)); else ref = std::max(ref, std::fabs(v));
-    }
-    // Incident peak of a pressure pulse: v = P / (rho V_p) (1D impedance).
-    // 1 %: the mesh's dispersion at 37 elements per pulse and the peak sampled once a step
-    // (measured 0.15 %).
-    CHECK(inc == Approx(P / (m.material().density * vp)).epsilon(0.01));
-    INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << ref / inc);
-    if (base == EdgeBc::Viscous) CHECK(ref / inc < 0.05);
-    else CHECK(ref / inc > 0.95);
+    const Pulse r = pulse(false, base);
+    // v = P / (rho V_p); 1 %: the mesh's dispersion at 37 elements per pulse and the peak
+    // sampled once a step (measured 0.15 %).
+    CHECK(r.incident == Approx(r.expected).epsilon(0.01));
+    INFO((base == EdgeBc::Viscous ? "dashpot" : "fixed") << ": R = " << r.reflected / r.incident);
+    if (base == EdgeBc::Viscous) CHECK(r.reflected / r.incident < 0.05);
+    else CHECK(r.reflected / r.incident > 0.95);
   }
 }
 
