@@ -36,6 +36,12 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_test(NAME cli:dem_scenes
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_cli_test.sh $<TARGET_FILE:tracksettle-offline>
             ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
+  # SIGKILLs at random points of a checkpointed DEM run: resumable, no torn CSV rows, and the
+  # resumed files equal the uninterrupted run's.
+  add_test(NAME cli:dem_kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_kill_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/dem_kill_out)
+  set_tests_properties(cli:dem_kill PROPERTIES TIMEOUT 300)
 endif()
 
 # The runtime's tests build in the embedded configuration too.

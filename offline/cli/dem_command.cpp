@@ -38,8 +38,10 @@ Runner add_dem_command(CLI::App& app) {
                 "%zu wall contacts, %lld rebuilds, energy balance %.3g (relative)\n",
                 static_cast<long long>(s.steps), s.dt, s.wall_seconds, s.disc_steps_per_second,
                 s.contacts, s.wall_contacts, static_cast<long long>(s.rebuilds), s.energy_balance);
-    std::printf("dem: outputs in %s (CSV), ParaView: open %s/vtk/discs.pvd\n", o->out.c_str(),
-                o->out.c_str());
+    if (s.vtk)
+      std::printf("dem: outputs in %s (CSV), ParaView: open %s/vtk/discs.pvd\n", o->out.c_str(), o->out.c_str());
+    else
+      std::printf("dem: outputs in %s (CSV; no ParaView files)\n", o->out.c_str());
     return s.finished ? 0 : stopped_early("dem", o->out);
   };
 }

@@ -8,7 +8,27 @@
 
 #include "common/input.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 namespace ts::io {
+
+namespace {
+void sync_path(const std::string& path, int flags) {
+  const int fd = ::open(path.c_str(), flags);
+  if (fd < 0) throw std::runtime_error(path + ": cannot open to sync");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) throw std::runtime_error(path + ": fsync failed");
+}
+}  // namespace
+
+void durable_replace(const std::string& tmp, const std::string& path) {
+  sync_path(tmp, O_RDONLY);
+  std::filesystem::rename(tmp, path);
+  std::string dir = std::filesystem::path(path).parent_path().string();
+  sync_path(dir.empty() ? "." : dir, O_RDONLY | O_DIRECTORY);
+}
 
 void write_checkpoint(const std::string& dir, const char (&magic)[9], const std::string& fingerprint,
                       const std::function<void(std::ostream&)>& body) {
@@ -23,7 +43,7 @@ void write_checkpoint(const std::string& dir, const char (&magic)[9], const std:
     f.flush();
     if (!f) throw std::runtime_error(tmp + ": cannot write the checkpoint");
   }
-  std::filesystem::rename(tmp, dir + "/checkpoint.bin");
+  durable_replace(tmp, dir + "/checkpoint.bin");
 }
 
 bool read_checkpoint(const std::string& dir, const char (&magic)[9], const std::string& fingerprint,

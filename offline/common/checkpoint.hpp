@@ -1,6 +1,6 @@
 // Checkpoint files of long runs (DEM scenes, FE cases): DIR/checkpoint.bin holds an 8-byte
 // magic naming the kind, the fingerprint of the input file it was written for, then the body.
-// Written to a temporary file and renamed, so a crash never leaves a torn checkpoint.
+// Written to a temporary file, synced and renamed, so a crash never leaves a torn checkpoint.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +25,10 @@ struct CheckpointOptions {
     return (stop && *stop) || (stop_after > 0 && steps_this_run >= stop_after);
   }
 };
+
+// Makes `tmp` durable and renames it over `path`: fsync of the file, rename, fsync of the
+// directory, so after a crash at any point `path` holds either its old or its new contents.
+void durable_replace(const std::string& tmp, const std::string& path);
 
 void write_checkpoint(const std::string& dir, const char (&magic)[9], const std::string& fingerprint,
                       const std::function<void(std::ostream&)>& body);

@@ -1,5 +1,7 @@
 #include "common/csv.hpp"
 
+#include "common/checkpoint.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -41,10 +43,14 @@ void CsvWriter::truncate_after(const std::string& path, double last) {
     line.clear();
   }
   std::fclose(f);
-  f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error(path + ": cannot rewrite");
-  std::fwrite(kept.data(), 1, kept.size(), f);
-  std::fclose(f);
+  // Written beside the file and renamed over it: a kill during a resume leaves the old or the
+  // truncated file, never a partial one.
+  const std::string tmp = path + ".tmp";
+  f = std::fopen(tmp.c_str(), "w");
+  if (!f) throw std::runtime_error(tmp + ": cannot write");
+  const bool ok = std::fwrite(kept.data(), 1, kept.size(), f) == kept.size();
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(tmp + ": cannot write");
+  durable_replace(tmp, path);
 }
 
 CsvWriter::CsvWriter(CsvWriter&& other) noexcept { *this = std::move(other); }

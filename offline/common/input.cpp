@@ -245,6 +245,12 @@ toml::table parse_toml_file(const std::string& file) {
   }
 }
 
+std::string format_number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
 std::string file_fingerprint(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   std::uint64_t h = 1469598103934665603ULL;

@@ -74,6 +74,10 @@ class Table {
   mutable std::set<std::string, std::less<>> used_;
 };
 
+// A number for messages people read: 6 significant digits (3e-06, 0.000314, 4.2e+05), never
+// the fixed 6 decimals of std::to_string that turn 3.2e-6 into 0.000003.
+std::string format_number(double v);
+
 // 64-bit FNV-1a of a file's bytes, as 16 hex digits: identifies the scene or case a checkpoint
 // was written for.
 std::string file_fingerprint(const std::string& path);

@@ -29,6 +29,11 @@ struct BondEvent {
   double x = 0.0, y = 0.0;              // bond centre
   std::int64_t grain = -1;
   double sigma = 0.0, tau = 0.0;        // edge stresses at the break (Pa)
+  // The cause: the bond's forces at the break (tension-positive normal force, shear force, N per
+  // metre; moment, N m per metre) and the share of sigma carried by bending, |M| R / I / sigma
+  // (near 1: a bending break; near 0: a pull-out). 0 for shear breaks under compression.
+  double fn = 0.0, fs = 0.0, moment = 0.0;
+  double bending_share = 0.0;
 };
 
 // Structure of arrays over bonds. Discs are referred to by their permanent tags (creation

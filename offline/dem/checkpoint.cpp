@@ -15,6 +15,7 @@ void World::state_io(Self& w, IO& io) {
     io.same(*v, "disc");
   io.same(d.material, "disc");
   io.same(d.fixed, "disc");
+  io.same(d.prescribed, "disc");
   io.same(d.clump, "disc");
   io.same(d.id, "disc");
   io.same(d.tag, "disc");
@@ -23,7 +24,9 @@ void World::state_io(Self& w, IO& io) {
   for (auto* v : {&w.bonds.fn, &w.bonds.fs, &w.bonds.moment}) io.same(*v, "bond");
   io.same(w.bonds.state, "bond");
   auto& c = w.clumps;
-  for (auto* v : {&c.x, &c.y, &c.theta, &c.vx, &c.vy, &c.omega, &c.fx, &c.fy, &c.moment, &c.rx, &c.ry}) io.vec(*v);
+  for (auto* v : {&c.x, &c.y, &c.theta, &c.vx, &c.vy, &c.omega, &c.fx, &c.fy, &c.moment, &c.rx, &c.ry, &c.ext_fx, &c.ext_fy,
+                  &c.ext_m})
+    io.vec(*v);
   for (auto& s : w.servos) {
     io.pod(s.velocity);
     io.pod(s.displacement);

@@ -31,6 +31,9 @@ struct Clumps {
   std::vector<double> x, y, theta, vx, vy, omega;
   std::vector<double> fx, fy, moment;
   std::vector<double> mass, inertia;
+  // External load on the body (N/m, N m/m), applied every step with gravity and the members'
+  // contact forces (a [[load]] on a clump sets it).
+  std::vector<double> ext_fx, ext_fy, ext_m;
   // Members (disc tags) in CSR form with their body-frame offsets from the centroid.
   std::vector<std::int32_t> member_start{0};
   std::vector<std::int32_t> member_tag;
@@ -50,6 +53,9 @@ struct Clumps {
     moment.push_back(0.0);
     mass.push_back(0.0);
     inertia.push_back(0.0);
+    ext_fx.push_back(0.0);
+    ext_fy.push_back(0.0);
+    ext_m.push_back(0.0);
     member_tag.insert(member_tag.end(), tags.begin(), tags.end());
     rx.resize(member_tag.size(), 0.0);
     ry.resize(member_tag.size(), 0.0);

@@ -24,6 +24,7 @@ void Discs::permute(const std::vector<std::int32_t>& order) {
   apply(clump, order, i32);
   std::vector<std::uint8_t> u8;
   apply(fixed, order, u8);
+  apply(prescribed, order, u8);
   std::vector<std::int64_t> i64;
   apply(id, order, i64);
   apply(grain, order, i64);

@@ -19,6 +19,9 @@ struct Discs {
   // 0: free; 1: fixed (velocity and spin prescribed, forces not integrated); 2: member of a
   // rigid clump (moved by the clump).
   std::vector<std::uint8_t> fixed;
+  // Degrees of freedom of a free disc (fixed == 0) whose velocity is prescribed (a
+  // VelocityDrive sets it every step): bit 0 x, bit 1 y, bit 2 rotation; the others stay free.
+  std::vector<std::uint8_t> prescribed;
   std::vector<std::int32_t> clump;  // clump index, -1 = none
   std::vector<std::int64_t> id;     // user id from the scene
   std::vector<std::int32_t> tag;    // creation index; survives reordering
@@ -50,6 +53,7 @@ struct Discs {
     inv_inertia.push_back(1.0 / (0.5 * m * r * r));
     material.push_back(mat);
     fixed.push_back(is_fixed ? 1 : 0);
+    prescribed.push_back(0);
     id.push_back(user_id);
     tag.push_back(static_cast<std::int32_t>(i));
     grain.push_back(-1);

@@ -14,7 +14,7 @@ const char* mode_name(BondBreak m) {
 
 OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool servos,
                            std::vector<MeasureRegion> measures, std::int64_t resume_step,
-                           double resume_time, std::size_t events_written)
+                           double resume_time, std::size_t events_written, bool clumps)
     : dir_(dir), vtk_(vtk), measures_(std::move(measures)), events_written_(events_written) {
   std::filesystem::create_directories(dir);
   const bool resume = resume_step >= 0;
@@ -33,8 +33,9 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
   if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
   if (bonds) {
     bonds_ = open("bonds.csv", "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
-    breaks_ = open("bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau");
+    breaks_ = open("bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau,fn,fs,moment,bending_share");
   }
+  if (clumps) clumps_ = open("clumps.csv", "step,time_s,id,members,mass,inertia,x,y,theta,vx,vy,omega");
   if (vtk_) {
     std::filesystem::create_directories(dir + "/vtk");
     discs_pvd_ = io::PvdSeries(dir + "/vtk/discs.pvd");
@@ -82,6 +83,16 @@ void OutputWriter::write_step(const World& w) {
       servo_.end_row();
     }
   }
+  if (clumps_.is_open()) {
+    const Clumps& c = w.clumps;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      double vx, vy, om;
+      w.clump_sync_velocity(k, vx, vy, om);
+      clumps_ << step << t << c.id[k] << static_cast<std::int64_t>(c.member_start[k + 1] - c.member_start[k]) << c.mass[k]
+              << c.inertia[k] << c.x[k] << c.y[k] << c.theta[k] << vx << vy << om;
+      clumps_.end_row();
+    }
+  }
   for (const MeasureRegion& m : measures_) {
     const Stress2 st = love_weber(w, m.xmin, m.xmax, m.ymin, m.ymax);
     stress_ << step << t << std::string_view(m.name) << st.xx << st.yy << st.xy << st.yx;
@@ -108,7 +119,7 @@ void OutputWriter::write_breaks(const World& w) {
   for (; events_written_ < w.bond_events.size(); ++events_written_) {
     const BondEvent& e = w.bond_events[events_written_];
     breaks_ << e.step << e.time << e.disc_a << e.disc_b << std::string_view(mode_name(e.mode)) << e.x
-            << e.y << e.grain << e.sigma << e.tau;
+            << e.y << e.grain << e.sigma << e.tau << e.fn << e.fs << e.moment << e.bending_share;
     breaks_.end_row();
   }
 }
@@ -221,6 +232,7 @@ void OutputWriter::flush() {
   if (stress_.is_open()) stress_.flush();
   if (breaks_.is_open()) breaks_.flush();
   if (bonds_.is_open()) bonds_.flush();
+  if (clumps_.is_open()) clumps_.flush();
   discs_.flush();
   walls_.flush();
   energy_.flush();

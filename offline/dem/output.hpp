@@ -5,7 +5,10 @@
 //                 boundary_work,balance
 //   contacts.csv  i,j,fn,fs,kind,cx,cy   (at the end; kind = disc | wall, j = wall id)
 //   bonds.csv     step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain   (scenes with bonds)
-//   bond_breaks.csv step,time_s,a,b,mode,x,y,grain,sigma,tau           (every break event)
+//   bond_breaks.csv step,time_s,a,b,mode,x,y,grain,sigma,tau,fn,fs,moment,bending_share
+//                 (every break event; bending_share = |M| R / I over sigma: ~1 bending, ~0 pull-out)
+//   clumps.csv    step,time_s,id,members,mass,inertia,x,y,theta,vx,vy,omega  (scenes with clumps;
+//                 computed union mass (kg/m), inertia (kg m^2/m), centroid, synchronous velocity)
 //   servo.csv     step,time_s,wall,target_pa,measured_pa,velocity,displacement  (servos)
 //   stress.csv    step,time_s,region,sxx,syy,sxy,syx  (Love-Weber, compression positive)
 //   vtk/discs.pvd, vtk/contacts.pvd, vtk/walls.pvd and their per-step .vtp files
@@ -27,16 +30,19 @@ class OutputWriter {
   // events already in the world are taken as written.
   OutputWriter(const std::string& dir, bool vtk, bool bonds = false, bool servos = false,
                std::vector<MeasureRegion> measures = {}, std::int64_t resume_step = -1,
-               double resume_time = 0.0, std::size_t events_written = 0);
+               double resume_time = 0.0, std::size_t events_written = 0, bool clumps = false);
   void write_step(const World& w);          // discs, walls, energy rows
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv
+  // Bond-break events not yet written (they are otherwise written at output steps). Called
+  // before every checkpoint, which takes every event so far as written.
+  void write_events(const World& w) { if (breaks_.is_open()) write_breaks(w); }
   void flush();
 
  private:
   std::string dir_;
   bool vtk_;
-  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_;
+  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_, clumps_;
   std::vector<MeasureRegion> measures_;
   io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_, bonds_pvd_, breaks_pvd_;
   std::size_t events_written_ = 0;

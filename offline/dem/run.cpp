@@ -24,7 +24,9 @@ void initialize_scene(Scene& scene) {
 }
 
 namespace {
-constexpr char kMagic[9] = "TSDEMCK2";  // the checkpoint of a DEM scene (common/checkpoint.hpp)
+// The checkpoint of a DEM scene (common/checkpoint.hpp); layout 3 adds break causes, driven
+// degrees of freedom and clump loads.
+constexpr char kMagic[9] = "TSDEMCK3";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {
@@ -40,14 +42,26 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   };
   const std::int64_t done = resumed ? w.step_index() : 0;
   OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures,
-                   resumed ? done : -1, w.time(), resumed ? w.bond_events.size() : 0);
+                   resumed ? done : -1, w.time(), resumed ? w.bond_events.size() : 0, w.clumps.size() > 0);
   if (options.progress) {
     std::fprintf(stderr,
                  "dem: %zu discs, %zu walls, dt = %.4g s (stable-step estimate %.4g s), "
                  "skin = %.3g m, %d thread(s), %lld steps\n",
                  w.discs.size(), w.walls.size(), w.dt(), w.dt_estimate(), w.skin(),
-                 w.settings.threads > 0 ? w.settings.threads : omp_get_max_threads(),
+                 w.threads(),
                  static_cast<long long>(rs.steps));
+  }
+  if (options.progress) {
+    for (std::size_t c = 0; c < w.clumps.size(); ++c) {
+      std::fprintf(stderr, "dem: clump %lld: %d discs, mass %.6g kg/m, inertia %.6g kg m^2/m, centroid (%.6g, %.6g) m\n",
+                   static_cast<long long>(w.clumps.id[c]), w.clumps.member_start[c + 1] - w.clumps.member_start[c],
+                   w.clumps.mass[c], w.clumps.inertia[c], w.clumps.x[c], w.clumps.y[c]);
+    }
+    for (const BodyLoad& l : w.loads)
+      std::fprintf(stderr, "dem: load on %s %lld: (%.6g, %.6g) N/m, %.6g N m/m x %s\n", l.clump >= 0 ? "clump" : "disc",
+                   static_cast<long long>(l.clump >= 0 ? w.clumps.id[static_cast<std::size_t>(l.clump)]
+                                                       : w.discs.id[w.index_of_tag(l.disc_tag)]),
+                   l.fx, l.fy, l.moment, l.history.describe().c_str());
   }
   if (resumed && options.progress)
     std::fprintf(stderr, "dem: resuming at step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
@@ -69,6 +83,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
     if (k % rs.output_every == 0 || last) out.write_step(w);
     if (vtk && (k % vtk_every == 0 || last)) out.write_vtk(w);
     if (k % ck_every == 0 && !last) {
+      out.write_events(w);  // the checkpoint takes every event so far as written
       out.flush();
       checkpoint();
     }
@@ -84,11 +99,13 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   progress.finish(k - 1);
   if (finished) out.write_contacts(w);
+  out.write_events(w);
   out.flush();
   checkpoint();
 
   RunSummary s;
   s.resumed_from = resumed ? done : -1;
+  s.vtk = vtk;
   s.finished = finished;
   s.steps = ran;
   s.dt = w.dt();
@@ -111,7 +128,14 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
        << ",\n  \"contacts\": " << s.contacts << ",\n  \"wall_contacts\": " << s.wall_contacts
        << ",\n  \"rebuilds\": " << s.rebuilds << ",\n  \"energy_balance_relative\": "
        << s.energy_balance << ",\n  \"step\": " << w.step_index() << ",\n  \"resumed_from\": " << s.resumed_from
-       << ",\n  \"finished\": " << (s.finished ? "true" : "false") << "\n}\n";
+       << ",\n  \"finished\": " << (s.finished ? "true" : "false") << ",\n  \"clumps\": [";
+  for (std::size_t c = 0; c < w.clumps.size(); ++c) {
+    json << (c ? ", " : "") << "{\"id\": " << w.clumps.id[c] << ", \"members\": "
+         << w.clumps.member_start[c + 1] - w.clumps.member_start[c] << ", \"mass_kg_per_m\": " << w.clumps.mass[c]
+         << ", \"inertia_kg_m2_per_m\": " << w.clumps.inertia[c] << ", \"x\": " << w.clumps.x[c] << ", \"y\": " << w.clumps.y[c]
+         << "}";
+  }
+  json << "]\n}\n";
   return s;
 }
 

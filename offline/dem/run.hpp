@@ -28,6 +28,7 @@ struct RunSummary {
   double energy_balance = 0.0;  // ledger balance / ledger scale at the end
   std::int64_t resumed_from = -1;  // step the run continued from (-1: from the start)
   bool finished = true;            // false: stopped early (resumable)
+  bool vtk = false;                // ParaView files were written
 };
 
 // Converts set-up errors found by World::initialize into InputErrors naming the scene.

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "common/input.hpp"
+#include "common/time_function.hpp"
 
 namespace ts::dem {
 namespace {
@@ -117,7 +118,8 @@ void add_disc(World& w, std::set<std::int64_t>& ids, const Table& t, std::int64_
 }
 
 void read_disc(const Table& t, World& w, std::set<std::int64_t>& ids,
-               const std::map<std::string, std::int32_t>& names) {
+               const std::map<std::string, std::int32_t>& names, std::set<std::int32_t>& moving) {
+  if (t.has("vx") || t.has("vy") || t.has("omega")) moving.insert(static_cast<std::int32_t>(w.discs.size()));
   const std::int64_t id = t.integer("id");
   const double x = t.number("x"), y = t.number("y"), r = t.number("r");
   if (!(r > 0.0)) t.fail("r", "radius must be > 0");
@@ -215,11 +217,28 @@ std::int32_t disc_tag(const Table& t, const char* key, const IdMap& ids) {
   return it->second;
 }
 
+// [[bond]]: the two discs must touch (gap d - (rA + rB) at most `gap`, default 1e-9 m as for
+// [[bond_group]]): a bond between distant discs would pull them together with the full bond
+// stiffness from the first step.
 void read_bond(const Table& t, World& w, const IdMap& ids) {
   const std::int32_t a = disc_tag(t, "a", ids), b = disc_tag(t, "b", ids);
   if (a == b) t.fail("b", "a bond needs two different discs");
+  const double gap = t.number_or("gap", 1e-9);
+  if (!(gap >= 0.0)) t.fail("gap", "must be >= 0 (m)");
   const BondParams p = read_bond_params(t);
   t.finish();
+  const Discs& d = w.discs;  // tags equal indices before initialization
+  const std::size_t ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
+  double dx = d.x[ib] - d.x[ia], dy = d.y[ib] - d.y[ia];
+  int kx, ky;
+  w.cell.minimum_image(dx, dy, kx, ky);
+  dx += kx * w.cell.lx();
+  dy += ky * w.cell.ly();
+  const double g = std::sqrt(dx * dx + dy * dy) - d.radius[ia] - d.radius[ib];
+  if (g > gap) {
+    t.fail("b", "discs " + std::to_string(d.id[ia]) + " and " + std::to_string(d.id[ib]) + " are " + io::format_number(g) +
+                    " m apart (gap limit " + io::format_number(gap) + " m): a bond joins touching discs; raise `gap` if meant");
+  }
   add_bond(w, a, b, p);
 }
 
@@ -286,7 +305,7 @@ void read_bond_group(const Table& t, World& w, const IdMap& ids) {
 
 // [[clump]]: discs = [ids] move as one rigid body; optional initial vx, vy, omega.
 void read_clump(const Table& t, World& w, const IdMap& ids, std::set<std::int64_t>& clump_ids,
-                std::set<std::int32_t>& used) {
+                std::set<std::int32_t>& used, const std::set<std::int32_t>& moving) {
   const std::int64_t id = t.integer("id");
   if (!clump_ids.insert(id).second) t.fail("id", "duplicate clump id");
   std::vector<std::int32_t> tags;
@@ -298,6 +317,10 @@ void read_clump(const Table& t, World& w, const IdMap& ids, std::set<std::int64_
     }
     if (w.discs.fixed[static_cast<std::size_t>(it->second)]) {
       t.fail("discs", "disc id " + std::to_string(disc) + " is fixed; clump members must be free");
+    }
+    if (moving.count(it->second)) {
+      t.fail("discs", "disc id " + std::to_string(disc) +
+                          " sets vx, vy or omega; a clump member moves with its clump: give vx, vy, omega on the [[clump]]");
     }
     tags.push_back(it->second);
   }
@@ -373,6 +396,8 @@ void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size
     s.stress_max = t.number_or("stress_max", 420e3);
     s.frequency = t.number_or("frequency", 15.0);
     if (!(s.frequency > 0.0)) t.fail("frequency", "must be > 0 (Hz)");
+    s.cycles = t.number_or("cycles", 0.0);
+    if (!(s.cycles >= 0.0)) t.fail("cycles", "must be >= 0 (0 = forever)");
     if (s.stress_max < s.stress_min) t.fail("stress_max", "must be >= stress_min");
   } else if (mode == "force") {
     s.mode = Servo::Mode::Force;
@@ -413,6 +438,70 @@ MeasureRegion read_measure(const Table& t) {
   return m;
 }
 
+// The body a [[load]] or [[velocity]] acts on: `disc = ID` or (loads) `clump = ID`.
+struct Target {
+  std::int32_t disc_tag = -1, clump = -1;
+};
+
+Target read_target(const Table& t, const World& w, const IdMap& ids, bool clumps_allowed) {
+  Target g;
+  if (t.has("disc") == t.has("clump")) t.fail("disc", clumps_allowed ? "give one of disc = ID or clump = ID" : "give disc = ID");
+  if (t.has("disc")) {
+    g.disc_tag = disc_tag(t, "disc", ids);
+    return g;
+  }
+  if (!clumps_allowed) t.fail("clump", "a velocity drive acts on a disc (give disc = ID); clumps are not driven");
+  const std::int64_t id = t.integer("clump");
+  for (std::size_t c = 0; c < w.clumps.size(); ++c) {
+    if (w.clumps.id[c] == id) g.clump = static_cast<std::int32_t>(c);
+  }
+  if (g.clump < 0) t.fail("clump", "no [[clump]] has this id");
+  return g;
+}
+
+io::TimeFunction read_history(const Table& t) {
+  auto h = t.table("history");
+  if (!h) return io::TimeFunction::constant();
+  io::TimeFunction f = io::read_time_function(*h);
+  h->finish();
+  return f;
+}
+
+// [[load]]: external force (N/m) and moment (N m/m) on a disc or a clump, times history f(t).
+void read_load(const Table& t, World& w, const IdMap& ids) {
+  const Target g = read_target(t, w, ids, true);
+  BodyLoad l;
+  l.disc_tag = g.disc_tag;
+  l.clump = g.clump;
+  l.fx = t.number_or("fx", 0.0);
+  l.fy = t.number_or("fy", 0.0);
+  l.moment = t.number_or("moment", 0.0);
+  for (const char* k : {"fx", "fy", "moment"}) {
+    if (!std::isfinite(t.number_or(k, 0.0))) t.fail(k, "must be finite");
+  }
+  l.history = read_history(t);
+  t.finish();
+  w.loads.push_back(l);
+}
+
+// [[velocity]]: prescribed velocity of the given degrees of freedom (vx, vy, omega: those
+// present are driven, the others stay free), times history f(t).
+void read_velocity(const Table& t, World& w, const IdMap& ids) {
+  const Target g = read_target(t, w, ids, false);
+  VelocityDrive d;
+  d.disc_tag = g.disc_tag;
+  if (t.has("vx")) d.dofs |= VelocityDrive::X, d.vx = t.number("vx");
+  if (t.has("vy")) d.dofs |= VelocityDrive::Y, d.vy = t.number("vy");
+  if (t.has("omega")) d.dofs |= VelocityDrive::Rotation, d.omega = t.number("omega");
+  if (d.dofs == 0) t.fail("vx", "give at least one of vx, vy, omega (the driven degrees of freedom)");
+  for (const char* k : {"vx", "vy", "omega"}) {
+    if (!std::isfinite(t.number_or(k, 0.0))) t.fail(k, "must be finite");
+  }
+  d.history = read_history(t);
+  t.finish();
+  w.drives.push_back(d);
+}
+
 }  // namespace
 
 StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback) {
@@ -451,7 +540,8 @@ Scene load_scene(const std::string& file) {
   if (w.materials.empty()) throw InputError(file + ": material: at least one [[material]] is required");
 
   std::set<std::int64_t> disc_ids, wall_ids;
-  for (const Table& t : root.tables("disc")) read_disc(t, w, disc_ids, names);
+  std::set<std::int32_t> moving;  // discs given their own vx, vy or omega
+  for (const Table& t : root.tables("disc")) read_disc(t, w, disc_ids, names, moving);
   for (const Table& t : root.tables("lattice")) read_lattice(t, w, disc_ids, names);
   for (const Table& t : root.tables("wall")) read_wall(t, w, wall_ids);
   IdMap id_to_tag;
@@ -462,7 +552,9 @@ Scene load_scene(const std::string& file) {
   for (const Table& t : root.tables("bond_group")) read_bond_group(t, w, id_to_tag);
   std::set<std::int64_t> clump_ids;
   std::set<std::int32_t> in_clump;
-  for (const Table& t : root.tables("clump")) read_clump(t, w, id_to_tag, clump_ids, in_clump);
+  for (const Table& t : root.tables("clump")) read_clump(t, w, id_to_tag, clump_ids, in_clump, moving);
+  for (const Table& t : root.tables("load")) read_load(t, w, id_to_tag);
+  for (const Table& t : root.tables("velocity")) read_velocity(t, w, id_to_tag);
   std::map<std::int64_t, std::size_t> wall_index;
   for (std::size_t k = 0; k < w.walls.size(); ++k) wall_index[w.walls[k].id] = k;
   for (const Table& t : root.tables("servo")) read_servo(t, w, wall_index);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/time_function.hpp"
 #include "dem/world.hpp"
 
 namespace ts::dem {
@@ -12,16 +13,9 @@ double Servo::target_at(double t) const {
     case Mode::Stress:
       return stress;
     case Mode::Haversine:
-      return stress_min + (stress_max - stress_min) * 0.5 * (1.0 - std::cos(2.0 * M_PI * frequency * t));
-    case Mode::Force: {
-      if (history_t.empty()) return 0.0;
-      if (t <= history_t.front()) return history_f.front();
-      if (t >= history_t.back()) return history_f.back();
-      const auto it = std::upper_bound(history_t.begin(), history_t.end(), t);
-      const std::size_t k = static_cast<std::size_t>(it - history_t.begin());
-      const double u = (t - history_t[k - 1]) / (history_t[k] - history_t[k - 1]);
-      return (1.0 - u) * history_f[k - 1] + u * history_f[k];
-    }
+      return stress_min + (stress_max - stress_min) * io::TimeFunction::haversine(frequency, cycles).at(t);
+    case Mode::Force:
+      return io::interpolate(history_t, history_f, t);
   }
   return 0.0;
 }

@@ -5,7 +5,8 @@
 // sigma_measured is the discs' push on the wall per unit length (compression positive) and
 // G = gain * L / (k_n N_c dt), which bounds each step's stress change to `gain` of the error.
 // |v| <= max_speed. The target is constant or a haversine
-// sigma(t) = sigma_min + (sigma_max - sigma_min) (1 - cos 2 pi f t) / 2 (cyclic plate load).
+// sigma(t) = sigma_min + (sigma_max - sigma_min) (1 - cos 2 pi f t) / 2 (cyclic plate load; the
+// library's io::TimeFunction, optionally for a number of cycles).
 //
 // Force-driven plate: the wall is a rigid plate of `mass` (kg per metre) moving along
 // `direction` under a prescribed force history F(t) (N/m, piecewise linear) minus the discs'
@@ -29,6 +30,7 @@ struct Servo {
   Vec2 direction{0.0, -1.0};      // unit vector into the sample
   double stress = 0.0;            // Pa, constant target (Stress)
   double stress_min = 0.0, stress_max = 0.0, frequency = 0.0;  // Haversine
+  double cycles = 0.0;            // Haversine cycles (0 = forever; after them the target is stress_min)
   double gain = 0.5;
   double max_speed = 1.0;         // m/s
   double mass = 0.0;              // kg/m (Force)

@@ -166,6 +166,7 @@ void World::initialize() {
     bonds.inertia[b] = 2.0 / 3.0 * R * R * R;
   }
   setup_clumps();
+  setup_drives(*this);
   derive_parameters();
   step_ = 0;
   time_ = 0.0;
@@ -428,7 +429,9 @@ void World::rebuild() {
   }
   max_disp_ = 0.0;
   max_wall_disp_ = 0.0;
-  set_threads(settings.threads > 0 ? settings.threads : omp_get_max_threads());
+  // Automatic: one thread for a small world (a step of a few hundred discs costs less than
+  // waking a second thread every step), the OpenMP default from kAutoThreadsMinDiscs on.
+  set_threads(settings.threads > 0 ? settings.threads : (n < kAutoThreadsMinDiscs ? 1 : omp_get_max_threads()));
   if (initialized_ && settings.dt <= 0.0) estimate_dt(false);
 }
 
@@ -470,7 +473,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const std::size_t n_mat = materials.size();
   const double kn0 = pair_table_[0].kn, ks0 = pair_table_[0].ks, mu0 = pair_table_[0].friction;
   const double zn0 = pair_table_[0].normal_damping_ratio, zs0 = pair_table_[0].shear_damping_ratio;
-  const double dt = dt_;
+  const double dt = increment_dt_;
   const double* __restrict sx = shift_x_;
   const double* __restrict sy = shift_y_;
   const double limit = settings.max_overlap_ratio;
@@ -548,7 +551,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 // Disc-wall entries (the wall is the first body, the disc the second).
 template <bool Dashpot, bool Energy>
 void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
-  const double dt = dt_;
+  const double dt = increment_dt_;
   double friction = 0.0, viscous = 0.0, max_overlap = 0.0;
   std::int64_t wall_contacts = 0;
   for (std::size_t e = begin; e < end; ++e) {
@@ -671,7 +674,7 @@ void World::index_bonds() {
 // bonds that break are collected in a second, scalar pass over a flag array.
 template <bool Energy>
 void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
-  const double dt = dt_;
+  const double dt = increment_dt_;
   const double* __restrict x = discs.x.data();
   const double* __restrict y = discs.y.data();
   const double* __restrict vx = discs.vx.data();
@@ -840,6 +843,7 @@ void World::force_part(std::size_t t, std::size_t T) {
 }
 
 void World::compute_forces() {
+  increment_dt_ = 0.0;
 #pragma omp parallel num_threads(threads_)
   force_part(static_cast<std::size_t>(omp_get_thread_num()),
              static_cast<std::size_t>(omp_get_num_threads()));
@@ -875,6 +879,11 @@ void World::finish_forces() {
       ev.sigma = bonds.fn[b] / bonds.area[b] +
                  std::fabs(bonds.moment[b]) * bonds.radius[b] / bonds.inertia[b];
       ev.tau = std::fabs(bonds.fs[b]) / bonds.area[b];
+      ev.fn = bonds.fn[b];
+      ev.fs = bonds.fs[b];
+      ev.moment = bonds.moment[b];
+      const double bending = std::fabs(bonds.moment[b]) * bonds.radius[b] / bonds.inertia[b];
+      ev.bending_share = ev.sigma > 0.0 ? std::min(1.0, bending / ev.sigma) : 0.0;
       bond_events.push_back(ev);
     }
     index_bonds();
@@ -946,6 +955,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   const double* __restrict inv_m = discs.inv_mass.data();
   const double* __restrict inv_i = discs.inv_inertia.data();
   const std::uint8_t* __restrict fixed = discs.fixed.data();
+  const std::uint8_t* __restrict presc_dof = discs.prescribed.data();
   const double* __restrict xb = discs.x_build.data();
   const double* __restrict yb = discs.y_build.data();
   const double* __restrict ex = discs.ext_fx.data();
@@ -953,12 +963,23 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   const double* __restrict em = discs.ext_m.data();
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   std::int64_t bad = 0;
-  // Branch-free so it vectorizes: a fixed disc has zero acceleration (its velocity and spin are
-  // prescribed) and its reaction does boundary work.
+  // Branch-free so it vectorizes: a prescribed degree of freedom (a fixed disc's, or one a
+  // velocity drive sets) has zero acceleration and its reaction does boundary work. Clump
+  // members (fixed = 2) neither accelerate nor move here: integrate_clumps moves them with their
+  // body, after taking the body's moment about the centroid from the members' positions at the
+  // step's start (the positions the forces were computed at).
 #pragma omp simd reduction(+ : local, gravity, boundary, bad) reduction(max : max_d2)
   for (std::size_t i = begin; i < end; ++i) {
-    const double free = fixed[i] == 0 ? 1.0 : 0.0;
-    const double presc = fixed[i] == 1 ? 1.0 : 0.0;  // clump members (2) are moved by the clump
+    const double is_free = fixed[i] == 0 ? 1.0 : 0.0;
+    const double is_fixed = fixed[i] == 1 ? 1.0 : 0.0;
+    const double moves = fixed[i] == 2 ? 0.0 : 1.0;
+    const std::uint8_t pm = presc_dof[i];
+    const double free_x = is_free * ((pm & 1) ? 0.0 : 1.0);
+    const double free_y = is_free * ((pm & 2) ? 0.0 : 1.0);
+    const double free_w = is_free * ((pm & 4) ? 0.0 : 1.0);
+    const double presc_x = is_fixed + is_free - free_x;
+    const double presc_y = is_fixed + is_free - free_y;
+    const double presc_w = is_fixed + is_free - free_w;
     const double Fx = fx[i] + mass[i] * gx + ex[i];
     const double Fy = fy[i] + mass[i] * gy + ey[i];
     const double M = mz[i] + em[i];
@@ -966,27 +987,32 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
     const double Fdx = -alpha * std::fabs(Fx) * sign_of(vx[i]);
     const double Fdy = -alpha * std::fabs(Fy) * sign_of(vy[i]);
     const double Fdm = -alpha * std::fabs(M) * sign_of(w[i]);
-    const double ax = free * (Fx + Fdx) * inv_m[i];
-    const double ay = free * (Fy + Fdy) * inv_m[i];
-    const double aw = free * (M + Fdm) * inv_i[i];
+    const double ax = free_x * (Fx + Fdx) * inv_m[i];
+    const double ay = free_y * (Fy + Fdy) * inv_m[i];
+    const double aw = free_w * (M + Fdm) * inv_i[i];
     if constexpr (energy) {
       const double sx = first ? vx[i] : vx[i] + half_dt * ax;
       const double sy = first ? vy[i] : vy[i] + half_dt * ay;
       const double sw = first ? w[i] : w[i] + half_dt * aw;
-      local -= free * dt * (Fdx * sx + Fdy * sy + Fdm * sw);
-      // Work by prescribed bodies (minus the work of their reactions) and by external loads.
-      boundary -= presc * dt * (fx[i] * vx[i] + fy[i] * vy[i] + mz[i] * w[i]);
-      boundary += free * dt * (ex[i] * sx + ey[i] * sy + em[i] * sw);
+      local -= dt * (free_x * Fdx * sx + free_y * Fdy * sy + free_w * Fdm * sw);
+      // Work by prescribed degrees of freedom (minus the work of their reactions) and by
+      // external loads on free ones.
+      boundary -= dt * (presc_x * fx[i] * vx[i] + presc_y * fy[i] * vy[i] + presc_w * mz[i] * w[i]);
     }
     const double nvx = vx[i] + h * ax, nvy = vy[i] + h * ay, nw = w[i] + h * aw;
     vx[i] = nvx;
     vy[i] = nvy;
     w[i] = nw;
-    if constexpr (energy) gravity += free * dt * mass[i] * (gx * nvx + gy * nvy);
-    const double nx = x[i] + dt * nvx, ny = y[i] + dt * nvy;
+    // Gravity and external loads work over the step's displacement dt v^{n+1/2} (exact for a
+    // constant force, as leapfrog's kinetic energy is).
+    if constexpr (energy) {
+      gravity += dt * mass[i] * (free_x * gx * nvx + free_y * gy * nvy);
+      boundary += dt * (free_x * ex[i] * nvx + free_y * ey[i] * nvy + free_w * em[i] * nw);
+    }
+    const double nx = x[i] + moves * dt * nvx, ny = y[i] + moves * dt * nvy;
     x[i] = nx;
     y[i] = ny;
-    th[i] += dt * nw;
+    th[i] += moves * dt * nw;
     const double ddx = nx - xb[i], ddy = ny - yb[i];
     const double d2 = ddx * ddx + ddy * ddy;
     max_d2 = std::max(max_d2, d2);
@@ -1016,6 +1042,7 @@ void World::integrate_part(std::size_t t, std::size_t T) {
 // Serial part after the integration pass; returns false when the state went non-finite.
 bool World::finish_integrate() {
   const double dt = dt_;
+  increment_dt_ = dt;  // the positions moved by v dt: the coming force pass integrates that
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   bool bad = false;
   if (clumps.size() > 0) integrate_clumps(local, gravity, boundary, max_d2);
@@ -1049,6 +1076,7 @@ bool World::finish_integrate() {
 // One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
 // force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
 void World::step() {
+  if (!loads.empty() || !drives.empty()) apply_loads(*this);
   if (!servos.empty()) update_servos(*this, servos);
   bool finite = true;
 #pragma omp parallel num_threads(threads_)
@@ -1148,9 +1176,9 @@ void World::place_members(std::size_t c) {
 
 // Resultant force (with gravity and external loads) and moment about the centroid.
 void World::clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const {
-  Fx = clumps.mass[c] * settings.gravity.x;
-  Fy = clumps.mass[c] * settings.gravity.y;
-  M = 0.0;
+  Fx = clumps.mass[c] * settings.gravity.x + clumps.ext_fx[c];
+  Fy = clumps.mass[c] * settings.gravity.y + clumps.ext_fy[c];
+  M = clumps.ext_m[c];
   for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
     const std::size_t i = static_cast<std::size_t>(
         index_of_tag_[static_cast<std::size_t>(clumps.member_tag[static_cast<std::size_t>(k)])]);
@@ -1162,8 +1190,24 @@ void World::clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) co
   }
 }
 
+// External loads on clump c (on the body and on its members) as a resultant about the centroid.
+void World::clump_external(std::size_t c, double& Fx, double& Fy, double& M) const {
+  Fx = clumps.ext_fx[c];
+  Fy = clumps.ext_fy[c];
+  M = clumps.ext_m[c];
+  for (std::int32_t k = clumps.member_start[c]; k < clumps.member_start[c + 1]; ++k) {
+    const std::size_t i = static_cast<std::size_t>(
+        index_of_tag_[static_cast<std::size_t>(clumps.member_tag[static_cast<std::size_t>(k)])]);
+    Fx += discs.ext_fx[i];
+    Fy += discs.ext_fy[i];
+    M += discs.ext_m[i] + (discs.x[i] - clumps.x[c]) * discs.ext_fy[i] - (discs.y[i] - clumps.y[c]) * discs.ext_fx[i];
+  }
+}
+
+// Leapfrog of the clumps' three degrees of freedom. The members have not moved yet
+// (integrate_range leaves them), so the moment is taken with the lever arms of the positions the
+// forces were computed at; then the members are placed from the moved body.
 void World::integrate_clumps(double& local, double& gravity, double& boundary, double& max_d2) {
-  (void)boundary;
   const double dt = dt_, h = first_kick_ ? 0.5 * dt : dt;
   const double alpha = settings.local_damping;
   const bool energy = settings.track_energy;
@@ -1187,10 +1231,12 @@ void World::integrate_clumps(double& local, double& gravity, double& boundary, d
     clumps.vx[c] += h * ax;
     clumps.vy[c] += h * ay;
     clumps.omega[c] += h * aw;
-    if (energy) {
+    if (energy) {  // over the step's displacement, as on free discs
       gravity += dt * clumps.mass[c] *
                  (settings.gravity.x * clumps.vx[c] + settings.gravity.y * clumps.vy[c]);
-      // External loads on members do work through the members' rigid-body velocities.
+      double Ex, Ey, Em;
+      clump_external(c, Ex, Ey, Em);
+      boundary += dt * (Ex * clumps.vx[c] + Ey * clumps.vy[c] + Em * clumps.omega[c]);
     }
     clumps.x[c] += dt * clumps.vx[c];
     clumps.y[c] += dt * clumps.vy[c];
@@ -1208,18 +1254,44 @@ void World::integrate_clumps(double& local, double& gravity, double& boundary, d
 // ---------------------------------------------------------------------------------------------
 // Diagnostics
 
+void World::clump_sync_velocity(std::size_t c, double& vx, double& vy, double& w) const {
+  vx = clumps.vx[c];
+  vy = clumps.vy[c];
+  w = clumps.omega[c];
+  if (first_kick_) return;
+  double Fx, Fy, M;
+  clump_resultant(c, Fx, Fy, M);
+  const double alpha = settings.local_damping;
+  const double ax = (Fx - alpha * std::fabs(Fx) * sign_of(vx)) / clumps.mass[c];
+  const double ay = (Fy - alpha * std::fabs(Fy) * sign_of(vy)) / clumps.mass[c];
+  const double aw = (M - alpha * std::fabs(M) * sign_of(w)) / clumps.inertia[c];
+  vx += 0.5 * dt_ * ax;
+  vy += 0.5 * dt_ * ay;
+  w += 0.5 * dt_ * aw;
+}
+
 void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) const {
   vxo = discs.vx[i];
   vyo = discs.vy[i];
   wo = discs.omega[i];
-  if (first_kick_ || discs.fixed[i]) return;  // prescribed, or moved with its clump
+  if (discs.fixed[i] == 2) {  // the rigid-body velocity of the clump's synchronous motion
+    const std::size_t c = static_cast<std::size_t>(discs.clump[i]);
+    double vx, vy, w;
+    clump_sync_velocity(c, vx, vy, w);
+    vxo = vx - w * (discs.y[i] - clumps.y[c]);
+    vyo = vy + w * (discs.x[i] - clumps.x[c]);
+    wo = w;
+    return;
+  }
+  if (first_kick_ || discs.fixed[i]) return;  // prescribed
   const double alpha = settings.local_damping;
+  const std::uint8_t pm = discs.prescribed[i];  // driven degrees of freedom keep their value
   const double Fx = discs.fx[i] + discs.mass[i] * settings.gravity.x + discs.ext_fx[i];
   const double Fy = discs.fy[i] + discs.mass[i] * settings.gravity.y + discs.ext_fy[i];
   const double M = discs.moment[i] + discs.ext_m[i];
-  const double ax = (Fx - alpha * std::fabs(Fx) * sign_of(vxo)) * discs.inv_mass[i];
-  const double ay = (Fy - alpha * std::fabs(Fy) * sign_of(vyo)) * discs.inv_mass[i];
-  const double aw = (M - alpha * std::fabs(M) * sign_of(wo)) * discs.inv_inertia[i];
+  const double ax = (pm & 1) ? 0.0 : (Fx - alpha * std::fabs(Fx) * sign_of(vxo)) * discs.inv_mass[i];
+  const double ay = (pm & 2) ? 0.0 : (Fy - alpha * std::fabs(Fy) * sign_of(vyo)) * discs.inv_mass[i];
+  const double aw = (pm & 4) ? 0.0 : (M - alpha * std::fabs(M) * sign_of(wo)) * discs.inv_inertia[i];
   vxo += 0.5 * dt_ * ax;
   vyo += 0.5 * dt_ * ay;
   wo += 0.5 * dt_ * aw;
@@ -1234,18 +1306,15 @@ EnergyLedger World::energy() const {
     if (discs.fixed[i]) continue;
     double vx, vy, w;
     sync_velocity(i, vx, vy, w);
-    e.kinetic += 0.5 * (vx * vx + vy * vy) / discs.inv_mass[i] + 0.5 * w * w / discs.inv_inertia[i];
+    // A driven degree of freedom is a boundary, as a fixed disc is: its motion is not the
+    // system's kinetic energy (the drive's reaction work is booked instead).
+    const std::uint8_t pm = discs.prescribed[i];
+    e.kinetic += 0.5 * (((pm & 1) ? 0.0 : vx * vx) + ((pm & 2) ? 0.0 : vy * vy)) / discs.inv_mass[i] +
+                 ((pm & 4) ? 0.0 : 0.5 * w * w / discs.inv_inertia[i]);
   }
   for (std::size_t c = 0; c < clumps.size(); ++c) {
-    double vx = clumps.vx[c], vy = clumps.vy[c], w = clumps.omega[c];
-    if (!first_kick_) {
-      double Fx, Fy, M;
-      clump_resultant(c, Fx, Fy, M);
-      const double alpha = settings.local_damping;
-      vx += 0.5 * dt_ * (Fx - alpha * std::fabs(Fx) * sign_of(vx)) / clumps.mass[c];
-      vy += 0.5 * dt_ * (Fy - alpha * std::fabs(Fy) * sign_of(vy)) / clumps.mass[c];
-      w += 0.5 * dt_ * (M - alpha * std::fabs(M) * sign_of(w)) / clumps.inertia[c];
-    }
+    double vx, vy, w;
+    clump_sync_velocity(c, vx, vy, w);
     e.kinetic += 0.5 * clumps.mass[c] * (vx * vx + vy * vy) + 0.5 * clumps.inertia[c] * w * w;
   }
   for (std::size_t i = 0; i < n; ++i) {

@@ -19,6 +19,7 @@
 #include "dem/bonds.hpp"
 #include "dem/clumps.hpp"
 #include "dem/discs.hpp"
+#include "dem/loads.hpp"
 #include "dem/material.hpp"
 #include "dem/neighbor.hpp"
 #include "dem/periodic.hpp"
@@ -27,6 +28,8 @@
 #include "dem/walls.hpp"
 
 namespace ts::dem {
+
+inline constexpr std::size_t kAutoThreadsMinDiscs = 2000;
 
 struct SolverSettings {
   double dt = 0.0;           // s; 0 = automatic (critical-step estimate times dt_safety)
@@ -44,7 +47,9 @@ struct SolverSettings {
   bool track_energy = true;
   int reorder_every = 16;  // neighbour rebuilds between Morton reorderings (0 = never)
   int min_coordination = 4;  // contacts assumed per disc in the automatic step estimate
-  int threads = 0;           // OpenMP threads for this world; 0 = OMP_NUM_THREADS / default
+  // OpenMP threads for this world; 0 = automatic: 1 below kAutoThreadsMinDiscs discs, else
+  // OMP_NUM_THREADS (or the OpenMP default).
+  int threads = 0;
 };
 
 // Energy ledger (Woo EnergyTracker style). Stored energies are evaluated at the current step;
@@ -90,6 +95,8 @@ class World {
   Bonds bonds;
   Clumps clumps;
   std::vector<Servo> servos;  // wall controllers, updated at the start of every step
+  std::vector<BodyLoad> loads;        // external loads from time functions (before every step)
+  std::vector<VelocityDrive> drives;  // prescribed velocities per degree of freedom
   SolverSettings settings;
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
@@ -109,12 +116,17 @@ class World {
   double time() const { return time_; }
   std::int64_t rebuilds() const { return rebuilds_; }
   double skin() const { return skin_; }
+  int threads() const { return threads_; }
   std::size_t pair_list_size() const { return pairs_.size(); }
   std::size_t active_contacts() const { return contacts_; }
   std::size_t active_wall_contacts() const { return wall_contacts_; }
 
   EnergyLedger energy() const;
+  // Synchronous (whole-step) velocity of disc i; for a clump member the rigid-body velocity of
+  // its clump's synchronous motion at the member's centre.
   void sync_velocity(std::size_t i, double& vx, double& vy, double& w) const;
+  // Synchronous velocity and spin of clump c.
+  void clump_sync_velocity(std::size_t c, double& vx, double& vy, double& w) const;
   std::size_t index_of_tag(std::int32_t tag) const {
     return static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(tag)]);
   }
@@ -125,7 +137,8 @@ class World {
 
   // FE coupling: moves a wall's end points and sets their velocities (call between steps).
   void set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2);
-  // Recomputes forces at the current positions (after an external change of state).
+  // Recomputes forces at the current positions (after an external change of state). The
+  // contact and bond springs take no increment: nothing has moved through a step.
   void refresh_forces() { compute_forces(); }
 
   // Checkpoint of the whole evolving state (discs in their current order, walls, bonds,
@@ -150,7 +163,7 @@ class World {
   bool needs_rebuild() const;
   void rebuild();
   void reorder();
-  void compute_forces();
+  void compute_forces();  // force pass between steps: springs take no increment
   void force_part(std::size_t t, std::size_t T);
   void finish_forces();
   void integrate_part(std::size_t t, std::size_t T);
@@ -158,6 +171,7 @@ class World {
   void setup_clumps();
   void integrate_clumps(double& local, double& gravity, double& boundary, double& max_d2);
   void clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const;
+  void clump_external(std::size_t c, double& Fx, double& Fy, double& M) const;
   void place_members(std::size_t c);
   template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
@@ -213,6 +227,11 @@ class World {
   std::vector<ThreadAcc> acc_;
   double shift_x_[9] = {}, shift_y_[9] = {};
 
+  // Time over which the force pass integrates the springs' increments (v dt): the step's dt in
+  // World::step (the dt that moved the positions, before a rebuild may lower dt_), 0 for the
+  // passes between steps (initialize, refresh_forces), so bonds and shear springs created
+  // between moving discs start stress-free.
+  double increment_dt_ = 0.0;
   double dt_ = 0.0, dt_estimate_ = 0.0, skin_ = 0.0, max_damping_ratio_ = 0.0;
   double time_ = 0.0;
   // Time is t_base + (step - step_base) dt, re-based when dt changes, so it does not drift

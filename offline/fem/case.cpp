@@ -27,6 +27,7 @@ Case load_case(const std::string& file) {
   const toml::table root = io::parse_toml_file(file);
   io::Table top(root, "", file);
   Case c;
+  c.file = file;
   if (auto m = top.table("mesh")) {
     c.width = m->number_or("width", c.width);
     c.height = m->number_or("height", c.height);
@@ -70,7 +71,7 @@ Case load_case(const std::string& file) {
   // The enum orders the words of each choice below follow (static_cast from the index).
   static_assert(static_cast<int>(EdgeBc::Viscous) == 3 && static_cast<int>(Material::Model::MohrCoulomb) == 1 &&
                 static_cast<int>(Load::Type::Velocity) == 1 && static_cast<int>(Load::Edge::Right) == 3 &&
-                static_cast<int>(Load::Time::Haversine) == 2);
+                static_cast<int>(Load::Time::Haversine) == 2 && static_cast<int>(Load::Time::Table) == 4);
   for (const io::Table& l : top.tables("load")) {
     Load d;
     d.type = static_cast<Load::Type>(l.choice("type", {"pressure", "velocity"}, 0));
@@ -88,7 +89,7 @@ Case load_case(const std::string& file) {
     if (!(d.x1 > d.x0)) l.fail(k1, std::string("must be > ") + k0);
     if (d.x0 < 0.0 || d.x1 > len) l.fail(k1, "the interval must lie on the " + edge + " edge [0, " + (across ? "width" : "height") + "]");
     d.time = static_cast<Load::Time>(
-        l.choice("time_function", {"constant", "ramp", "haversine"}, l.has("frequency_hz") ? 2 : 1));
+        l.choice("time_function", {"constant", "ramp", "haversine", "pulse", "table"}, l.has("frequency_hz") ? 2 : 1));
     if (d.time == Load::Time::Ramp) {
       d.ramp_time = l.number_or("ramp_time", 0.0);
       if (!(d.ramp_time >= 0.0)) l.fail("ramp_time", "must be >= 0");
@@ -96,6 +97,28 @@ Case load_case(const std::string& file) {
       d.frequency_hz = l.number("frequency_hz");
       d.min_value = l.number_or("min_value", 0.0);
       if (!(d.frequency_hz > 0.0)) l.fail("frequency_hz", "must be > 0");
+      d.cycles = l.number_or("cycles", 0.0);
+      if (!(d.cycles >= 0.0)) l.fail("cycles", "must be >= 0 (0 = forever)");
+    } else if (d.time == Load::Time::Pulse) {
+      d.pulse_duration = l.number("pulse_duration");
+      if (!(d.pulse_duration > 0.0)) l.fail("pulse_duration", "must be > 0 (s)");
+    } else if (d.time == Load::Time::Table) {
+      // The factor history: history = [t0, f0, t1, f1, ...] or history_file = "x.csv" (t,f).
+      if (l.has("history") == l.has("history_file"))
+        l.fail("history", "a table load takes history = [t0, f0, ...] or history_file = \"x.csv\"");
+      if (l.has("history")) {
+        const std::vector<double> flat = l.numbers("history");
+        if (flat.size() < 2 || flat.size() % 2 != 0) l.fail("history", "expected a flat list [t0, f0, t1, f1, ...]");
+        for (std::size_t k = 0; k < flat.size(); k += 2) {
+          if (k > 0 && !(flat[k] > flat[k - 2])) l.fail("history", "times must increase");
+          d.table_t.push_back(flat[k]);
+          d.table_f.push_back(flat[k + 1]);
+        }
+      } else {
+        std::filesystem::path p = l.string("history_file");
+        if (p.is_relative()) p = std::filesystem::path(l.file()).parent_path() / p;
+        io::read_history_csv(p.string(), d.table_t, d.table_f);
+      }
     }
     l.finish();
     c.loads.push_back(d);
@@ -174,8 +197,9 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   m.set_gravity(c.gravity[0], c.gravity[1]);
   RunReport r;
   r.dt = c.dt > 0.0 ? c.dt : m.stable_dt(c.safety);
-  if (c.dt > m.stable_dt(1.0)) throw io::InputError("solver.dt = " + std::to_string(c.dt) + ": above the stable step " +
-                                                    std::to_string(m.stable_dt(1.0)) + " s");
+  if (c.dt > m.stable_dt(1.0))
+    throw io::InputError(c.file + ": solver.dt = " + io::format_number(c.dt) + ": above the stable step " +
+                         io::format_number(m.stable_dt(1.0)) + " s of this mesh");
   io::PvdSeries pvd(out + "/vtk/fem.pvd");
   // Frames are named by loading step, so a resumed run lists the earlier ones again.
   auto frame_name = [](std::int64_t step) {

@@ -32,6 +32,7 @@ struct Case {
   double safety = 0.8;
   std::int64_t output_every = 1000;
   bool vtk = true;
+  std::string file;                // the case file, for messages
 };
 
 // Throws io::InputError "FILE: key = value: problem".

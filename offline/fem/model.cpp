@@ -58,16 +58,22 @@ Mesh rectangle(double width, double height, int nx, int ny, double grading, doub
   return m;
 }
 
-double Load::factor(double t) const {
+io::TimeFunction Load::function() const {
   switch (time) {
-    case Time::Constant:
-      return 1.0;
-    case Time::Ramp:
-      return ramp_time > 0.0 ? std::min(1.0, t / ramp_time) : 1.0;
-    case Time::Haversine:
-      return value != 0.0 ? (min_value + (value - min_value) * 0.5 * (1.0 - std::cos(2.0 * kPi * frequency_hz * t))) / value : 0.0;
+    case Time::Constant: return io::TimeFunction::constant();
+    case Time::Ramp: return io::TimeFunction::ramp(ramp_time);
+    case Time::Haversine: return io::TimeFunction::haversine(frequency_hz, cycles);
+    case Time::Pulse: return io::TimeFunction::pulse(pulse_duration);
+    case Time::Table: return io::TimeFunction::tabulated(table_t, table_f);
   }
-  return 1.0;
+  return io::TimeFunction::constant();
+}
+
+// value x factor(t) = min_value + (value - min_value) f(t).
+double Load::factor(double t) const {
+  if (time == Time::Table) return value != 0.0 ? (min_value + (value - min_value) * io::interpolate(table_t, table_f, t)) / value : 0.0;
+  const double f = function().at(t);
+  return value != 0.0 ? (min_value + (value - min_value) * f) / value : 0.0;
 }
 double Load::magnitude(double t) const { return value * factor(t); }
 

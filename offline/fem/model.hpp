@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/time_function.hpp"
 #include "fem/material.hpp"
 
 namespace ts::fem {
@@ -43,9 +44,15 @@ struct Load {
   enum class Type { Pressure, Velocity } type = Type::Pressure;
   enum class Edge { Top, Bottom, Left, Right } edge = Edge::Top;
   double x0 = 0.0, x1 = 0.0, value = 0.0;
-  enum class Time { Constant, Ramp, Haversine } time = Time::Ramp;
+  // The factor is one of common/time_function.hpp's: the value goes from min_value (factor 0) to
+  // value (factor 1); min_value is 0 unless a haversine sets it.
+  enum class Time { Constant, Ramp, Haversine, Pulse, Table } time = Time::Ramp;
   double ramp_time = 0.0;                 // Ramp: linear from 0 to 1 over ramp_time
   double frequency_hz = 0.0, min_value = 0.0;  // Haversine: min + (value - min)(1 - cos 2 pi f t)/2
+  double cycles = 0.0;                    // Haversine cycles (0 = forever)
+  double pulse_duration = 0.0;            // Pulse: sin^2(pi t / pulse_duration) on [0, pulse_duration]
+  std::vector<double> table_t, table_f;   // Table: factor history (s, -)
+  io::TimeFunction function() const;
   double factor(double t) const;
   double magnitude(double t) const;
 };

@@ -417,10 +417,16 @@ void write_sample(const std::string& dir, const SampleConfig& c, const World& w,
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (b.state[k]) continue;
     // Stiffness as stored: N/m^3 (a per-bond reading was converted when the bond was made).
+    // A grain's bonds join discs within the fill's touch tolerance, not only touching ones:
+    // the bond's present gap is stated so the scene reader accepts it.
+    const std::size_t ia = w.index_of_tag(b.tag_a[k]), ib = w.index_of_tag(b.tag_b[k]);
+    const double gap = std::hypot(d.x[ib] - d.x[ia], d.y[ib] - d.y[ia]) - d.radius[ia] - d.radius[ib];
     s << "\n[[bond]]\na = " << id_of_tag[static_cast<std::size_t>(b.tag_a[k])]
       << "\nb = " << id_of_tag[static_cast<std::size_t>(b.tag_b[k])] << "\nkn = " << b.kn[k] << "\nks = " << b.ks[k]
       << "\ntensile_strength = " << b.tensile_strength[k] << "\nshear_strength = " << b.shear_strength[k]
-      << "\nradius_multiplier = " << b.radius_multiplier[k] << "\ngrain = " << b.grain[k] << "\n";
+      << "\nradius_multiplier = " << b.radius_multiplier[k] << "\ngrain = " << b.grain[k];
+    if (gap > 1e-9) s << "\ngap = " << gap * (1.0 + 1e-9) + 1e-12;
+    s << "\n";
   }
   const auto& cl = w.clumps;
   for (std::size_t k = 0; k < cl.size(); ++k) {

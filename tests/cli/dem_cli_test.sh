@@ -26,8 +26,10 @@ r=$(awk -F, 'NR > 1 && $1 == 40000 { v[$3] = $6 } END {
   if ((e - ee) / ee < 5e-3 && (ee - e) / ee < 5e-3) print "ok"; else printf "e=%g expected %g", e, ee }' "$out/imp/discs.csv")
 check "impact restitution exp(-pi z/sqrt(1-z^2))" "$r"
 
-# Column: wall reactions equal the weight at the end.
-"$exe" dem --scene "$scenes/column.toml" --out "$out/col" --quiet --no-vtk > /dev/null
+# Column: wall reactions equal the weight at the end; --no-vtk names no ParaView file.
+"$exe" dem --scene "$scenes/column.toml" --out "$out/col" --quiet --no-vtk > "$out/col.txt"
+grep -q "ParaView: open" "$out/col.txt" || [ -d "$out/col/vtk" ] && check "--no-vtk: no ParaView file named or written" "$(cat "$out/col.txt")" \
+  || check "--no-vtk: no ParaView file named or written" ok
 r=$(awk -F, 'NR > 1 { if ($1 != s) { s = $1; fy = 0 } fy += $5 } END {
   w = 2700 * 3.141592653589793 * (0.01^2 + 0.009^2 + 0.011^2) * 9.81
   if ((-fy - w) / w < 1e-3 && (w + fy) / w > -1e-3) print "ok"; else printf "wall fy=%g weight %g", -fy, w }' "$out/col/walls.csv")
@@ -59,7 +61,7 @@ set -e
 "$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume --stop-after 2300 > /dev/null
 "$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume > /dev/null
 r=ok
-for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv contacts.csv vtk/discs.pvd; do
+for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv contacts.csv vtk/discs.pvd; do
   cmp -s "$out/rs_full/$f" "$out/rs_part/$f" || r="$f differs after stop and resume"
 done
 nb=$(($(wc -l < "$out/rs_full/bond_breaks.csv") - 1))
@@ -70,5 +72,11 @@ set +e
 set -e
 [ $rc -eq 2 ] && grep -q "different input file" "$out/rs_err.txt" && r=ok || r="a checkpoint of another scene was not refused (exit $rc)"
 check "checkpoint of another scene refused, exit 2" "$r"
+
+# clumps.csv: the clump's computed mass; resume.toml's clump is two touching discs (r = 12 and
+# 8 mm at 20 mm): the union is both discs, rho pi (r1^2 + r2^2), to the quadtree's 1e-3.
+r=$(awk -F, 'NR == 2 { m = $5; e = 2700 * 3.141592653589793 * (0.012^2 + 0.008^2); d = (m - e) / e; if (d < 1e-3 && d > -1e-3) print "ok"; else printf "mass %g expected %g", m, e }' "$out/rs_full/clumps.csv")
+check "clumps.csv: union mass rho pi (r1^2 + r2^2)" "$r"
+grep -q '"clumps": \[{"id"' "$out/rs_full/run.json" && check "run.json lists the clumps" ok || check "run.json lists the clumps" "no clumps entry"
 
 exit $fail

@@ -150,3 +150,59 @@ TEST_CASE("bond strain energy is part of the ledger", "[dem][bonds][energy]") {
   }
   CHECK(worst < 1e-3);
 }
+
+TEST_CASE("a bond created between moving discs is stress-free at step 0", "[dem][bonds]") {
+  // Bonds and shear springs are created stress-free (bonds.hpp): the force pass of
+  // initialize() integrates no increment; the first step then adds exactly one,
+  // F_n = kn A v dt (tension), F_s = -ks A v_s dt, M = -kn I (omega_B - omega_A) dt.
+  const double r = 0.01, R = 0.5 * r, A = 2 * R, I = 2.0 / 3.0 * R * R * R, dt = 1e-6;
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.5);
+  add_disc(w, 0.0, 0.0, r, mat, -0.3, 0.0);
+  add_disc(w, 2 * r - 1e-5, 0.0, r, mat, 0.3, 0.2);  // slightly overlapping: a linear contact too
+  w.discs.omega[0] = 2.0;
+  w.discs.omega[1] = -1.0;
+  w.bonds.add(0, 1, kBondK, kBondK, 1e12, 1e12, 0.5, 0);
+  w.settings.dt = dt;
+  w.initialize();
+  CHECK(w.bonds.fn[0] == 0.0);
+  CHECK(w.bonds.fs[0] == 0.0);
+  CHECK(w.bonds.moment[0] == 0.0);
+  const auto contacts = w.contacts();
+  REQUIRE(contacts.size() == 1);
+  CHECK(contacts[0].fs == 0.0);
+  // One step: the increment of the half-step velocities (the first half kick changes them by
+  // O(dt F/m), a relative 1e-3 of the values here: tolerance 1 %).
+  w.step();
+  CHECK(w.bonds.fn[0] == Approx(kBondK * A * 0.6 * dt).epsilon(1e-2));
+  CHECK(w.bonds.moment[0] == Approx(-kBondK * I * (-3.0) * dt).epsilon(1e-2));
+}
+
+TEST_CASE("bond break events carry their forces and the bending share", "[dem][bonds]") {
+  // Pure bending (counter-rotating discs): sigma comes from |M| R / I alone, so the bending
+  // share is 1 and the event's moment is the break moment sigma_c I / R; a pull-out has share 0.
+  const double r = 0.01, R = 0.5 * r, I = 2.0 / 3.0 * R * R * R, A = 2 * R;
+  {
+    Pair p = bonded_pair(r, kSigma, 10 * kSigma);
+    p.w.discs.omega[p.a] = -0.5;
+    p.w.discs.omega[p.b] = 0.5;
+    p.w.initialize();
+    while (p.w.bond_events.empty() && p.w.step_index() < 200000) p.w.step();
+    REQUIRE(p.w.bond_events.size() == 1);
+    const dem::BondEvent& e = p.w.bond_events[0];
+    CHECK(e.bending_share == Approx(1.0).margin(1e-9));
+    // The break step overshoots the strength by one increment (kn I 2 omega dt ~ 0.1 %).
+    CHECK(std::fabs(e.moment) == Approx(kSigma * I / R).epsilon(2e-3));
+    CHECK(std::fabs(e.fn) < 1e-9 * kSigma * A);
+  }
+  {
+    Pair p = bonded_pair(r, kSigma, 10 * kSigma);
+    p.w.discs.vx[p.b] = 0.01;
+    p.w.initialize();
+    while (p.w.bond_events.empty() && p.w.step_index() < 100000) p.w.step();
+    REQUIRE(p.w.bond_events.size() == 1);
+    const dem::BondEvent& e = p.w.bond_events[0];
+    CHECK(e.bending_share == Approx(0.0).margin(1e-9));
+    CHECK(e.fn == Approx(kSigma * A).epsilon(2e-3));
+  }
+}

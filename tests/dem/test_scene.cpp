@@ -185,3 +185,161 @@ stiffness_unit = "N/m"
   CHECK_THAT(error_of(replace(text, "stiffness_unit = \"N/m\"", "stiffness_unit = \"psi\"")),
              Catch::Contains("bond_group[0].stiffness_unit"));
 }
+
+namespace {
+
+// A bonded chain cantilever as a scene file (numerics.md section 7.4): n + 1 discs of radius
+// r at spacing l = 2r, disc 0 fixed, bonds with the seed paper's stiffness, a negligible linear
+// contact (1 N/m), local damping for a quasi-static response, and a tip [[load]] with history.
+std::string cantilever_scene(int n, double tip_force, const std::string& history, std::int64_t steps,
+                             double sigma_c) {
+  std::string s = R"(
+[solver]
+dt = "auto"
+steps = )" + std::to_string(steps) + R"(
+local_damping = 0.7
+output_every = )" + std::to_string(steps) + R"(
+vtk_every = -1
+
+[[material]]
+name = "m"
+density = 2700.0
+kn = 1.0
+)";
+  for (int k = 0; k <= n; ++k) {
+    s += "\n[[disc]]\nid = " + std::to_string(k) + "\nx = " + std::to_string(0.02 * k) +
+         "\ny = 0.0\nr = 0.01\nmaterial = \"m\"\n" + (k == 0 ? "fixed = true\n" : "");
+  }
+  for (int k = 0; k < n; ++k) {
+    s += "\n[[bond]]\na = " + std::to_string(k) + "\nb = " + std::to_string(k + 1) +
+         "\nkn = 6.25e10\ntensile_strength = " + std::to_string(sigma_c) + "\nshear_strength = 1e12\n";
+  }
+  s += "\n[[load]]\ndisc = " + std::to_string(n) + "\nfy = " + std::to_string(-tip_force) + "\n" + history;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("a scene-file tip load bends a bonded cantilever as the discrete beam formula", "[dem][scene][bonds]") {
+  // delta = (P l^2 / (kn I)) (n^3/3 - n/12) + n P / (ks A)  (numerics.md 7.4), R = r/2,
+  // A = 2R, I = (2/3) R^3. Settled under local damping: tolerance 2 % (as the in-code test).
+  const int n = 10;
+  const double r = 0.01, R = 0.5 * r, A = 2 * R, I = 2.0 / 3.0 * R * R * R, l = 2 * r, k = 6.25e10, P = 1.0;
+  dem::Scene s = dem::load_scene(write_scene("cantilever.toml", cantilever_scene(n, P, "", 200000, 1e12)));
+  REQUIRE(s.world.loads.size() == 1);
+  dem::initialize_scene(s);
+  s.world.run(s.run.steps);
+  const double expected = P * l * l / (k * I) * (n * n * n / 3.0 - n / 12.0) + n * P / (k * A);
+  CHECK(-s.world.discs.y[s.world.index_of_tag(n)] == Approx(expected).epsilon(2e-2));
+  CHECK(s.world.bond_events.empty());
+}
+
+TEST_CASE("a ramped scene-file tip load breaks the cantilever's root bond at the predicted load", "[dem][scene][bonds]") {
+  // The root bond (discs 0-1, contact point at x = l/2) carries the moment P (n - 1/2) l and
+  // shear P; with sigma = F_n/A + |M| R / I and F_n ~ 0 it breaks in bending at
+  // P_break = sigma_c I / (R (n - 1/2) l). The load ramps to 1.5 P_break over 3 s
+  // (quasi-static: the chain's first period is ~0.03 s). Tolerance 2 %: the damped response
+  // lags the ramp by a fraction of a period.
+  const int n = 10;
+  const double r = 0.01, R = 0.5 * r, I = 2.0 / 3.0 * R * R * R, l = 2 * r, sigma_c = 1e5;
+  const double P_break = sigma_c * I / (R * (n - 0.5) * l);
+  const double T = 3.0, P_max = 1.5 * P_break;
+  const std::string ramp = "history = { type = \"ramp\", duration = " + std::to_string(T) + " }\n";
+  dem::Scene s = dem::load_scene(write_scene("cantilever_break.toml", cantilever_scene(n, P_max, ramp, 1, sigma_c)));
+  dem::initialize_scene(s);
+  dem::World& w = s.world;
+  while (w.bond_events.empty() && w.time() < T) w.step();
+  REQUIRE(w.bond_events.size() == 1);
+  const dem::BondEvent& e = w.bond_events[0];
+  CHECK(std::min(e.disc_a, e.disc_b) == 0);  // the root bond
+  CHECK(e.mode == dem::BondBreak::Tension);
+  CHECK(e.bending_share > 0.99);
+  CHECK(P_max * e.time / T == Approx(P_break).epsilon(2e-2));
+}
+
+TEST_CASE("scene-file loads and per-degree-of-freedom velocity drives", "[dem][scene]") {
+  // Disc 1: x driven by a ramp history v_x = 0.2 t / 0.01 (midpoint rule: exact displacement
+  // 0.2 t^2 / (2 * 0.01)), y free under gravity (exact for leapfrog: y0 - g t^2 / 2).
+  // Disc 2: constant force and moment from rest, x = F t^2 / (2m), omega = M t / I.
+  std::string text = R"(
+[solver]
+dt = 1e-5
+steps = 1000
+gravity = [0.0, -9.81]
+
+[[material]]
+name = "m"
+density = 2700.0
+kn = 1e6
+
+[[disc]]
+id = 1
+x = 0.0
+y = 0.0
+r = 0.01
+material = "m"
+
+[[disc]]
+id = 2
+x = 1.0
+y = 0.0
+r = 0.01
+material = "m"
+
+[[velocity]]
+disc = 1
+vx = 0.2
+history = { type = "ramp", duration = 0.01 }
+
+[[load]]
+disc = 2
+fx = 2.0
+fy = 26.4
+moment = 0.003
+)";
+  dem::Scene s = dem::load_scene(write_scene("drives.toml", text));
+  dem::initialize_scene(s);
+  dem::World& w = s.world;
+  w.run(1000);
+  const double t = w.time(), g = 9.81;
+  const std::size_t a = w.index_of_tag(0), b = w.index_of_tag(1);
+  CHECK(w.discs.x[a] == Approx(0.2 * t * t / (2 * 0.01)).epsilon(1e-9));
+  CHECK(w.discs.y[a] == Approx(-0.5 * g * t * t).epsilon(1e-9));
+  const double m = w.discs.mass[b];
+  CHECK(w.discs.x[b] - 1.0 == Approx(2.0 * t * t / (2 * m)).epsilon(1e-9));
+  CHECK(w.discs.y[b] == Approx((26.4 / m - g) * t * t / 2).epsilon(1e-9));
+  CHECK(w.discs.omega[b] == Approx(0.003 / w.discs.inertia[b] * (t - 0.5 * w.dt())).epsilon(1e-9));
+  // The ledger books the drive's reaction work and the loads' work: it closes (no contacts).
+  const dem::EnergyLedger e = w.energy();
+  CHECK(std::fabs(e.balance()) < 1e-6 * e.scale());
+}
+
+TEST_CASE("scene loads and clumps: what is refused, with the reason", "[dem][scene]") {
+  const std::string base = std::string(kValid) + R"(
+[[disc]]
+id = 8
+x = 0.0
+y = 0.2
+r = 0.005
+material = "ballast"
+)";
+  // A clump member's own velocity would be silently overwritten.
+  CHECK_THAT(error_of(replace(base, "id = 8\n", "id = 8\nvx = 0.5\n") + "[[clump]]\nid = 1\ndiscs = [7, 8]\n"),
+             Catch::Contains("clump[0].discs") && Catch::Contains("sets vx, vy or omega"));
+  // A [[bond]] between discs 0.09 m apart.
+  CHECK_THAT(error_of(base + "[[bond]]\na = 7\nb = 8\nkn = 1e10\ntensile_strength = 1e6\nshear_strength = 1e6\n"),
+             Catch::Contains("bond[0].b") && Catch::Contains("0.09 m apart"));
+  // ... accepted when the user says so.
+  CHECK(error_of(base + "[[bond]]\na = 7\nb = 8\ngap = 0.1\nkn = 1e10\ntensile_strength = 1e6\nshear_strength = 1e6\n") == "");
+  CHECK_THAT(error_of(base + "[[load]]\ndisc = 99\nfx = 1.0\n"), Catch::Contains("load[0].disc") && Catch::Contains("no disc"));
+  CHECK_THAT(error_of(base + "[[load]]\nclump = 3\nfx = 1.0\n"), Catch::Contains("load[0].clump"));
+  CHECK_THAT(error_of(base + "[[load]]\ndisc = 7\nfx = 1.0\nhistory = { type = \"wave\" }\n"),
+             Catch::Contains("load[0].history.type"));
+  CHECK_THAT(error_of(base + "[[load]]\ndisc = 7\nfx = 1.0\nhistory = { type = \"pulse\" }\n"),
+             Catch::Contains("load[0].history.duration"));
+  CHECK_THAT(error_of(base + "[[velocity]]\ndisc = 7\n"), Catch::Contains("velocity[0]") && Catch::Contains("at least one"));
+  CHECK_THAT(error_of(base + "[[clump]]\nid = 1\ndiscs = [7, 8]\n[[velocity]]\ndisc = 7\nvx = 1.0\n"),
+             Catch::Contains("clump member"));
+  CHECK_THAT(error_of(base + "[[load]]\ndisc = 7\nfx = 1.0\nhistory = { type = \"table\", points = [0.0, 1.0, 0.0, 2.0] }\n"),
+             Catch::Contains("history.points") && Catch::Contains("increase"));
+}

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Crash test of the DEM run's persistence: a run with frequent checkpoints is SIGKILLed at random
+# moments (in a checkpoint, a CSV flush or a ParaView frame, wherever it is), resumed each time,
+# and must end with every file bit for bit equal to an uninterrupted run's; after each kill the
+# checkpoint must be readable (the resume succeeds) and no CSV may hold a torn row.
+set -euo pipefail
+exe=$1; scenes=$2; out=$3
+rm -rf "$out"; mkdir -p "$out"
+# The resume scene, long enough to be killed many times (about 2 s of work).
+sed -e 's/^steps = 6000$/steps = 400000/' -e 's/^output_every = 500$/output_every = 400/' \
+    -e 's/^vtk_every = 1500$/vtk_every = 6000/' "$scenes/resume.toml" > "$out/long.toml"
+grep -q '^steps = 400000$' "$out/long.toml" || { echo "FAIL the scene template changed"; exit 1; }
+OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500 > /dev/null
+seed=${KILL_SEED:-$RANDOM}
+echo "kill seed $seed"
+RANDOM=$seed
+kills=0
+fail=0
+for round in $(seq 1 8); do
+  OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 \
+    > /dev/null 2> "$out/err_$round.txt" &
+  pid=$!
+  sleep "0.$(printf '%03d' $((RANDOM % 300 + 20)))"
+  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
+  set +e; wait "$pid" 2> /dev/null; set -e
+  # No torn rows: every CSV line has the header's number of fields.
+  for f in "$out"/killed/*.csv; do
+    [ -f "$f" ] || continue
+    bad=$(awk -F, 'NR == 1 { n = NF } NR > 1 && NF != n { c++ } END { print c + 0 }' "$f")
+    # A kill mid-write can leave one unterminated last line; the resume drops it.
+    last=$(tail -c 1 "$f" | od -An -c | tr -d ' ')
+    if [ "$bad" -gt 1 ] || { [ "$bad" -eq 1 ] && [ "$last" = '\n' ]; }; then
+      echo "FAIL round $round: $f has $bad torn rows"; fail=1
+    fi
+  done
+done
+OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 > /dev/null
+for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv contacts.csv vtk/discs.pvd; do
+  cmp -s "$out/full/$f" "$out/killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
+done
+ls "$out"/killed/*.tmp > /dev/null 2>&1 && echo "note: a temporary file was left by a kill (harmless: rewritten next time)"
+[ "$kills" -ge 3 ] || { echo "FAIL only $kills of 8 runs were still alive to be killed: the test did not test"; fail=1; }
+[ $fail -eq 0 ] && echo "PASS $kills SIGKILLs at random points, resumed: every file equals the uninterrupted run's"
+exit $fail
