@@ -25,7 +25,7 @@ void initialize_scene(Scene& scene) {
 
 namespace {
 // The checkpoint of a DEM scene (common/checkpoint.hpp); layout 3 adds break causes, driven
-// degrees of freedom and clump loads.
+// degrees of freedom, clump loads and rolling-resistance history.
 constexpr char kMagic[9] = "TSDEMCK3";
 }  // namespace
 

@@ -91,6 +91,10 @@ Material read_material(const Table& t) {
   if (m.friction < 0.0) t.fail("friction", "must be >= 0");
   m.normal_damping_ratio = damping_ratio(t, "normal_damping_ratio", 0.0);
   m.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
+  m.rolling_friction = t.number_or("rolling_friction", 0.0);
+  if (m.rolling_friction < 0.0) t.fail("rolling_friction", "must be >= 0 (mu_r; 0 = no rolling resistance)");
+  m.rolling_stiffness = t.number_or("rolling_stiffness", 2.25);
+  if (!(m.rolling_stiffness > 0.0)) t.fail("rolling_stiffness", "must be > 0 (c_r in k_r = c_r kn mu_r^2 R*^2)");
   t.finish();
   return m;
 }
@@ -355,6 +359,10 @@ void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   }
   if (t.has("shear_damping_ratio")) {
     wall.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
+  }
+  if (t.has("rolling_friction")) {
+    wall.rolling_friction = t.number("rolling_friction");
+    if (wall.rolling_friction < 0.0) t.fail("rolling_friction", "must be >= 0 (mu_r)");
   }
   t.finish();
   w.walls.push_back(wall);

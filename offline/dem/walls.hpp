@@ -18,6 +18,7 @@ struct Wall {
   double kn = 1e8, ks = 1e8, friction = 0.0;
   double normal_damping_ratio = -1.0;  // < 0: take the disc material's
   double shear_damping_ratio = -1.0;
+  double rolling_friction = -1.0;      // < 0: take the disc material's
   // Vertex ownership: a vertex shared by two walls produces a contact only through the wall
   // that owns it, so a disc at a corner is never counted twice.
   // A vertex contact is also dropped when the disc touches the interior of another wall that

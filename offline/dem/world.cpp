@@ -10,6 +10,7 @@
 
 #include "dem/clumps.hpp"
 #include "dem/contact_linear.hpp"
+#include "dem/contact_rolling.hpp"
 
 namespace ts::dem {
 namespace {
@@ -37,7 +38,7 @@ inline std::uint32_t spread(std::uint32_t v) {
 
 // Contact state carried across neighbour-list rebuilds, keyed by the bodies' permanent tags.
 struct Carried {
-  double fs = 0.0, fdn = 0.0, fds = 0.0;
+  double fs = 0.0, fdn = 0.0, fds = 0.0, mr = 0.0;
 };
 using History = std::vector<std::pair<std::uint64_t, Carried>>;
 
@@ -98,11 +99,15 @@ void World::derive_parameters() {
           W.normal_damping_ratio >= 0.0 ? W.normal_damping_ratio : M.normal_damping_ratio;
       p.shear_damping_ratio =
           W.shear_damping_ratio >= 0.0 ? W.shear_damping_ratio : M.shear_damping_ratio;
+      p.rolling_friction = W.rolling_friction >= 0.0 ? W.rolling_friction : M.rolling_friction;
+      p.rolling_stiffness = M.rolling_stiffness;
       wall_table_[w * m + a] = p;
     }
   }
   any_dashpot_ = false;
+  any_rolling_ = false;
   auto note = [&](const ContactParams& p) {
+    any_rolling_ = any_rolling_ || p.rolling_friction > 0.0;
     max_damping_ratio_ = std::max({max_damping_ratio_, p.normal_damping_ratio,
                                    p.shear_damping_ratio});
     any_dashpot_ = any_dashpot_ || p.normal_damping_ratio > 0.0 || p.shear_damping_ratio > 0.0;
@@ -195,12 +200,19 @@ void World::estimate_dt(bool first) {
       scratch_kt_[j] += k;
       scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
       scratch_kr_[j] += cp.ks * discs.radius[j] * discs.radius[j];
+      if (cp.rolling_friction > 0.0) {
+        const double kr = RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction,
+                                                series(discs.radius[i], discs.radius[j]));
+        scratch_kr_[i] += kr;
+        scratch_kr_[j] += kr;
+      }
     }
     for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
       const ContactParams& cp =
           wall_params(static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]), i);
       scratch_kt_[i] += std::max(cp.kn, cp.ks);
-      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
+      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i] +
+                        RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, discs.radius[i]);
     }
   }
   // Parallel bonds add translational k A and rotational kn I (+ ks A r^2 through the lever).
@@ -321,15 +333,15 @@ void World::rebuild() {
   for (std::size_t i = 0; i + 1 < pairs_.row_start.size(); ++i) {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
-      const Carried c{pair_fs_[pu], pair_fdn_[pu], pair_fds_[pu]};
-      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0) continue;
+      const Carried c{pair_fs_[pu], pair_fdn_[pu], pair_fds_[pu], pair_mr_[pu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
       pair_hist.emplace_back(tag_key(discs.tag[i], discs.tag[j]), c);
     }
     for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
       const std::size_t eu = static_cast<std::size_t>(e);
-      const Carried c{wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu]};
-      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0) continue;
+      const Carried c{wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu], wall_mr_[eu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
       wall_hist.emplace_back(
           static_cast<std::uint64_t>(static_cast<std::uint32_t>(discs.tag[i])) << 32 |
               static_cast<std::uint32_t>(wall_pairs_.wall[eu]),
@@ -358,6 +370,7 @@ void World::rebuild() {
   pair_fs_.assign(np, 0.0);
   pair_fdn_.assign(np, 0.0);
   pair_fds_.assign(np, 0.0);
+  pair_mr_.assign(np, 0.0);
   if (!pair_hist.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
@@ -367,6 +380,7 @@ void World::rebuild() {
         pair_fs_[pu] = c.fs;
         pair_fdn_[pu] = c.fdn;
         pair_fds_[pu] = c.fds;
+        pair_mr_[pu] = c.mr;
       }
     }
   }
@@ -374,6 +388,7 @@ void World::rebuild() {
   wall_fs_.assign(nw, 0.0);
   wall_fdn_.assign(nw, 0.0);
   wall_fds_.assign(nw, 0.0);
+  wall_mr_.assign(nw, 0.0);
   if (!wall_hist.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
@@ -385,6 +400,7 @@ void World::rebuild() {
         wall_fs_[eu] = c.fs;
         wall_fdn_[eu] = c.fdn;
         wall_fds_[eu] = c.fds;
+        wall_mr_[eu] = c.mr;
       }
     }
   }
@@ -448,7 +464,7 @@ void World::set_threads(int threads) {
 
 // One pass over the listed pairs, branch-free so it vectorizes: each pair's force is computed
 // once and written to per-pair outputs; compute_forces() gathers them per disc.
-template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
+template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial, bool Rolling>
 void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double* __restrict x = discs.x.data();
   const double* __restrict y = discs.y.data();
@@ -465,6 +481,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   double* __restrict fs = pair_fs_.data();
   double* __restrict fdn = pair_fdn_.data();
   double* __restrict fds = pair_fds_.data();
+  double* __restrict mrs = pair_mr_.data();
   double* __restrict ofx = out_fx_.data();
   double* __restrict ofy = out_fy_.data();
   double* __restrict omi = out_mi_.data();
@@ -473,14 +490,15 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const std::size_t n_mat = materials.size();
   const double kn0 = pair_table_[0].kn, ks0 = pair_table_[0].ks, mu0 = pair_table_[0].friction;
   const double zn0 = pair_table_[0].normal_damping_ratio, zs0 = pair_table_[0].shear_damping_ratio;
+  const double mur0 = pair_table_[0].rolling_friction, cr0 = pair_table_[0].rolling_stiffness;
   const double dt = increment_dt_;
   const double* __restrict sx = shift_x_;
   const double* __restrict sy = shift_y_;
   const double limit = settings.max_overlap_ratio;
-  double friction = 0.0, viscous = 0.0;
+  double friction = 0.0, viscous = 0.0, rolling = 0.0;
   std::int64_t contacts = 0, excess = 0;
 
-#pragma omp simd reduction(+ : friction, viscous, contacts, excess)
+#pragma omp simd reduction(+ : friction, viscous, rolling, contacts, excess)
   for (std::size_t p = begin; p < end; ++p) {
     const std::size_t i = static_cast<std::size_t>(ii[p]);
     const std::size_t j = static_cast<std::size_t>(jj[p]);
@@ -531,10 +549,21 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
       fdn[p] = fdn_p;
       fds[p] = fds_p;
     }
+    double mr = 0.0;  // rolling moment on the second disc (-mr on the first)
+    if constexpr (Rolling) {
+      const double mur = SingleMaterial ? mur0 : table[k].rolling_friction;
+      const double cr = SingleMaterial ? cr0 : table[k].rolling_stiffness;
+      const double reff = ri * rj / rsum;
+      mr = mrs[p];
+      const double work = RollingLaw::apply(RollingLaw::stiffness(cr, kn, mur, reff), mur, reff, active,
+                                            active ? kn * overlap : 0.0, w[j] - w[i], dt, mr);
+      mrs[p] = mr;
+      if constexpr (Energy) rolling += work;
+    }
     ofx[p] = push * nx - shear * ny;
     ofy[p] = push * ny + shear * nx;
-    omi[p] = -ai * shear;
-    omj[p] = -aj * shear;
+    omi[p] = -ai * shear - mr;
+    omj[p] = -aj * shear + mr;
     contacts += active ? 1 : 0;
     excess += overlap > limit * std::min(ri, rj) ? 1 : 0;
     if constexpr (Energy) {
@@ -544,6 +573,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   }
   acc.friction += friction;
   acc.viscous += viscous;
+  acc.rolling += rolling;
   if (excess > 0) acc.max_overlap = std::max(acc.max_overlap, 2.0 * limit);
   acc.contacts += contacts;
 }
@@ -552,7 +582,7 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 template <bool Dashpot, bool Energy>
 void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double dt = increment_dt_;
-  double friction = 0.0, viscous = 0.0, max_overlap = 0.0;
+  double friction = 0.0, viscous = 0.0, max_overlap = 0.0, rolling = 0.0;
   std::int64_t wall_contacts = 0;
   for (std::size_t e = begin; e < end; ++e) {
     const std::size_t i = static_cast<std::size_t>(wall_disc_[e]);
@@ -612,9 +642,17 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
         law.apply(active, overlap, vn, vs, dt, wall_fs_[e], wall_fdn_[e], wall_fds_[e]);
     const double Fx = res.fn * nx - res.ft * ny;  // force on the disc
     const double Fy = res.fn * ny + res.ft * nx;
+    double mr = 0.0;  // rolling moment on the disc (the wall does not spin)
+    if (cp.rolling_friction > 0.0) {
+      mr = wall_mr_[e];
+      const double work = RollingLaw::apply(RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, ri),
+                                            cp.rolling_friction, ri, active, active ? cp.kn * overlap : 0.0, wi, dt, mr);
+      wall_mr_[e] = mr;
+      if constexpr (Energy) rolling += work;
+    }
     wfx_[e] = -Fx;
     wfy_[e] = -Fy;
-    wmd_[e] = -a * res.ft;
+    wmd_[e] = -a * res.ft + mr;
     wcx_[e] = xi - a * nx;
     wcy_[e] = yi - a * ny;
     wxi_[e] = t;
@@ -632,6 +670,7 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   }
   acc.friction += friction;
   acc.viscous += viscous;
+  acc.rolling += rolling;
   acc.max_overlap = std::max(acc.max_overlap, max_overlap);
   acc.wall_contacts += wall_contacts;
 }
@@ -761,21 +800,22 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 // wall kernels on a 1/T share each, a barrier, then the gather for a 1/T share of the discs.
 void World::force_part(std::size_t t, std::size_t T) {
   using PairKernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
-  static constexpr PairKernel pair_kernels[16] = {
-      &World::pair_forces<false, false, false, false>, &World::pair_forces<false, false, false, true>,
-      &World::pair_forces<false, false, true, false>,  &World::pair_forces<false, false, true, true>,
-      &World::pair_forces<false, true, false, false>,  &World::pair_forces<false, true, false, true>,
-      &World::pair_forces<false, true, true, false>,   &World::pair_forces<false, true, true, true>,
-      &World::pair_forces<true, false, false, false>,  &World::pair_forces<true, false, false, true>,
-      &World::pair_forces<true, false, true, false>,   &World::pair_forces<true, false, true, true>,
-      &World::pair_forces<true, true, false, false>,   &World::pair_forces<true, true, false, true>,
-      &World::pair_forces<true, true, true, false>,    &World::pair_forces<true, true, true, true>};
+#define TS_PAIR(P, D, E, S) &World::pair_forces<P, D, E, S, false>, &World::pair_forces<P, D, E, S, true>
+  // Index: 16 periodic + 8 dashpot + 4 energy + 2 single material + 1 rolling.
+  static constexpr PairKernel pair_kernels[32] = {
+      TS_PAIR(false, false, false, false), TS_PAIR(false, false, false, true), TS_PAIR(false, false, true, false),
+      TS_PAIR(false, false, true, true),   TS_PAIR(false, true, false, false), TS_PAIR(false, true, false, true),
+      TS_PAIR(false, true, true, false),   TS_PAIR(false, true, true, true),   TS_PAIR(true, false, false, false),
+      TS_PAIR(true, false, false, true),   TS_PAIR(true, false, true, false),  TS_PAIR(true, false, true, true),
+      TS_PAIR(true, true, false, false),   TS_PAIR(true, true, false, true),   TS_PAIR(true, true, true, false),
+      TS_PAIR(true, true, true, true)};
+#undef TS_PAIR
   static constexpr PairKernel wall_kernels[4] = {
       &World::wall_forces<false, false>, &World::wall_forces<false, true>,
       &World::wall_forces<true, false>, &World::wall_forces<true, true>};
   const int energy = settings.track_energy ? 1 : 0;
-  const PairKernel pair_kernel = pair_kernels[(cell.any() ? 8 : 0) + (any_dashpot_ ? 4 : 0) +
-                                             2 * energy + (materials.size() == 1 ? 1 : 0)];
+  const PairKernel pair_kernel = pair_kernels[(cell.any() ? 16 : 0) + (any_dashpot_ ? 8 : 0) + 4 * energy +
+                                             (materials.size() == 1 ? 2 : 0) + (any_rolling_ ? 1 : 0)];
   const PairKernel wall_kernel = wall_kernels[(any_dashpot_ ? 2 : 0) + energy];
   const std::size_t n = discs.size();
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
@@ -794,7 +834,7 @@ void World::force_part(std::size_t t, std::size_t T) {
   const double* __restrict wfy = wfy_.data();
   const double* __restrict wmd = wmd_.data();
   ThreadAcc& acc = acc_[t];
-  acc.friction = acc.viscous = acc.max_overlap = 0.0;
+  acc.friction = acc.viscous = acc.max_overlap = acc.rolling = 0.0;
   acc.contacts = acc.wall_contacts = 0;
   acc.bond_break = 0.0;
   (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
@@ -894,6 +934,7 @@ void World::finish_forces() {
   for (const ThreadAcc& a : acc_) {
     if (settings.track_energy) {
       ledger_.friction += a.friction;
+      ledger_.rolling += a.rolling;
       ledger_.viscous += a.viscous;
     }
     max_overlap = std::max(max_overlap, a.max_overlap);
@@ -1328,6 +1369,11 @@ EnergyLedger World::energy() const {
       const ContactParams& cp = pair_params(i, j);
       e.strain += 0.5 * cp.kn * overlap * overlap;
       if (cp.ks > 0.0) e.strain += pair_fs_[pu] * pair_fs_[pu] / (2.0 * cp.ks);
+      if (cp.rolling_friction > 0.0) {
+        const double reff = series(discs.radius[i], discs.radius[j]);
+        e.strain += RollingLaw::stored(RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, reff),
+                                       pair_mr_[pu]);
+      }
     }
     for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
@@ -1335,6 +1381,8 @@ EnergyLedger World::energy() const {
       const ContactParams& cp = wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i);
       e.strain += 0.5 * cp.kn * wov_[qu] * wov_[qu];
       if (cp.ks > 0.0) e.strain += wall_fs_[qu] * wall_fs_[qu] / (2.0 * cp.ks);
+      e.strain += RollingLaw::stored(
+          RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, discs.radius[i]), wall_mr_[qu]);
     }
   }
   for (std::size_t b = 0; b < bonds.size(); ++b) {

@@ -56,8 +56,9 @@ struct SolverSettings {
 // dissipations and works are accumulated from t = 0. balance() closes to O(dt) boundary terms.
 struct EnergyLedger {
   double kinetic = 0.0;                // translational + rotational, synchronous velocities
-  double strain = 0.0;                 // contact springs: Fn^2/(2kn) + Fs^2/(2ks)
+  double strain = 0.0;                 // contact springs: Fn^2/(2kn) + Fs^2/(2ks) + Mr^2/(2kr)
   double friction = 0.0;               // Coulomb slip dissipation
+  double rolling = 0.0;                // rolling-resistance dissipation (contact_rolling.hpp)
   double viscous = 0.0;                // dashpot dissipation
   double local_damping = 0.0;          // local non-viscous damping dissipation
   double gravity_work = 0.0;           // work done by gravity
@@ -66,7 +67,7 @@ struct EnergyLedger {
   double bond_break = 0.0;             // bond strain energy released when bonds broke
   double initial = 0.0;                // kinetic + strain + bond strain at t = 0
   double balance() const {
-    return kinetic + strain + bond_strain + friction + viscous + local_damping + bond_break -
+    return kinetic + strain + bond_strain + friction + rolling + viscous + local_damping + bond_break -
            gravity_work - boundary_work - initial;
   }
   double scale() const;  // magnitude used to judge balance()
@@ -150,7 +151,7 @@ class World {
 
  private:
   struct alignas(64) ThreadAcc {
-    double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0;
+    double friction = 0.0, viscous = 0.0, wall_power = 0.0, max_overlap = 0.0, rolling = 0.0;
     double local = 0.0, gravity = 0.0, boundary = 0.0, max_disp2 = 0.0;
     double bond_break = 0.0;
     std::int64_t contacts = 0, wall_contacts = 0;
@@ -173,7 +174,7 @@ class World {
   void clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const;
   void clump_external(std::size_t c, double& Fx, double& Fy, double& M) const;
   void place_members(std::size_t c);
-  template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial>
+  template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial, bool Rolling>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Dashpot, bool Energy>
   void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
@@ -203,14 +204,14 @@ class World {
   // Per-pair state, aligned with pairs_: first disc of the pair, shear spring force, last
   // dashpot forces; outputs: force on the second disc and the moments on both.
   std::vector<std::int32_t> pair_i_;
-  std::vector<double> pair_fs_, pair_fdn_, pair_fds_;
+  std::vector<double> pair_fs_, pair_fdn_, pair_fds_, pair_mr_;  // pair_mr_: rolling moment
   std::vector<double> out_fx_, out_fy_, out_mi_, out_mj_;
   // Pairs grouped by their second disc, for the gather (fixed order: deterministic sums).
   std::vector<std::int32_t> rev_start_, rev_pair_;
   // Per disc-wall entry: disc, state, outputs (force on the wall, moment on the disc, contact
   // point, position along the wall, overlap, active flag).
   std::vector<std::int32_t> wall_disc_;
-  std::vector<double> wall_fs_, wall_fdn_, wall_fds_;
+  std::vector<double> wall_fs_, wall_fdn_, wall_fds_, wall_mr_;
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
   // Bonds: current disc indices of both ends, per-bond outputs (force on B, moments on A and
@@ -242,6 +243,7 @@ class World {
   bool first_kick_ = true;
   bool initialized_ = false;
   bool any_dashpot_ = false;
+  bool any_rolling_ = false;  // some contact has rolling resistance
   std::size_t contacts_ = 0, wall_contacts_ = 0;
   double wall_power_ = 0.0;  // power delivered by walls to discs at the current step
   double max_disp_ = 0.0, max_wall_disp_ = 0.0;

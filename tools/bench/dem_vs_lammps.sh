@@ -5,13 +5,15 @@
 # dt = 2e-6 s, 20,000 steps, small random velocities. Checks that both keep the same contact
 # count and prints disc-steps/s for each code, their ratio, and tracksettle's 1 -> 2 thread
 # speed-up. Each figure is the best of REPEATS (default 3) runs.
-# Usage: [REPEATS=N] tools/bench/dem_vs_lammps.sh [steps]
+# Usage: [REPEATS=N] [TS_EXE=exe] [BASELINE_EXE=older_exe] tools/bench/dem_vs_lammps.sh [steps]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 steps=${1:-20000}
 "$root/tools/deps.sh" lammps
-"$root/tools/build.sh" > /dev/null
-exe="${TRACKSETTLE_BUILD_DIR:-$root/build}/offline/cli/tracksettle-offline"
+# TS_EXE=path: time that executable instead of building build/ (e.g. a copy, so that a build
+# running meanwhile does not replace the binary under the benchmark).
+if [ -z "${TS_EXE:-}" ]; then "$root/tools/build.sh" > /dev/null; fi
+exe="${TS_EXE:-${TRACKSETTLE_BUILD_DIR:-$root/build}/offline/cli/tracksettle-offline}"
 work=$(mktemp -d /tmp/tracksettle_bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
@@ -64,9 +66,10 @@ TOML
 } > "$work/lattice_bonded.toml"
 
 repeats=${REPEATS:-3}  # best of N: this machine's timings are noisy (shared cores)
-run_ts() {  # $1 threads, $2 scene -> "disc_steps_per_s contacts" (best of $repeats)
+run_ts() {  # $1 threads, $2 scene [, $3 executable] -> "disc_steps_per_s contacts" (best of $repeats)
+  local bin=${3:-$exe}
   for _ in $(seq "$repeats"); do
-    OMP_NUM_THREADS=$1 "$exe" dem --scene "$2" --out "$work/ts_$1" --quiet --no-vtk > /dev/null
+    OMP_NUM_THREADS=$1 "$bin" dem --scene "$2" --out "$work/ts_$1" --quiet --no-vtk > /dev/null
     awk -F': ' '/disc_steps_per_second/ { gsub(",", "", $2); r = $2 } /"contacts"/ { gsub(",", "", $2); c = $2 } END { print r, c }' "$work/ts_$1/run.json"
   done | sort -g -r | head -1
 }
@@ -108,6 +111,13 @@ read -r ts1 c1 < <(run_ts 1 "$work/lattice.toml")
 read -r ts2 c2 < <(run_ts 2 "$work/lattice.toml")
 read -r ts1e _ < <(run_ts 1 "$work/lattice_energy.toml")
 read -r ts1b _ < <(run_ts 1 "$work/lattice_bonded.toml")
+# BASELINE_EXE=path/to/an/older/tracksettle-offline: the same runs with that build, side by side
+# (a change's speed before and after, on the same machine in the same minute).
+if [ -n "${BASELINE_EXE:-}" ]; then
+  read -r base1 _ < <(run_ts 1 "$work/lattice.toml" "$BASELINE_EXE")
+  read -r base2 _ < <(run_ts 2 "$work/lattice.toml" "$BASELINE_EXE")
+  read -r base1b _ < <(run_ts 1 "$work/lattice_bonded.toml" "$BASELINE_EXE")
+fi
 
 echo "dem_vs_lammps: 7360 discs, $steps steps, dt 2e-6 s, periodic hexagonal lattice"
 printf "  %-44s %12s %10s\n" "run" "disc-steps/s" "contacts"
@@ -121,6 +131,13 @@ awk -v a="$ts1" -v b="$lmp_rate" -v c="$ts2" -v e="$ts1e" -v f="$ts1b" 'BEGIN {
   printf "  ratio tracksettle/LAMMPS (1 thread):     %.2f  (target >= 3, aim 5)\n", a / b
   printf "  ratio with the energy ledger on:         %.2f\n", e / b
   printf "  speed-up 1 -> 2 threads:                 %.2f  (target >= 1.7)\n", c / a }'
+if [ -n "${BASELINE_EXE:-}" ]; then
+  printf "  %-44s %12.4g\n" "baseline build, 1 thread" "$base1"
+  printf "  %-44s %12.4g\n" "baseline build, 2 threads" "$base2"
+  printf "  %-44s %12.4g\n" "baseline build, 1 thread, every contact bonded" "$base1b"
+  awk -v a="$ts1" -v b="$base1" -v c="$ts2" -v d="$base2" -v e="$ts1b" -v f="$base1b" 'BEGIN {
+    printf "  this build / baseline: 1 thread %.3f, 2 threads %.3f, bonded %.3f\n", a / b, c / d, e / f }'
+fi
 if [ "$c1" = "$lmp_contacts" ] && [ "$c2" = "$lmp_contacts" ]; then
   echo "  contact counts agree: $c1"
 else
