@@ -10,6 +10,9 @@
 
 #include "calibrate/data.hpp"
 #include "calibrate/fit.hpp"
+#include "calibrate/holdout.hpp"
+#include "calibrate/hull.hpp"
+#include "calibrate/regime.hpp"
 
 namespace ts::calibrate {
 
@@ -18,6 +21,7 @@ struct CampaignOptions {
   std::string db;                      // results database of the coupled model (optional)
   std::vector<std::string> runs;       // runs in it (empty = all)
   std::string law = "auto";            // auto | log | power | sato | hyperbolic
+  std::string factors = "auto";        // auto | power | stress-ratio (condition factor family)
   std::string breakage = "auto";       // auto | hyperbolic | log | none
   ReadOptions read;
   FitOptions fit;                      // reference, fixed load exponent, global stage, seed
@@ -27,6 +31,18 @@ struct CampaignOptions {
   double monotone_tolerance = 0.05;
   double n_max = 0.0;                  // right end of the band grid; 0 = max(1e6, data)
   bool per_condition = true;
+  RegimeOptions regime;                // failure cut-off, shakedown rate (thickness from `read`)
+  bool include_collapse = false;       // fit collapsed series too (default: left out, listed)
+  bool allow_extrapolation = false;    // store a reference outside the data's hull (recorded)
+  bool jackknife = true;               // leave-one-condition-out intervals
+  bool holdout = false;                // held-out checks (holdout.hpp)
+};
+
+struct RegimeRow {
+  std::string label;
+  double confining_kpa = 0.0, deviator_kpa = 0.0, frequency_hz = 0.0;
+  Classified c;
+  bool fitted = true;  // false: left out (collapse, unless --include-collapse)
 };
 
 struct ConditionFits {
@@ -43,6 +59,12 @@ struct Campaign {
   Bands bands;
   std::vector<ConditionFits> per_condition;
   std::vector<Fit> breakage_fits;            // ranked by AIC; empty when none
+  std::vector<RegimeRow> regimes;            // every settlement series read, classified
+  std::vector<std::string> collapse_boundary;
+  DataHull hull;                             // of the settlement data fitted
+  std::vector<std::string> extrapolation;    // why the reference lies outside the hull (empty: inside)
+  std::vector<std::string> notes;            // factor families not fitted and why, choices made
+  Holdout holdout;                           // when options.holdout
   std::string created_utc, code_version;
   double seconds = 0.0;
   const Fit& best() const { return fits[chosen]; }

@@ -144,6 +144,10 @@ std::vector<Series> read_csv(const std::string& path, const ReadOptions& opt) {
       s.deviator_kpa = q;
       s.frequency_hz = fr;
       s.weight = w;
+      if (!vci.empty()) {
+        s.vci_pct = num(c_vci, "vci_pct");
+        if (s.vci_pct < 0.0 || s.vci_pct > 100.0) throw DataError(where + "column vci_pct: " + vci + " is not a percentage in [0, 100]");
+      }
       s.label = s.source + " s3=" + fmt(s3) + "kPa q=" + fmt(q) + "kPa f=" + fmt(fr) + "Hz" +
                 (vci.empty() ? "" : " VCI=" + vci + "%") + " " + qty;
       it = by.emplace(key, std::move(s)).first;

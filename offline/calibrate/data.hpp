@@ -27,6 +27,7 @@ struct Series {
   double deviator_kpa = std::numeric_limits<double>::quiet_NaN();   // cyclic q_max
   double confining_kpa = std::numeric_limits<double>::quiet_NaN();  // sigma_3'
   double frequency_hz = std::numeric_limits<double>::quiet_NaN();
+  double vci_pct = 0.0;  // void contaminant index of the ballast (0 = fresh; empty in the file = 0)
   double weight = 1.0;
   std::vector<double> n, y;  // cycles and value (mm or fraction), sorted by n
 };

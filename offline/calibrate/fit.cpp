@@ -18,6 +18,17 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // ln(v / ref) for a condition factor; a condition not given (NaN) contributes no factor.
 double log_ratio(double v, double ref) { return std::isfinite(v) && v > 0.0 ? std::log(v / ref) : 0.0; }
 
+// ln h(x), h(x) = x / (1 - x): the proximity-to-failure term of the stress-ratio family.
+double ln_h(double x) { return std::log(x) - std::log1p(-x); }
+
+double stress_ratio(const Series& s) { return s.deviator_kpa / s.confining_kpa; }
+
+// M = q_f / s3' of a cohesionless Mohr-Coulomb line in triaxial compression.
+double failure_ratio_of(double phi_deg) {
+  const double sn = std::sin(phi_deg * std::acos(-1.0) / 180.0);
+  return 2.0 * sn / (1.0 - sn);
+}
+
 // One fitted parameter mapped from u in [0, 1]: linear or logarithmic between its bounds.
 struct Param {
   std::string name;
@@ -34,6 +45,9 @@ struct Param {
 struct Problem {
   laws::Family family;
   bool breakage = false;
+  bool ratio = false;                 // stress-ratio factors: e = (m, M, j)
+  double eta_anchor = 1.0;
+  std::vector<double> eta;            // q/s3' per point (stress-ratio family)
   int n_law = 0;
   std::vector<Param> params;          // law parameters, then free exponents
   std::array<int, 3> free_slot{-1, -1, -1};  // index in params of each free exponent
@@ -54,7 +68,14 @@ struct Problem {
 
   // y-hat and d y-hat / d theta at point i.
   double model(std::size_t i, const laws::Law& law, const std::array<double, 3>& e, double* g) const {
-    const double lnG = e[0] * L[i][0] + e[1] * L[i][1] + e[2] * L[i][2];
+    double dlnG[3] = {L[i][0], L[i][1], L[i][2]};  // d ln G / d e_c
+    double lnG = e[0] * L[i][0] + e[1] * L[i][1] + e[2] * L[i][2];
+    if (ratio) {
+      const double M = e[1], x = eta[i] / M, xa = eta_anchor / M;
+      dlnG[0] = ln_h(x) - ln_h(xa);
+      dlnG[1] = e[0] * (1.0 / (M * (1.0 - xa)) - 1.0 / (M * (1.0 - x)));
+      lnG = e[0] * dlnG[0] + e[2] * L[i][2];
+    }
     const double G = std::exp(lnG);
     double pg[laws::kMaxParams];
     if (breakage) {
@@ -72,7 +93,7 @@ struct Problem {
       law.param_gradient(n[i], pg);
       for (int k = 0; k < n_law; ++k) g[k] = G * pg[k];
       for (std::size_t c = 0; c < 3; ++c)
-        if (free_slot[c] >= 0) g[free_slot[c]] = v * L[i][c];
+        if (free_slot[c] >= 0) g[free_slot[c]] = v * dlnG[c];
     }
     return v;
   }
@@ -144,12 +165,32 @@ Problem make_problem(const std::vector<Series>& data, const FitOptions& opt) {
       break;
   }
   P.fixed = {opt.load_exponent, 0.0, 0.0};
+  P.ratio = opt.factors == Factors::StressRatio && opt.fit_exponents && !P.breakage;
+  if (P.ratio) {
+    const std::string why = stress_ratio_unfit(data, opt);
+    if (!why.empty()) throw DataError(why);
+    double eta_max = 0.0, lsum = 0.0;
+    for (const Series& s : data) {
+      eta_max = std::max(eta_max, stress_ratio(s));
+      lsum += std::log(stress_ratio(s));
+    }
+    P.eta_anchor = std::exp(lsum / static_cast<double>(data.size()));
+    P.free_slot[0] = static_cast<int>(P.params.size());
+    P.params.push_back(Param{"m_ratio", 0.0, 6.0, false});
+    if (opt.friction_angle_deg > 0.0) {
+      P.fixed[1] = failure_ratio_of(opt.friction_angle_deg);
+    } else {
+      P.free_slot[1] = static_cast<int>(P.params.size());
+      P.params.push_back(Param{"M_failure", 1.01 * eta_max, 100.0 * eta_max, true});
+    }
+  }
   if (opt.fit_exponents && !P.breakage) {
     const std::array<double Series::*, 3> field = {&Series::deviator_kpa, &Series::confining_kpa, &Series::frequency_hz};
     const char* names[3] = {"n_load", "k_confinement", "j_frequency"};
     const double lo[3] = {0.0, -4.0, -4.0}, hi[3] = {6.0, 4.0, 4.0};
-    for (std::size_t c = 0; c < 3; ++c) {
-      if (spans_levels(data, field[c])) {
+    for (std::size_t c = P.ratio ? 2 : 0; c < 3; ++c) {
+      const int force = opt.force_free[c];
+      if (force == 1 || (force < 0 && spans_levels(data, field[c]))) {
         P.free_slot[c] = static_cast<int>(P.params.size());
         P.params.push_back(Param{names[c], lo[c], hi[c], false});
       }
@@ -166,6 +207,7 @@ Problem make_problem(const std::vector<Series>& data, const FitOptions& opt) {
       P.n.push_back(s.n[i]);
       P.y.push_back(s.y[i]);
       P.L.push_back(l);
+      P.eta.push_back(stress_ratio(s));
       P.series.push_back(static_cast<int>(si));
     }
   }
@@ -193,14 +235,24 @@ double local_fit(Problem& P, std::vector<double>& u, int evals, Local alg) {
   return P.wss(u.data(), nullptr);
 }
 
-// Student t quantile at 0.975 for nu degrees of freedom: Cornish-Fisher expansion about the
-// normal quantile (Abramowitz & Stegun 26.7.5), within 1e-3 for nu >= 3.
-double t975(double nu) {
-  const double z = 1.959963985;
-  if (!(nu >= 1.0)) return kInf;
-  const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
-  return z + (z3 + z) / (4.0 * nu) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu) +
-         (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu * nu * nu);
+// The fit's law and factors moved from the internal anchor to the reference (stress ratio).
+void to_reference(Fit& out, const Problem& P) {
+  out.law_internal = out.law;
+  if (!P.ratio) return;
+  const double m = out.exponent[0], M = out.exponent[1], j = out.exponent[2];
+  out.ratio_exponent = m;
+  out.failure_ratio = M;
+  out.anchor_ratio = P.eta_anchor;
+  out.failure_ratio_free = P.free_slot[1] >= 0;
+  const double xr = out.ref.deviator_kpa / out.ref.confining_kpa / M;
+  if (xr >= 1.0) {
+    out.reference_fails = true;
+    out.exponent = {kNaN, kNaN, j};
+    return;
+  }
+  out.ln_factor_ref = m * (ln_h(xr) - ln_h(P.eta_anchor / M));
+  out.law = out.law_internal.scaled(std::exp(out.ln_factor_ref));
+  out.exponent = {m / (1.0 - xr), -m / (1.0 - xr), j};
 }
 
 Fit finish(const std::vector<Series>& data, const FitOptions& opt, Problem& P, const std::vector<double>& u) {
@@ -212,6 +264,7 @@ Fit finish(const std::vector<Series>& data, const FitOptions& opt, Problem& P, c
   std::vector<double> theta(k);
   P.unpack(u.data(), out.law, out.exponent, theta.data());
   out.theta = theta;
+  out.factors = P.ratio ? Factors::StressRatio : Factors::Power;
   for (const Param& p : P.params) out.names.push_back(p.name);
   for (std::size_t c = 0; c < 3; ++c) out.exponent_free[c] = P.free_slot[c] >= 0;
   for (double x : u) out.at_bound = out.at_bound || x <= 1e-9 || x >= 1.0 - 1e-9;
@@ -273,6 +326,7 @@ Fit finish(const std::vector<Series>& data, const FitOptions& opt, Problem& P, c
   }
   out.runs_z = var > 0.0 ? (runs - mu) / std::sqrt(var) : 0.0;
   out.evaluations = P.evaluations;
+  to_reference(out, P);
   return out;
 }
 
@@ -320,17 +374,86 @@ std::array<double, 3> p10_p50_p90(std::vector<double> v) {
   return out;
 }
 
-}  // namespace
+constexpr std::size_t kBlockConditions = 5;  // fewer conditions: residual bootstrap within series
 
-double Fit::factor(const Series& s) const {
-  return std::exp(exponent[0] * log_ratio(s.deviator_kpa, ref.deviator_kpa) +
-                  exponent[1] * log_ratio(s.confining_kpa, ref.confining_kpa) +
-                  exponent[2] * log_ratio(s.frequency_hz, ref.frequency_hz));
+// The options that refit resampled data with the structure of `best` (same free exponents).
+FitOptions structure_of(const FitOptions& opt, const Fit& best) {
+  FitOptions o = opt;
+  o.factors = best.factors;
+  for (std::size_t c = 0; c < 3; ++c) o.force_free[c] = best.exponent_free[c] ? 1 : 0;
+  return o;
 }
 
+// Whether resampled data still identify every parameter `best` fitted.
+bool same_structure(const std::vector<Series>& data, const FitOptions& opt, const Fit& best) {
+  const std::array<double Series::*, 3> field = {&Series::deviator_kpa, &Series::confining_kpa, &Series::frequency_hz};
+  if (best.factors == Factors::StressRatio)
+    return stress_ratio_unfit(data, opt).empty() && (!best.exponent_free[2] || spans_levels(data, field[2]));
+  for (std::size_t c = 0; c < 3; ++c)
+    if (best.exponent_free[c] && !spans_levels(data, field[c])) return false;
+  return true;
+}
+
+}  // namespace
+
+// Student t quantile at 0.975 for nu degrees of freedom: Cornish-Fisher expansion about the
+// normal quantile (Abramowitz & Stegun 26.7.5), within 1e-3 for nu >= 3.
+double t975(double nu) {
+  const double z = 1.959963985;
+  if (!(nu >= 1.0)) return kInf;
+  const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
+  return z + (z3 + z) / (4.0 * nu) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu) +
+         (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu * nu * nu);
+}
+
+const char* factors_name(Factors f) { return f == Factors::StressRatio ? "stress-ratio" : "power"; }
+
+std::string stress_ratio_unfit(const std::vector<Series>& data, const FitOptions& opt) {
+  std::set<double> levels;
+  double eta_max = 0.0;
+  for (const Series& s : data) {
+    if (!(s.deviator_kpa > 0.0) || !(s.confining_kpa > 0.0))
+      return "stress-ratio factors: " + s.label + " has no deviator or confining stress";
+    levels.insert(stress_ratio(s));
+    eta_max = std::max(eta_max, stress_ratio(s));
+  }
+  const bool stated = opt.friction_angle_deg > 0.0;
+  const std::size_t need = stated ? 2 : 3;  // m (and M) from the levels' spread
+  if (levels.size() < need)
+    return "stress-ratio factors need " + std::to_string(need) + " or more levels of q/s3' (the data hold " +
+           std::to_string(levels.size()) + ")";
+  if (stated && eta_max >= failure_ratio_of(opt.friction_angle_deg))
+    return "stress-ratio factors: the data reach q/s3' = " + std::to_string(eta_max) +
+           ", beyond the Mohr-Coulomb failure line of phi = " + std::to_string(opt.friction_angle_deg) +
+           " deg (q_f/s3' = " + std::to_string(failure_ratio_of(opt.friction_angle_deg)) + ")";
+  return "";
+}
+
+double Fit::friction_angle_deg() const {
+  return std::isfinite(failure_ratio) ? std::asin(failure_ratio / (failure_ratio + 2.0)) * 180.0 / std::acos(-1.0) : kNaN;
+}
+
+double Fit::ln_factor_internal(const Series& s) const {
+  if (factors == Factors::StressRatio) {
+    const double M = failure_ratio, x = stress_ratio(s) / M;
+    if (!(x < 1.0)) return kInf;  // beyond the failure line: the family predicts collapse
+    return ratio_exponent * (ln_h(x) - ln_h(anchor_ratio / M)) + exponent[2] * log_ratio(s.frequency_hz, ref.frequency_hz);
+  }
+  return exponent[0] * log_ratio(s.deviator_kpa, ref.deviator_kpa) + exponent[1] * log_ratio(s.confining_kpa, ref.confining_kpa) +
+         exponent[2] * log_ratio(s.frequency_hz, ref.frequency_hz);
+}
+
+double Fit::factor(const Series& s) const { return std::exp(ln_factor_internal(s) - ln_factor_ref); }
+
 double Fit::predict(const Series& s, double n) const {
-  const double G = factor(s);
-  return breakage ? law.value(G * n) : G * law.value(n);
+  const double G = std::exp(ln_factor_internal(s));
+  return breakage ? law_internal.value(G * n) : G * law_internal.value(n);
+}
+
+Fit refit(const std::vector<Series>& data, const FitOptions& opt, const std::vector<double>& start) {
+  FitOptions o = opt;
+  o.global = Global::None;
+  return fit_from(data, o, &start);
 }
 
 std::vector<laws::Family> settlement_families() {
@@ -392,22 +515,39 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
   std::discrete_distribution<std::size_t> pick_rel(relw.begin(), relw.end());
   std::vector<std::vector<double>> curves(static_cast<std::size_t>(grid));
   std::vector<double> nlim;
-  FitOptions lo = opt;
+  FitOptions lo = structure_of(opt, best);
   lo.global = Global::None;
-  std::vector<Series> boot = data;  // its values are redrawn for each replicate
+  b.by_condition = data.size() >= kBlockConditions;
+  std::uniform_int_distribution<std::size_t> pick_condition(0, data.size() - 1);
+  std::vector<Series> boot = data;  // redrawn for each replicate
   for (int r = 0; r < replicates; ++r) {
-    for (std::size_t si = 0; si < data.size(); ++si) {
-      std::uniform_int_distribution<std::size_t> pick(0, res[si].size() - 1);
-      for (std::size_t i = 0; i < boot[si].n.size(); ++i)
-        boot[si].y[i] = best.predict(data[si], data[si].n[i]) + res[si][pick(rng)];
+    if (b.by_condition) {
+      // Block bootstrap: whole conditions drawn with replacement, so the correlation of the
+      // residuals within a condition stays in each block and the spread of the factors (and of
+      // the reference curve they extrapolate to) is that between conditions.
+      bool ok = false;
+      for (int tries = 0; tries < 100 && !ok; ++tries) {
+        for (Series& s : boot) s = data[pick_condition(rng)];
+        ok = same_structure(boot, lo, best);
+        if (!ok) ++b.redrawn;
+      }
+      if (!ok) continue;
+    } else {
+      for (std::size_t si = 0; si < data.size(); ++si) {
+        std::uniform_int_distribution<std::size_t> pick(0, res[si].size() - 1);
+        for (std::size_t i = 0; i < boot[si].n.size(); ++i)
+          boot[si].y[i] = best.predict(data[si], data[si].n[i]) + res[si][pick(rng)];
+      }
     }
     const Fit f = fit_from(boot, lo, &best.theta);
     b.theta_samples.push_back(f.theta);
     const double rho = rel.empty() ? 0.0 : std::max(-0.95, rel[pick_rel(rng)]);
+    if (f.reference_fails) ++b.failed_at_reference;  // this replicate puts the reference beyond failure
     for (int g = 0; g < grid; ++g)
-      curves[static_cast<std::size_t>(g)].push_back((1.0 + rho) * f.law.value(b.n[static_cast<std::size_t>(g)]));
-    if (limit > 0.0) nlim.push_back(f.law.inverse(limit / (1.0 + rho)));
+      curves[static_cast<std::size_t>(g)].push_back(f.reference_fails ? kInf : (1.0 + rho) * f.law.value(b.n[static_cast<std::size_t>(g)]));
+    if (limit > 0.0) nlim.push_back(f.reference_fails ? 0.0 : f.law.inverse(limit / (1.0 + rho)));
   }
+  b.replicates = static_cast<int>(b.theta_samples.size());
   for (int g = 0; g < grid; ++g) {
     const auto q = p10_p50_p90(curves[static_cast<std::size_t>(g)]);
     b.p10.push_back(q[0]);
@@ -441,12 +581,55 @@ Bands bootstrap(const std::vector<Series>& data, const FitOptions& opt, const Fi
     FitOptions o = opt;
     o.fit_exponents = false;
     o.global = Global::None;
-    std::vector<double> start(best.theta.begin(), best.theta.begin() + laws::info(best.family).n_params);
+    o.factors = Factors::Power;
+    std::vector<double> start(best.law.p.begin(), best.law.p.begin() + laws::info(best.family).n_params);
     return fit_from({s}, o, &start).law;
   };
-  b.law_p10 = fit_curve(b.p10);
-  b.law_p90 = fit_curve(b.p90);
+  const auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  if (finite(b.p10) && finite(b.p90)) {
+    b.law_p10 = fit_curve(b.p10);
+    b.law_p90 = fit_curve(b.p90);
+  } else {
+    b.law_p10 = b.law_p90 = best.law;
+    b.note = "more than 10 % of the replicates put the reference beyond the failure line: no P10/P90 law";
+  }
   return b;
+}
+
+void jackknife(const std::vector<Series>& data, const FitOptions& opt, Fit& fit) {
+  fit.jk_std_error.clear();
+  fit.jk_note.clear();
+  const std::size_t g = data.size();
+  if (g < 3) {
+    fit.jk_note = "fewer than three conditions: no jackknife";
+    return;
+  }
+  const FitOptions lo = structure_of(opt, fit);
+  std::vector<std::vector<double>> th;
+  std::vector<Series> train;
+  for (std::size_t h = 0; h < g; ++h) {
+    train.clear();
+    for (std::size_t i = 0; i < g; ++i)
+      if (i != h) train.push_back(data[i]);
+    if (!same_structure(train, lo, fit)) {
+      fit.jk_note = "leaving out " + data[h].label + " leaves a fitted factor without its levels: interval not defined";
+      fit.jk_std_error.assign(fit.theta.size(), kInf);
+      fit.jk_t975 = t975(static_cast<double>(g - 1));
+      return;
+    }
+    th.push_back(refit(train, lo, fit.theta).theta);
+  }
+  // Tukey's jackknife variance of a delete-one estimator: (g - 1)/g sum (theta_(i) - mean)^2.
+  const double dg = static_cast<double>(g);
+  for (std::size_t j = 0; j < fit.theta.size(); ++j) {
+    double mean = 0.0, ss = 0.0;
+    for (const auto& t : th) mean += t[j] / dg;
+    for (const auto& t : th) ss += (t[j] - mean) * (t[j] - mean);
+    fit.jk_std_error.push_back(std::sqrt((dg - 1.0) / dg * ss));
+  }
+  fit.jk_t975 = t975(dg - 1.0);
 }
 
 }  // namespace ts::calibrate

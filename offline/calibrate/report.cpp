@@ -40,10 +40,23 @@ std::string jstr(const std::string& s) {
   return o + "\"";
 }
 
+std::string jstrs(const std::vector<std::string>& v) {
+  std::string o = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + jstr(v[i]);
+  return o + "]";
+}
+
 std::string jarr(const std::vector<double>& v) {
   std::string o = "[";
   for (std::size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + jnum(v[i]);
   return o + "]";
+}
+
+std::string g3(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "-" : (v > 0 ? "inf" : "-inf");
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
 }
 
 const char* exponent_name(std::size_t c) {
@@ -55,6 +68,14 @@ std::string fit_json(const Fit& f, const std::string& indent) {
   std::ostringstream o;
   const laws::FamilyInfo& fi = laws::info(f.family);
   o << "{\n" << indent << "  \"law\": " << jstr(fi.name) << ",\n";
+  o << indent << "  \"factors\": " << jstr(factors_name(f.factors)) << ",\n";
+  if (f.factors == Factors::StressRatio)
+    o << indent << "  \"stress_ratio\": {\"form\": \"G = [h(eta/M)/h(eta_ref/M)]^m (f/f_ref)^j, h(x) = x/(1-x), eta = q/s3'\", \"m\": "
+      << jnum(f.ratio_exponent) << ", \"M_failure_ratio\": " << jnum(f.failure_ratio) << ", \"M_fitted\": "
+      << (f.failure_ratio_free ? "true" : "false") << ", \"friction_angle_deg\": " << jnum(f.friction_angle_deg())
+      << ", \"mohr_coulomb\": \"q_f = s3' 2 sin(phi)/(1 - sin(phi)), c = 0, triaxial compression\", \"anchor_ratio\": "
+      << jnum(f.anchor_ratio) << ", \"reference_beyond_failure\": " << (f.reference_fails ? "true" : "false")
+      << ", \"exponents_are\": \"local d ln G / d ln q, d ln G / d ln s3' at the reference\"},\n";
   o << indent << "  \"source\": " << jstr(fi.source) << ",\n";
   o << indent << "  \"params\": " << jstr(f.law.to_text()) << ",\n";
   o << indent << "  \"exponents\": {";
@@ -65,9 +86,19 @@ std::string fit_json(const Fit& f, const std::string& indent) {
   for (std::size_t j = 0; j < f.theta.size(); ++j) {
     const double h = f.t975 * f.std_error[j];
     o << (j ? ", " : "") << jstr(f.names[j]) << ": {\"value\": " << jnum(f.theta[j]) << ", \"std_error\": " << jnum(f.std_error[j])
-      << ", \"ci95\": [" << jnum(f.theta[j] - h) << ", " << jnum(f.theta[j] + h) << "]}";
+      << ", \"ci95\": [" << jnum(f.theta[j] - h) << ", " << jnum(f.theta[j] + h) << "]";
+    if (j < f.jk_std_error.size()) {
+      const double hj = f.jk_t975 * f.jk_std_error[j];
+      o << ", \"jackknife_std_error\": " << jnum(f.jk_std_error[j]) << ", \"jackknife_ci95\": [" << jnum(f.theta[j] - hj) << ", "
+        << jnum(f.theta[j] + hj) << "]";
+    }
+    o << "}";
   }
-  o << "},\n" << indent << "  \"covariance\": [";
+  o << "},\n" << indent << "  \"intervals\": " << jstr(f.jk_std_error.empty() ? "ci95 from s^2 (J^T W J)^-1 only (" + f.jk_note + ")"
+                                                 : "ci95 from s^2 (J^T W J)^-1 (assumes independent residuals); jackknife_ci95 "
+                                                   "leave-one-condition-out (respects correlation within a condition)" +
+                                                       (f.jk_note.empty() ? std::string() : "; " + f.jk_note));
+  o << ",\n" << indent << "  \"covariance\": [";
   for (Eigen::Index i = 0; i < f.covariance.rows(); ++i) {
     o << (i ? ", " : "") << "[";
     for (Eigen::Index j = 0; j < f.covariance.cols(); ++j) o << (j ? ", " : "") << jnum(f.covariance(i, j));
@@ -114,17 +145,53 @@ std::string record_json(const Campaign& c) {
   j << "], \"excluded\": [";
   for (std::size_t i = 0; i < c.skipped.size(); ++i) j << (i ? ", " : "") << jstr(c.skipped[i]);
   j << "]},\n";
+  j << "  \"extrapolation\": {\"reference_inside_data\": " << (c.extrapolation.empty() ? "true" : "false")
+    << ", \"stored_despite_extrapolation\": " << (!c.extrapolation.empty() && o.allow_extrapolation ? "true" : "false")
+    << ", \"allow_extrapolation_flag\": " << (o.allow_extrapolation ? "true" : "false") << ", \"reasons\": " << jstrs(c.extrapolation)
+    << ",\n    \"data_range\": {\"text\": " << jstr(c.hull.describe()) << ", \"deviator_kpa\": [" << jnum(c.hull.deviator_kpa.lo)
+    << ", " << jnum(c.hull.deviator_kpa.hi) << "], \"confining_kpa\": [" << jnum(c.hull.confining_kpa.lo) << ", "
+    << jnum(c.hull.confining_kpa.hi) << "], \"stress_ratio\": [" << jnum(c.hull.stress_ratio.lo) << ", " << jnum(c.hull.stress_ratio.hi)
+    << "], \"frequency_hz\": [" << jnum(c.hull.frequency_hz.lo) << ", " << jnum(c.hull.frequency_hz.hi) << "], \"load_hull_s3_q_kpa\": [";
+  for (std::size_t i = 0; i < c.hull.load.size(); ++i)
+    j << (i ? ", " : "") << "[" << jnum(std::exp(c.hull.load[i][0])) << ", " << jnum(std::exp(c.hull.load[i][1])) << "]";
+  j << "]}},\n";
+  j << "  \"regimes\": {\"criterion\": " << jstr("after Sun et al. (2016): collapse = strain reaches " + jnum(o.regime.failure_strain) +
+                                                 "; else shakedown when the strain gained over the last log-cycle is below " +
+                                                 jnum(o.regime.shakedown_rate) + " of the final strain; else ratcheting")
+    << ", \"collapsed_fitted\": " << (o.include_collapse ? "true" : "false") << ", \"series\": [";
+  for (std::size_t i = 0; i < c.regimes.size(); ++i) {
+    const RegimeRow& r = c.regimes[i];
+    j << (i ? ",\n    " : "\n    ") << "{\"label\": " << jstr(r.label) << ", \"regime\": " << jstr(regime_name(r.c.regime))
+      << ", \"final_strain\": " << jnum(r.c.final_strain) << ", \"max_strain\": " << jnum(r.c.max_strain)
+      << ", \"last_log_cycle_gain\": " << jnum(r.c.last_decade_gain) << ", \"n_failure\": " << jnum(r.c.n_failure)
+      << ", \"fitted\": " << (r.fitted ? "true" : "false") << "}";
+  }
+  j << "],\n    \"collapse_boundary\": " << jstrs(c.collapse_boundary) << "},\n";
+  j << "  \"fouling\": \"no VCI factor: data with vci_pct > 0 are refused\",\n";
+  j << "  \"notes\": " << jstrs(c.notes) << ",\n";
+  j << "  \"holdout\": [";
+  for (std::size_t i = 0; i < c.holdout.summary.size(); ++i) {
+    const HoldoutSummary& h = c.holdout.summary[i];
+    j << (i ? ", " : "") << "{\"mode\": " << jstr(h.mode) << ", \"factors\": " << jstr(h.factors) << ", \"series\": " << h.series
+      << ", \"median_final_error\": " << jnum(h.median_error) << ", \"median_final_error_pooled\": " << jnum(h.median_pooled_error)
+      << ", \"note\": " << jstr(h.note) << "}";
+  }
+  j << "],\n";
   j << "  \"chosen\": " << fit_json(c.best(), "  ") << ",\n";
   j << "  \"ranking\": [";
   for (std::size_t i = 0; i < c.fits.size(); ++i) j << (i ? ",\n    " : "\n    ") << fit_json(c.fits[i], "    ");
   j << "],\n";
   const Bands& b = c.bands;
   j << "  \"bands\": {\"method\": "
-    << jstr(b.replicates > 0 ? "residual bootstrap within series; each replicate scaled by (1 + rho), rho a condition's "
-                               "data-to-model ratio minus 1 (>= 3 conditions) or a point's relative residual where the "
-                               "model is >= 10 % of its top; P10/P90 laws fitted to the percentile curves"
+    << jstr(b.replicates > 0 ? std::string(b.by_condition ? "block bootstrap by condition (whole conditions resampled, so "
+                                                            "the factors' uncertainty reaches the reference curve)"
+                                                          : "residual bootstrap within series") +
+                                   "; each replicate scaled by (1 + rho), rho a condition's "
+                                   "data-to-model ratio minus 1 (>= 3 conditions) or a point's relative residual where the "
+                                   "model is >= 10 % of its top; P10/P90 laws fitted to the percentile curves"
                              : "none (no bootstrap): bands equal the best fit")
-    << ", \"replicates\": " << b.replicates << ",\n    \"law_p10\": " << jstr(b.law_p10.to_text())
+    << ", \"replicates\": " << b.replicates << ", \"redrawn\": " << b.redrawn << ", \"failed_at_reference\": " << b.failed_at_reference
+    << ", \"note\": " << jstr(b.note) << ",\n    \"law_p10\": " << jstr(b.law_p10.to_text())
     << ", \"law_p50\": " << jstr(c.bands.law_p50.to_text()) << ", \"law_p90\": " << jstr(b.law_p90.to_text())
     << ",\n    \"n\": " << jarr(b.n) << ",\n    \"p10_mm\": " << jarr(b.p10) << ",\n    \"p50_mm\": " << jarr(b.p50)
     << ",\n    \"p90_mm\": " << jarr(b.p90) << ",\n    \"theta_p10\": " << jarr(b.theta_p10) << ", \"theta_p50\": " << jarr(b.theta_p50)
@@ -158,20 +225,60 @@ std::string summary_table(const Campaign& c) {
   o << "Joint fit of " << c.settlement.size() << " condition(s), reference q = " << c.options.fit.ref.deviator_kpa
     << " kPa, s3 = " << c.options.fit.ref.confining_kpa << " kPa, f = " << c.options.fit.ref.frequency_hz
     << " Hz; settlement in mm (strain x " << c.options.read.thickness_mm << " mm)\n";
-  std::snprintf(line, sizeof line, "%-4s %-11s %10s %10s %8s %7s %9s %9s  %s\n", "rank", "law", "AIC", "BIC", "RMSE", "R2",
-                "runs z", "n_load", "parameters at the reference");
+  for (const std::string& w : c.extrapolation) o << "WARNING: the reference extrapolates: " << w << "\n";
+  if (!c.extrapolation.empty())
+    o << "WARNING: data span " << c.hull.describe()
+      << (c.options.allow_extrapolation ? "; --allow-extrapolation given (recorded)\n" : "; --store refuses this reference\n");
+  std::snprintf(line, sizeof line, "%-4s %-11s %-12s %10s %10s %8s %7s %9s %9s  %s\n", "rank", "law", "factors", "AIC", "BIC", "RMSE",
+                "R2", "runs z", "n_load", "parameters at the reference");
   o << line;
   for (std::size_t i = 0; i < c.fits.size(); ++i) {
     const Fit& f = c.fits[i];
-    std::snprintf(line, sizeof line, "%-4zu %-11s %10.2f %10.2f %8.4f %7.4f %9.2f %9.3f  %s%s%s\n", i + 1,
-                  laws::info(f.family).name, f.aic, f.bic, f.rmse, f.r2, f.runs_z, f.exponent[0], f.law.to_text().c_str(),
-                  i == c.chosen ? "   <- chosen" : "", f.at_bound ? " (a parameter at a bound)" : "");
+    std::snprintf(line, sizeof line, "%-4zu %-11s %-12s %10.1f %10.1f %8.3g %7.3f %9.1f %9.3g  %s%s%s%s\n", i + 1,
+                  laws::info(f.family).name, factors_name(f.factors), f.aic, f.bic, f.rmse, f.r2, f.runs_z, f.exponent[0],
+                  f.reference_fails ? "(reference beyond failure)" : f.law.to_text().c_str(), i == c.chosen ? "   <- chosen" : "",
+                  f.at_bound ? " (a parameter at a bound)" : "",
+                  f.factors == Factors::StressRatio ? (" M = " + g3(f.failure_ratio) + ", phi = " + g3(f.friction_angle_deg()) + " deg").c_str() : "");
     o << line;
   }
+  for (const std::string& n : c.notes) o << "note: " << n << "\n";
   const Fit& b = c.best();
-  o << "exponents (" << laws::info(b.family).name << "): load n = " << b.exponent[0] << (b.exponent_free[0] ? " (fitted)" : " (fixed)")
-    << ", confinement k = " << b.exponent[1] << (b.exponent_free[1] ? " (fitted)" : " (fixed)") << ", frequency j = "
-    << b.exponent[2] << (b.exponent_free[2] ? " (fitted)" : " (fixed)") << "\n";
+  if (b.factors == Factors::StressRatio)
+    o << "stress-ratio factors: m = " << g3(b.ratio_exponent) << ", M = q_f/s3' = " << g3(b.failure_ratio)
+      << (b.failure_ratio_free ? " (fitted)" : " (from the stated phi)") << ", Mohr-Coulomb phi = " << g3(b.friction_angle_deg())
+      << " deg; local exponents at the reference: ";
+  else
+    o << "exponents (" << laws::info(b.family).name << "): ";
+  o << "load n = " << g3(b.exponent[0]) << (b.exponent_free[0] ? " (fitted)" : " (fixed)")
+    << ", confinement k = " << g3(b.exponent[1]) << (b.exponent_free[1] ? " (fitted)" : " (fixed)") << ", frequency j = "
+    << g3(b.exponent[2]) << (b.exponent_free[2] ? " (fitted)" : " (fixed)") << "\n";
+  o << "95 % intervals (Jacobian s^2 (J'WJ)^-1 | leave-one-condition-out jackknife):\n";
+  for (std::size_t j = 0; j < b.theta.size(); ++j) {
+    const double h = b.t975 * b.std_error[j];
+    o << "  " << b.names[j] << " = " << g3(b.theta[j]) << "  [" << g3(b.theta[j] - h) << ", " << g3(b.theta[j] + h) << "]";
+    if (j < b.jk_std_error.size()) {
+      const double hj = b.jk_t975 * b.jk_std_error[j];
+      o << "  |  [" << g3(b.theta[j] - hj) << ", " << g3(b.theta[j] + hj) << "]";
+    }
+    o << "\n";
+  }
+  if (!b.jk_note.empty()) o << "  jackknife: " << b.jk_note << "\n";
+  if (!c.regimes.empty()) {
+    o << "\nRegime of each test (Sun et al. 2016; collapse = strain reaches " << c.options.regime.failure_strain
+      << ", shakedown = last log-cycle gains < " << 100.0 * c.options.regime.shakedown_rate << " % of the final strain):\n";
+    for (const RegimeRow& r : c.regimes) {
+      std::snprintf(line, sizeof line, "  %-58.58s %-10s final strain %6.3f, last log-cycle %+5.1f %%%s\n", r.label.c_str(),
+                    regime_name(r.c.regime), r.c.final_strain, 100.0 * r.c.last_decade_gain, r.fitted ? "" : "  (left out of the fit)");
+      o << line;
+    }
+    for (const std::string& l : c.collapse_boundary) o << "  collapse boundary: " << l << "\n";
+  }
+  if (!c.holdout.summary.empty()) {
+    o << "\nHeld out (median |error| of the final value; pooled = one curve, no factors):\n";
+    for (const HoldoutSummary& h : c.holdout.summary)
+      o << "  leave one " << h.mode << " out, " << h.factors << " factors: " << g3(100.0 * h.median_error) << " % (pooled "
+        << g3(100.0 * h.median_pooled_error) << " %) over " << h.series << " series" << (h.note.empty() ? "" : "; " + h.note) << "\n";
+  }
   if (c.bands.replicates > 0) {
     o << "bands (" << c.bands.replicates << " bootstrap replicates): P10 " << c.bands.law_p10.to_text() << "; P90 "
       << c.bands.law_p90.to_text() << "\n";
@@ -231,6 +338,21 @@ void write_outputs(const Campaign& c, const std::string& dir) {
         w << c.settlement[cf.series].label << laws::info(f.family).name << f.law.to_text() << f.rmse << f.aic;
         w.end_row();
       }
+  }
+  {
+    io::CsvWriter w(dir + "/regimes.csv", "condition,regime,final_strain,max_strain,last_log_cycle_gain,n_failure,fitted");
+    for (const RegimeRow& r : c.regimes) {
+      w << r.label << regime_name(r.c.regime) << r.c.final_strain << r.c.max_strain << r.c.last_decade_gain << r.c.n_failure
+        << static_cast<std::int64_t>(r.fitted);
+      w.end_row();
+    }
+  }
+  if (!c.holdout.rows.empty()) {
+    io::CsvWriter w(dir + "/holdout.csv", "mode,factors,condition,measured_final_mm,predicted_mm,pooled_mm,error,pooled_error");
+    for (const HoldoutRow& r : c.holdout.rows) {
+      w << r.mode << r.factors << r.label << r.measured << r.predicted << r.pooled << r.error << r.pooled_error;
+      w.end_row();
+    }
   }
   {
     io::CsvWriter w(dir + "/bands.csv", "cycles,p10_mm,p50_mm,p90_mm,best_mm");
@@ -367,7 +489,23 @@ std::string report_html(const Campaign& c) {
   return h.str();
 }
 
+std::string extrapolation_refusal(const Campaign& c, const std::string& db_path) {
+  if (c.extrapolation.empty() || c.options.allow_extrapolation) return "";
+  std::string why;
+  for (const std::string& r : c.extrapolation) why += (why.empty() ? "" : "; ") + r;
+  const Reference& R = c.options.fit.ref;
+  char ref[160];
+  std::snprintf(ref, sizeof ref, "q = %.4g kPa, s3' = %.4g kPa, f = %.4g Hz", R.deviator_kpa, R.confining_kpa, R.frequency_hz);
+  return db_path + ": not stored: the reference (" + ref + ") lies outside the data the law was fitted on: " + why +
+         ". The data span " + c.hull.describe() +
+         ". Give a reference inside them (--ref-deviator-kpa, --ref-confining-kpa, --ref-frequency-hz) or store the "
+         "extrapolation on purpose with --allow-extrapolation (it is recorded)";
+}
+
 std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {
+  // Refused before the database is opened, so a refused store leaves no trace (not even a file).
+  const std::string refusal = extrapolation_refusal(c, db_path);
+  if (!refusal.empty()) throw DataError(refusal);
   runtime::Store store(db_path);  // creates or migrates the schema the runtime reads
   sqlite3* db = store.handle();
   const std::string json = record_json(c);

@@ -23,6 +23,10 @@ void write_outputs(const Campaign& c, const std::string& dir);
 // Appends the record to the runtime database's `calibration` table (creating the schema if the
 // file is new) in one transaction; returns the new calibration_id. Nothing stored is changed.
 // The stored laws are in millimetres at the reference condition.
+// Refuses (DataError, before the database is opened) a reference outside the data's hull unless
+// options.allow_extrapolation.
 std::int64_t store_calibration(const Campaign& c, const std::string& db_path);
+// The refusal message store_calibration would throw, or empty.
+std::string extrapolation_refusal(const Campaign& c, const std::string& db_path);
 
 }  // namespace ts::calibrate

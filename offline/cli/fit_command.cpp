@@ -67,6 +67,26 @@ Runner add_fit_command(CLI::App& app) {
                   "Largest drop below the running maximum, as a fraction of a curve's range")
       ->capture_default_str();
   sub->add_flag("!--no-per-condition", o->per_condition, "Skip fitting each condition on its own");
+  sub->add_option("--factors", o->factors,
+                  "Condition factors: auto (both, lowest AIC), power ((q/q_ref)^n (s3/s3_ref)^k (f/f_ref)^j), "
+                  "stress-ratio (proximity to a Mohr-Coulomb failure line in q/s3')")
+      ->check(CLI::IsMember({"auto", "power", "stress-ratio"}))
+      ->capture_default_str();
+  sub->add_option("--friction-angle-deg", o->fit.friction_angle_deg,
+                  "Stress-ratio factors: fix the failure line at this friction angle (default: fitted)")
+      ->check(CLI::Range(1.0, 89.0));
+  sub->add_flag("--include-collapse", o->include_collapse, "Fit series that collapsed (reached the failure strain) too");
+  sub->add_option("--failure-strain", o->regime.failure_strain, "Strain at which a test counts as collapsed")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->capture_default_str();
+  sub->add_option("--shakedown-rate", o->regime.shakedown_rate,
+                  "Shakedown when the last log-cycle adds less than this fraction of the final strain")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_flag("--allow-extrapolation", o->allow_extrapolation,
+                "Let --store keep a reference outside the data's range (recorded in the row)");
+  sub->add_flag("!--no-jackknife", o->jackknife, "Skip the leave-one-condition-out intervals");
+  sub->add_flag("--holdout", o->holdout, "Held-out checks (leave one condition / stress level out), holdout.csv");
   sub->add_flag("--quiet", x->quiet, "No progress output");
   return [sub, o, x]() -> int {
     if (!sub->parsed()) return -1;
@@ -86,6 +106,8 @@ Runner add_fit_command(CLI::App& app) {
         id = calibrate::store_calibration(c, x->store);
       } catch (const runtime::StoreError& e) {
         throw io::InputError(std::string("--store: ") + e.what());
+      } catch (const calibrate::DataError& e) {
+        throw io::InputError(std::string("--store ") + e.what());
       }
       std::printf("stored calibration %lld in %s\n", static_cast<long long>(id), x->store.c_str());
     }
