@@ -24,6 +24,7 @@ struct CampaignOptions {
   std::string factors = "auto";        // auto | power | stress-ratio (condition factor family)
   std::string breakage = "auto";       // auto | hyperbolic | log | none
   ReadOptions read;
+  bool thickness_given = false;        // --thickness-mm named: strain data reported as settlement
   FitOptions fit;                      // reference, fixed load exponent, global stage, seed
   std::vector<std::string> exclude;    // leave out conditions whose label contains any of these
   int bootstrap = 200;

@@ -1,5 +1,7 @@
 #include "calibrate/report.hpp"
 
+#include "calibrate/plots.hpp"
+
 #include <sqlite3.h>
 
 #include <cmath>
@@ -221,10 +223,12 @@ std::string record_json(const Campaign& c) {
 
 std::string summary_table(const Campaign& c) {
   std::ostringstream o;
+  const Display d = display_of(c);
   char line[512];
   o << "Joint fit of " << c.settlement.size() << " condition(s), reference q = " << c.options.fit.ref.deviator_kpa
     << " kPa, s3 = " << c.options.fit.ref.confining_kpa << " kPa, f = " << c.options.fit.ref.frequency_hz
-    << " Hz; settlement in mm (strain x " << c.options.read.thickness_mm << " mm)\n";
+    << " Hz; values in " << d.axis()
+    << (d.unit == "%" ? " (the stored laws: mm of a " + g3(c.options.read.thickness_mm) + " mm layer)" : "") << "\n";
   for (const std::string& w : c.extrapolation) o << "WARNING: the reference extrapolates: " << w << "\n";
   if (!c.extrapolation.empty())
     o << "WARNING: data span " << c.hull.describe()
@@ -235,8 +239,8 @@ std::string summary_table(const Campaign& c) {
   for (std::size_t i = 0; i < c.fits.size(); ++i) {
     const Fit& f = c.fits[i];
     std::snprintf(line, sizeof line, "%-4zu %-11s %-12s %10.1f %10.1f %8.3g %7.3f %9.1f %9.3g  %s%s%s%s\n", i + 1,
-                  laws::info(f.family).name, factors_name(f.factors), f.aic, f.bic, f.rmse, f.r2, f.runs_z, f.exponent[0],
-                  f.reference_fails ? "(reference beyond failure)" : f.law.to_text().c_str(), i == c.chosen ? "   <- chosen" : "",
+                  laws::info(f.family).name, factors_name(f.factors), f.aic, f.bic, d.per_mm * f.rmse, f.r2, f.runs_z, f.exponent[0],
+                  f.reference_fails ? "(reference beyond failure)" : law_short(f.law.scaled(d.per_mm)).c_str(), i == c.chosen ? "   <- chosen" : "",
                   f.at_bound ? " (a parameter at a bound)" : "",
                   f.factors == Factors::StressRatio ? (" M = " + g3(f.failure_ratio) + ", phi = " + g3(f.friction_angle_deg()) + " deg").c_str() : "");
     o << line;
@@ -252,7 +256,8 @@ std::string summary_table(const Campaign& c) {
   o << "load n = " << g3(b.exponent[0]) << (b.exponent_free[0] ? " (fitted)" : " (fixed)")
     << ", confinement k = " << g3(b.exponent[1]) << (b.exponent_free[1] ? " (fitted)" : " (fixed)") << ", frequency j = "
     << g3(b.exponent[2]) << (b.exponent_free[2] ? " (fitted)" : " (fixed)") << "\n";
-  o << "95 % intervals (Jacobian s^2 (J'WJ)^-1 | leave-one-condition-out jackknife):\n";
+  o << "95 % intervals (Jacobian s^2 (J'WJ)^-1 | leave-one-condition-out jackknife; law parameters in mm"
+    << (b.factors == Factors::StressRatio ? " at the anchor q/s3' = " + g3(b.anchor_ratio) : std::string(" at the reference")) << "):\n";
   for (std::size_t j = 0; j < b.theta.size(); ++j) {
     const double h = b.t975 * b.std_error[j];
     o << "  " << b.names[j] << " = " << g3(b.theta[j]) << "  [" << g3(b.theta[j] - h) << ", " << g3(b.theta[j] + h) << "]";
@@ -280,13 +285,15 @@ std::string summary_table(const Campaign& c) {
         << g3(100.0 * h.median_pooled_error) << " %) over " << h.series << " series" << (h.note.empty() ? "" : "; " + h.note) << "\n";
   }
   if (c.bands.replicates > 0) {
-    o << "bands (" << c.bands.replicates << " bootstrap replicates): P10 " << c.bands.law_p10.to_text() << "; P90 "
-      << c.bands.law_p90.to_text() << "\n";
+    o << "bands (" << c.bands.replicates << (c.bands.by_condition ? " block bootstrap replicates by condition" : " bootstrap replicates")
+      << ", in " << d.unit << "): P10 " << law_short(c.bands.law_p10.scaled(d.per_mm)) << "; P90 "
+      << law_short(c.bands.law_p90.scaled(d.per_mm)) << (c.bands.note.empty() ? "" : "; " + c.bands.note) << "\n";
   }
-  o << "cycles to " << c.bands.limit << " mm at the reference: P10 " << c.bands.n_limit_p10 << ", P50 " << c.bands.n_limit_p50
-    << ", P90 " << c.bands.n_limit_p90 << " (inf = never)\n";
+  o << "cycles to " << g3(c.bands.limit) << " mm" << (d.unit == "%" ? " (" + g3(c.bands.limit * d.per_mm) + " % strain)" : "")
+    << " at the reference: P10 " << g3(c.bands.n_limit_p10) << ", P50 " << g3(c.bands.n_limit_p50) << ", P90 " << g3(c.bands.n_limit_p90)
+    << " (inf = never)\n";
   if (!c.per_condition.empty()) {
-    o << "\nEach condition on its own (RMSE in mm; best family by AIC marked *):\n";
+    o << "\nEach condition on its own (RMSE in " << d.unit << "; best family by AIC marked *):\n";
     std::snprintf(line, sizeof line, "%-58s %10s %10s %10s %10s\n", "condition", "log", "power", "sato", "hyperbolic");
     o << line;
     for (const ConditionFits& cf : c.per_condition) {
@@ -298,7 +305,7 @@ std::string summary_table(const Campaign& c) {
       std::snprintf(line, sizeof line, "%-58s", row.c_str());
       o << line;
       for (std::size_t k = 0; k < cf.fits.size(); ++k) {
-        std::snprintf(line, sizeof line, " %9.4f%s", cf.fits[k].rmse, k == bi ? "*" : " ");
+        std::snprintf(line, sizeof line, " %9.3g%s", d.per_mm * cf.fits[k].rmse, k == bi ? "*" : " ");
         o << line;
       }
       o << "\n";
@@ -307,7 +314,7 @@ std::string summary_table(const Campaign& c) {
   if (!c.breakage_fits.empty()) {
     o << "\nBreakage (ranked by AIC):\n";
     for (const Fit& f : c.breakage_fits)
-      o << "  " << laws::info(f.family).name << ": " << f.law.to_text() << ", RMSE " << f.rmse << ", AIC " << f.aic << "\n";
+      o << "  " << laws::info(f.family).name << ": " << law_short(f.law) << ", RMSE " << g3(f.rmse) << ", AIC " << g3(f.aic) << "\n";
   }
   return o.str();
 }
@@ -371,41 +378,7 @@ void write_outputs(const Campaign& c, const std::string& dir) {
       }
     }
   }
-  const Fit& b = c.best();
-  const std::string law = laws::info(b.family).name;
-  {
-    io::SvgPlot p("Settlement at the reference (" + law + ", joint fit)", "load cycles N", "settlement (mm)", true);
-    p.band(c.bands.n, c.bands.p10, c.bands.p90, "#4e79a7", "P10-P90 band");
-    std::vector<double> best;
-    for (double n : c.bands.n) best.push_back(b.law.value(n));
-    p.line(c.bands.n, best, "#000000", "best fit (P50 law)");
-    for (std::size_t i = 0; i < c.settlement.size(); ++i) {
-      const Series& s = c.settlement[i];
-      const double G = b.factor(s);
-      std::vector<double> y;
-      for (double v : s.y) y.push_back(v / G);
-      std::string lbl = s.label;
-      if (lbl.size() > 40) lbl = lbl.substr(lbl.size() - 40);
-      p.points(s.n, y, io::SvgPlot::palette(i), lbl + " / G");
-    }
-    p.write(dir + "/fit.svg");
-  }
-  {
-    io::SvgPlot p("Each condition: data and joint model (" + law + ")", "load cycles N", "settlement (mm)", true);
-    for (std::size_t i = 0; i < c.settlement.size(); ++i) {
-      const Series& s = c.settlement[i];
-      std::vector<double> n, y;
-      for (int g = 0; g <= 60; ++g) {
-        n.push_back(s.n.front() * std::pow(s.n.back() / s.n.front(), g / 60.0));
-        y.push_back(b.predict(s, n.back()));
-      }
-      std::string lbl = s.label;
-      if (lbl.size() > 40) lbl = lbl.substr(lbl.size() - 40);
-      p.points(s.n, s.y, io::SvgPlot::palette(i), lbl);
-      p.line(n, y, io::SvgPlot::palette(i), "");
-    }
-    p.write(dir + "/conditions.svg");
-  }
+  write_plots(c, dir);
 }
 
 std::string report_html(const Campaign& c) {
@@ -417,45 +390,90 @@ std::string report_html(const Campaign& c) {
   };
   const Fit& b = c.best();
   const CampaignOptions& o = c.options;
+  const Display d = display_of(c);
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>tracksettle calibration</title>\n"
        "<style>body{font-family:sans-serif;margin:2em;max-width:70em}table{border-collapse:collapse;margin:1em 0}"
        "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}td.l{text-align:left}"
-       "tr.chosen{background:#e8f0ff}.note{color:#555}</style></head><body>\n";
+       "tr.chosen{background:#e8f0ff}.note{color:#555}.warn{background:#fff3cd;padding:.5em;border:1px solid #e0c060}"
+       ".grid img{width:32%}</style></head><body>\n";
   h << "<h1>Calibration: " << laws::info(b.family).name << " law</h1>\n";
   h << "<p class=\"note\">" << esc(c.created_utc) << ", tracksettle " << esc(c.code_version) << ". Data: "
     << esc(data_text(c)) << ". Reference: q = " << num(o.fit.ref.deviator_kpa) << " kPa, s3 = " << num(o.fit.ref.confining_kpa)
-    << " kPa, f = " << num(o.fit.ref.frequency_hz) << " Hz; strain &times; " << num(o.read.thickness_mm)
-    << " mm. Weights even in ln N.</p>\n";
-  h << "<h2>Families, joint fit, ranked by AIC</h2>\n<table><tr><th>rank</th><th>law</th><th>AIC</th><th>BIC</th>"
-       "<th>RMSE (mm)</th><th>R&sup2;</th><th>runs z</th><th>n (load)</th><th>k (confinement)</th><th>j (frequency)</th>"
-       "<th>parameters at the reference</th></tr>\n";
+    << " kPa, f = " << num(o.fit.ref.frequency_hz) << " Hz. Values shown in " << esc(d.axis())
+    << (d.unit == "%" ? "; the stored laws are in mm of a " + num(o.read.thickness_mm) + " mm layer" : "") << ". Weights even in ln N.</p>\n";
+  if (!c.extrapolation.empty()) {
+    h << "<div class=\"warn\"><b>The reference extrapolates beyond the data.</b><ul>";
+    for (const std::string& w : c.extrapolation) h << "<li>" << esc(w) << "</li>";
+    h << "</ul>Data: " << esc(c.hull.describe()) << ". "
+      << (o.allow_extrapolation ? "Stored anyway (--allow-extrapolation, recorded)." : "--store refuses this reference.") << "</div>\n";
+  }
+  for (const std::string& n : c.notes) h << "<p class=\"note\">" << esc(n) << "</p>\n";
+  h << "<h2>Law and factor families, joint fit, ranked by AIC</h2>\n<table><tr><th>rank</th><th>law</th><th>factors</th><th>AIC</th><th>BIC</th>"
+       "<th>RMSE (" << d.unit << ")</th><th>R&sup2;</th><th>runs z</th><th>n (load)</th><th>k (confinement)</th><th>j (frequency)</th>"
+       "<th>stress-ratio M (&phi;)</th><th>parameters at the reference (" << d.unit << ")</th></tr>\n";
   for (std::size_t i = 0; i < c.fits.size(); ++i) {
     const Fit& f = c.fits[i];
     h << "<tr" << (i == c.chosen ? " class=\"chosen\"" : "") << "><td>" << i + 1 << "</td><td class=\"l\">"
-      << laws::info(f.family).name << "</td><td>" << num(f.aic, "%.1f") << "</td><td>" << num(f.bic, "%.1f") << "</td><td>"
-      << num(f.rmse) << "</td><td>" << num(f.r2, "%.4f") << "</td><td>" << num(f.runs_z, "%.2f") << "</td>";
-    for (std::size_t k = 0; k < 3; ++k) h << "<td>" << num(f.exponent[k], "%.3f") << (f.exponent_free[k] ? "" : " (fixed)") << "</td>";
-    h << "<td class=\"l\">" << esc(f.law.to_text()) << (f.at_bound ? " (a parameter at a bound)" : "") << "</td></tr>\n";
+      << laws::info(f.family).name << "</td><td class=\"l\">" << factors_name(f.factors) << "</td><td>" << num(f.aic, "%.1f") << "</td><td>" << num(f.bic, "%.1f") << "</td><td>"
+      << num(d.per_mm * f.rmse, "%.3g") << "</td><td>" << num(f.r2, "%.3f") << "</td><td>" << num(f.runs_z, "%.2f") << "</td>";
+    for (std::size_t k = 0; k < 3; ++k) h << "<td>" << g3(f.exponent[k]) << (f.exponent_free[k] ? "" : " (fixed)") << "</td>";
+    h << "<td>" << (f.factors == Factors::StressRatio ? g3(f.failure_ratio) + " (" + g3(f.friction_angle_deg()) + "&deg;)" : "&ndash;") << "</td>";
+    h << "<td class=\"l\">" << (f.reference_fails ? std::string("beyond failure at the reference") : esc(law_short(f.law.scaled(d.per_mm)))) << (f.at_bound ? " (a parameter at a bound)" : "") << "</td></tr>\n";
   }
   h << "</table>\n<h2>Chosen law: parameters</h2>\n<table><tr><th>parameter</th><th>value</th><th>std. error</th>"
-       "<th>95 % interval</th><th>bootstrap P10</th><th>P50</th><th>P90</th></tr>\n";
+       "<th>95 % interval (Jacobian)</th><th>95 % interval (jackknife by condition)</th><th>bootstrap P10</th><th>P50</th><th>P90</th></tr>\n";
   for (std::size_t j = 0; j < b.theta.size(); ++j) {
     const double hw = b.t975 * b.std_error[j];
     h << "<tr><td class=\"l\">" << esc(b.names[j]) << "</td><td>" << num(b.theta[j]) << "</td><td>" << num(b.std_error[j])
-      << "</td><td>[" << num(b.theta[j] - hw) << ", " << num(b.theta[j] + hw) << "]</td>";
+      << "</td><td>[" << num(b.theta[j] - hw) << ", " << num(b.theta[j] + hw) << "]</td><td>";
+    if (j < b.jk_std_error.size())
+      h << "[" << num(b.theta[j] - b.jk_t975 * b.jk_std_error[j]) << ", " << num(b.theta[j] + b.jk_t975 * b.jk_std_error[j]) << "]";
+    else
+      h << "&ndash;";
+    h << "</td>";
     for (const auto* v : {&c.bands.theta_p10, &c.bands.theta_p50, &c.bands.theta_p90})
       h << "<td>" << (j < v->size() ? num((*v)[j]) : std::string("&ndash;")) << "</td>";
     h << "</tr>\n";
   }
-  h << "</table>\n<p>Band laws stored for the runtime: P10 <code>" << esc(c.bands.law_p10.to_text()) << "</code>, P50 <code>"
+  h << "</table>\n";
+  if (!b.jk_note.empty()) h << "<p class=\"note\">Jackknife: " << esc(b.jk_note) << "</p>\n";
+  h << "<p>Band laws stored for the runtime (mm at the reference): P10 <code>" << esc(c.bands.law_p10.to_text()) << "</code>, P50 <code>"
     << esc(b.law.to_text()) << "</code>, P90 <code>" << esc(c.bands.law_p90.to_text()) << "</code> (" << c.bands.replicates
     << " bootstrap replicates). Cycles to " << num(c.bands.limit) << " mm at the reference: P10 " << num(c.bands.n_limit_p10)
     << ", P50 " << num(c.bands.n_limit_p50) << ", P90 " << num(c.bands.n_limit_p90) << ".</p>\n";
   h << "<h2>Plots</h2>\n<p><img src=\"fit.svg\" alt=\"reference curve and band\"></p>\n"
-       "<p><img src=\"conditions.svg\" alt=\"each condition with the joint model\"></p>\n";
+       "<p><img src=\"residuals.svg\" alt=\"residuals against N\"> <img src=\"predicted.svg\" alt=\"predicted against measured\"></p>\n"
+       "<h3>Each condition: data, joint model, its own fit</h3>\n<p class=\"grid\">";
+  for (std::size_t i = 0; i < c.settlement.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "cond_%02zu.svg", i + 1);
+    h << "<img src=\"" << name << "\" alt=\"" << esc(short_label(c.settlement[i])) << "\">";
+  }
+  h << "</p>\n";
+  if (!c.regimes.empty()) {
+    h << "<h2>Regimes (Sun et al. 2016)</h2>\n<p class=\"note\">Collapse: the strain reaches " << num(o.regime.failure_strain)
+      << "; shakedown: the last log-cycle adds less than " << num(100.0 * o.regime.shakedown_rate)
+      << " % of the final strain; else ratcheting. Collapsed tests are " << (o.include_collapse ? "fitted (--include-collapse)" : "left out of the fit")
+      << ".</p>\n<table><tr><th>condition</th><th>regime</th><th>final strain</th><th>last log-cycle</th><th>N at failure</th><th>fitted</th></tr>\n";
+    for (const RegimeRow& r : c.regimes)
+      h << "<tr><td class=\"l\">" << esc(r.label) << "</td><td class=\"l\">" << regime_name(r.c.regime) << "</td><td>"
+        << num(r.c.final_strain, "%.3f") << "</td><td>" << num(100.0 * r.c.last_decade_gain, "%+.1f") << " %</td><td>"
+        << (r.c.n_failure > 0.0 ? g3(r.c.n_failure) : std::string("&ndash;")) << "</td><td>" << (r.fitted ? "yes" : "no") << "</td></tr>\n";
+    h << "</table>\n<ul>";
+    for (const std::string& l : c.collapse_boundary) h << "<li>" << esc(l) << "</li>";
+    h << "</ul>\n";
+  }
+  if (!c.holdout.summary.empty()) {
+    h << "<h2>Held-out checks</h2>\n<table><tr><th>left out</th><th>factors</th><th>series</th><th>median |error| of the final value</th>"
+         "<th>pooled curve (no factors)</th></tr>\n";
+    for (const HoldoutSummary& s : c.holdout.summary)
+      h << "<tr><td class=\"l\">one " << esc(s.mode) << "</td><td class=\"l\">" << esc(s.factors) << "</td><td>" << s.series << "</td><td>"
+        << num(100.0 * s.median_error, "%.3g") << " %</td><td>" << num(100.0 * s.median_pooled_error, "%.3g") << " %</td></tr>\n";
+    h << "</table>\n";
+  }
   if (!c.per_condition.empty()) {
-    h << "<h2>Each condition on its own (RMSE, mm; best by AIC in bold)</h2>\n<table><tr><th>condition</th>";
+    h << "<h2>Each condition on its own (RMSE, " << d.unit << "; best by AIC in bold)</h2>\n<table><tr><th>condition</th>";
     for (laws::Family f : settlement_families()) h << "<th>" << laws::info(f).name << "</th>";
     h << "<th>joint model RMSE</th></tr>\n";
     for (const ConditionFits& cf : c.per_condition) {
@@ -465,10 +483,10 @@ std::string report_html(const Campaign& c) {
         if (cf.fits[k].aic < cf.fits[bi].aic) bi = k;
       h << "<tr><td class=\"l\">" << esc(s.label) << "</td>";
       for (std::size_t k = 0; k < cf.fits.size(); ++k)
-        h << "<td>" << (k == bi ? "<b>" : "") << num(cf.fits[k].rmse) << (k == bi ? "</b>" : "") << "</td>";
+        h << "<td>" << (k == bi ? "<b>" : "") << num(d.per_mm * cf.fits[k].rmse, "%.3g") << (k == bi ? "</b>" : "") << "</td>";
       double ss = 0.0;
       for (std::size_t i = 0; i < s.n.size(); ++i) ss += std::pow(b.predict(s, s.n[i]) - s.y[i], 2);
-      h << "<td>" << num(std::sqrt(ss / static_cast<double>(s.n.size()))) << "</td></tr>\n";
+      h << "<td>" << num(d.per_mm * std::sqrt(ss / static_cast<double>(s.n.size())), "%.3g") << "</td></tr>\n";
     }
     h << "</table>\n";
   }

@@ -90,6 +90,7 @@ Runner add_fit_command(CLI::App& app) {
   sub->add_flag("--quiet", x->quiet, "No progress output");
   return [sub, o, x]() -> int {
     if (!sub->parsed()) return -1;
+    o->thickness_given = sub->count("--thickness-mm") > 0;
     calibrate::Campaign c;
     try {
       c = calibrate::run_campaign(*o, [&](const std::string& line) {
