@@ -2,11 +2,11 @@
 # no Eigen, NLopt, OpenMP or MPI, so it builds alone with -DTRACKSETTLE_RUNTIME_ONLY=ON.
 
 # Settlement and breakage laws, shared with the calibrator.
-add_library(ts_laws STATIC laws/laws.cpp)
+add_library(ts_laws STATIC laws/laws.cpp laws/factors.cpp)
 target_include_directories(ts_laws PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ts_laws PRIVATE ts_warnings)
 
-add_library(ts_runtime STATIC engine.cpp decode.cpp store.cpp config.cpp udpm.cpp)
+add_library(ts_runtime STATIC engine.cpp decode.cpp store.cpp config.cpp udpm.cpp calibration_factors.cpp)
 target_include_directories(ts_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ts_runtime PUBLIC ts_laws ts_msgs SQLite::SQLite3 tomlplusplus::tomlplusplus PRIVATE ts_warnings)
 

@@ -11,6 +11,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "laws/factors.hpp"
 #include "laws/laws.hpp"
 
 namespace ts::runtime {
@@ -24,6 +25,10 @@ struct Calibration {
   bool has_breakage = false;
   laws::Law breakage;
   double load_exponent = 1.0;  // F = (q / q_ref)^n
+  // The whole factor model (runtime/calibration_factors.hpp); has_factors false for a row
+  // stored without it (then power family, n = load_exponent, k = j = 0).
+  laws::FactorModel factors;
+  bool has_factors = false;
 };
 
 struct Settings {

@@ -1,5 +1,7 @@
 #include "store.hpp"
 
+#include "calibration_factors.hpp"
+
 #include <sqlite3.h>
 
 #include <array>
@@ -180,6 +182,7 @@ Calibration Store::load_calibration(std::int64_t id) {
     }
   }
   sqlite3_finalize(st);
+  if (err.empty()) err = read_calibration_factors(db_, c.id, c.load_exponent, c.factors, c.has_factors);
   if (!err.empty()) throw StoreError(path_ + ": calibration " + std::to_string(c.id) + ": " + err);
   return c;
 }

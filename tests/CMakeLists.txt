@@ -11,7 +11,7 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   catch_discover_tests(test_track TEST_PREFIX "track:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_NUM_THREADS=1")
 
   add_executable(test_calibrate main.cpp calibrate/test_fit.cpp calibrate/test_extrapolation.cpp calibrate/test_regime.cpp
-  calibrate/test_factors.cpp calibrate/test_intervals.cpp)
+  calibrate/test_factors.cpp calibrate/test_intervals.cpp calibrate/test_store_factors.cpp)
   target_link_libraries(test_calibrate PRIVATE ts_calibrate Catch2::Catch2 ts_warnings)
   target_compile_definitions(test_calibrate PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(test_calibrate PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)

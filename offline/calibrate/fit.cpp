@@ -450,6 +450,22 @@ double Fit::predict(const Series& s, double n) const {
   return breakage ? law_internal.value(G * n) : G * law_internal.value(n);
 }
 
+laws::FactorModel factor_model(const Fit& fit) {
+  laws::FactorModel f;
+  f.ref_deviator_pa = 1e3 * fit.ref.deviator_kpa;
+  f.ref_confining_pa = 1e3 * fit.ref.confining_kpa;
+  f.ref_frequency_hz = fit.ref.frequency_hz;
+  f.n = fit.exponent[0];
+  f.k = fit.exponent[1];
+  f.j = fit.exponent[2];
+  if (fit.factors == Factors::StressRatio) {
+    f.kind = laws::FactorModel::Kind::StressRatio;
+    f.m = fit.ratio_exponent;
+    f.M = fit.failure_ratio;
+  }
+  return f;
+}
+
 Fit refit(const std::vector<Series>& data, const FitOptions& opt, const std::vector<double>& start) {
   FitOptions o = opt;
   o.global = Global::None;

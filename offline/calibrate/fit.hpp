@@ -32,6 +32,7 @@
 #include <Eigen/Dense>
 
 #include "calibrate/data.hpp"
+#include "laws/factors.hpp"
 #include "laws/laws.hpp"
 
 namespace ts::calibrate {
@@ -120,6 +121,9 @@ Fit refit(const std::vector<Series>& data, const FitOptions& opt, const std::vec
 // residuals within a condition are correlated (the runs test), since a condition is one draw.
 // Needs three or more conditions; infinite where leaving one out loses a factor's levels.
 void jackknife(const std::vector<Series>& data, const FitOptions& opt, Fit& fit);
+
+// The fit's factors as the runtime evaluates them (runtime/laws/factors.hpp), SI units.
+laws::FactorModel factor_model(const Fit& fit);
 
 // Student t quantile at 0.975 for nu degrees of freedom.
 double t975(double nu);

@@ -13,6 +13,7 @@
 
 #include "common/csv.hpp"
 #include "common/svg_plot.hpp"
+#include "calibration_factors.hpp"
 #include "store.hpp"
 
 namespace ts::calibrate {
@@ -527,12 +528,24 @@ std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {
   runtime::Store store(db_path);  // creates or migrates the schema the runtime reads
   sqlite3* db = store.handle();
   const std::string json = record_json(c);
+  // One transaction: the row and its factor columns appear together or not at all.
+  if (sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr) != SQLITE_OK)
+    throw std::runtime_error(db_path + ": cannot begin the calibration transaction: " + sqlite3_errmsg(db));
+  try {
+    runtime::add_calibration_factor_columns(db, db_path);
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
   sqlite3_stmt* st = nullptr;
   const char* sql =
       "INSERT INTO calibration(created_utc, law, params_p10, params_p50, params_p90, load_exponent, breakage_law, "
       "breakage_params, data, code_version, record_json) VALUES(?,?,?,?,?,?,?,?,?,?,?)";
-  if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK)
-    throw std::runtime_error(db_path + ": cannot prepare the calibration insert: " + sqlite3_errmsg(db));
+  if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {
+    const std::string msg = sqlite3_errmsg(db);
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw std::runtime_error(db_path + ": cannot prepare the calibration insert: " + msg);
+  }
   const std::string p10 = c.bands.law_p10.to_text(), p50 = c.bands.law_p50.to_text(), p90 = c.bands.law_p90.to_text();
   const std::string data = data_text(c);
   std::string blaw, bpar;
@@ -558,8 +571,24 @@ std::int64_t store_calibration(const Campaign& c, const std::string& db_path) {
   sqlite3_bind_text(st, 11, json.c_str(), -1, SQLITE_TRANSIENT);
   const int rc = sqlite3_step(st);
   sqlite3_finalize(st);
-  if (rc != SQLITE_DONE) throw std::runtime_error(db_path + ": cannot insert the calibration: " + sqlite3_errmsg(db));
-  return sqlite3_last_insert_rowid(db);
+  if (rc != SQLITE_DONE) {
+    const std::string msg = sqlite3_errmsg(db);
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw std::runtime_error(db_path + ": cannot insert the calibration: " + msg);
+  }
+  const std::int64_t id = sqlite3_last_insert_rowid(db);
+  try {
+    runtime::write_calibration_factors(db, db_path, id, factor_model(c.best()), !c.extrapolation.empty());
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+  if (sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
+    const std::string msg = sqlite3_errmsg(db);
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw std::runtime_error(db_path + ": cannot commit the calibration: " + msg);
+  }
+  return id;
 }
 
 }  // namespace ts::calibrate
