@@ -115,3 +115,24 @@ TEST_CASE("block bootstrap: the band at the reference widens where the reference
   INFO("relative P10-P90 width: " << centre << " at 300 kPa, " << beyond << " at 420 kPa");
   CHECK(beyond > centre * 1.05);
 }
+
+TEST_CASE("jackknife: a condition that alone holds a level leaves the interval undefined, said so", "[calibrate][intervals]") {
+  // Five conditions, only one at 370 kPa: leaving it out leaves one load level, so n is not
+  // identified without it and its jackknife interval cannot be formed.
+  std::vector<Series> d = scattered(3);
+  std::vector<Series> few;
+  for (const Series& s : d)
+    if (s.deviator_kpa == 300.0) few.push_back(s);
+  few.push_back(d.back());  // the 370 kPa, 30 kPa, 20 Hz condition
+  REQUIRE(few.size() == 5);
+  Fit f = fit_law(few, opts());
+  jackknife(few, opts(), f);
+  CHECK_THAT(f.jk_note, Catch::Contains("leaves a fitted factor without its levels"));
+  REQUIRE(f.jk_std_error.size() == f.theta.size());
+  CHECK(std::isinf(f.jk_std_error[0]));
+  // Two conditions: no jackknife at all.
+  Fit g = fit_law({few[0], few[4]}, opts());
+  jackknife({few[0], few[4]}, opts(), g);
+  CHECK(g.jk_std_error.empty());
+  CHECK_THAT(g.jk_note, Catch::Contains("fewer than three"));
+}

@@ -3,6 +3,7 @@
 // request), which otherwise drag the exponents.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -156,4 +157,57 @@ TEST_CASE("fouled ballast (vci_pct > 0) is refused: there is no VCI factor", "[c
                                                    Catch::Contains("fouled.csv"));
   write_csv(csv, d, "0");  // VCI = 0 is fresh ballast: accepted
   CHECK_NOTHROW(run_campaign(co, nullptr));
+}
+
+TEST_CASE("regime classification of random curves against a direct reference", "[calibrate][regime]") {
+  // Reference model of the documented rule, written independently: strain at N_end/10 by
+  // linear interpolation in ln N over the points (constant beyond the ends); collapse iff any
+  // strain >= the cut-off; else shakedown iff gain / final < rate. Random non-decreasing curves
+  // of 5-40 points (sorted by N, as read_csv gives them) over 0.5-6 decades, some reaching the
+  // cut-off, some settling early.
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const RegimeOptions ro;
+  int seen[3] = {0, 0, 0};
+  for (int trial = 0; trial < 500; ++trial) {
+    const int m = 5 + static_cast<int>(u(rng) * 36.0);
+    const double decades = 0.5 + 5.5 * u(rng), top = 0.02 + 0.33 * u(rng);
+    std::vector<double> n, e;
+    for (int i = 0; i < m; ++i) n.push_back(std::pow(10.0, decades * u(rng)));
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+    double acc = 0.0;
+    const double decay = u(rng) < 0.4 ? 12.0 : 0.0;  // some curves settle early (shakedown)
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      acc += u(rng) * std::exp(-decay * static_cast<double>(i) / static_cast<double>(n.size()));
+      e.push_back(acc);
+    }
+    for (double& x : e) x *= top / acc;
+    Series s;
+    s.n = n;
+    for (double x : e) s.y.push_back(300.0 * x);
+    // Reference.
+    const double n_end = n.back(), target = n_end / 10.0;
+    double at = e.front();
+    if (target > n.front()) {
+      for (std::size_t i = 1; i < n.size(); ++i)
+        if (n[i] >= target) {
+          const double t = (std::log(target) - std::log(n[i - 1])) / (std::log(n[i]) - std::log(n[i - 1]));
+          at = e[i - 1] + t * (e[i] - e[i - 1]);
+          break;
+        }
+    }
+    const double span = std::log10(n_end / n.front());
+    const double gain = span >= 1.0 ? e.back() - at : (span > 0.0 ? (e.back() - e.front()) / span : 0.0);
+    const bool fails = *std::max_element(e.begin(), e.end()) >= ro.failure_strain;
+    const Regime want = fails ? Regime::Collapse : (gain / e.back() < ro.shakedown_rate ? Regime::Shakedown : Regime::Ratcheting);
+    const Classified got = classify(s, ro);
+    INFO("trial " << trial << " points " << n.size() << " decades " << span);
+    CHECK(got.regime == want);
+    CHECK(got.last_decade_gain == Approx(gain / e.back()).margin(1e-12));
+    ++seen[static_cast<int>(want)];
+  }
+  CHECK(seen[0] > 20);  // every regime drawn
+  CHECK(seen[1] > 20);
+  CHECK(seen[2] > 20);
 }
