@@ -1,12 +1,20 @@
 #include "calibrate/campaign.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <ctime>
 
 namespace ts::calibrate {
 namespace {
+
+// A number for a message, 4 significant digits.
+std::string g4(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
 
 std::string utc_now() {
   const std::time_t t = std::time(nullptr);
@@ -25,7 +33,7 @@ void rank(std::vector<Fit>& fits) {
 void refuse_fouled(const std::vector<Series>& all) {
   for (const Series& s : all)
     if (s.vci_pct > 0.0)
-      throw DataError(s.origin + ": " + s.label + ": vci_pct = " + std::to_string(s.vci_pct) +
+      throw DataError(s.origin + ": " + s.label + ": vci_pct = " + g4(s.vci_pct) +
                       " % (fouled ballast): the calibrator has no VCI factor and fits fresh ballast only; leave "
                       "fouled conditions out (--exclude VCI=) or calibrate them elsewhere");
 }
@@ -108,7 +116,7 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
   for (const Series& s : c.breakage) check_series(s, 2, opt.monotone_tolerance);
   classify_all(c);
   if (c.settlement.empty())
-    throw DataError("every settlement series collapsed (reached the failure strain " + std::to_string(opt.regime.failure_strain) +
+    throw DataError("every settlement series collapsed (reached the failure strain " + g4(opt.regime.failure_strain) +
                     "): nothing to fit a settlement law to (--include-collapse fits them anyway)");
   c.hull = data_hull(c.settlement);
   c.extrapolation = c.hull.outside(opt.fit.ref.deviator_kpa, opt.fit.ref.confining_kpa, opt.fit.ref.frequency_hz);
@@ -141,16 +149,16 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
     if (opt.law != "auto" && f.family != settlement_family(opt.law)) continue;
     if (f.reference_fails) {
       c.notes.push_back(std::string(laws::info(f.family).name) + " x stress-ratio (rank " + std::to_string(i + 1) +
-                        ") puts the reference q/s3' = " + std::to_string(opt.fit.ref.deviator_kpa / opt.fit.ref.confining_kpa) +
-                        " beyond its failure line M = " + std::to_string(f.failure_ratio) + ": no reference curve, not chosen");
+                        ") puts the reference q/s3' = " + g4(opt.fit.ref.deviator_kpa / opt.fit.ref.confining_kpa) +
+                        " beyond its failure line M = " + g4(f.failure_ratio) + ": no reference curve, not chosen");
       continue;
     }
     c.chosen = i;
     found = true;
   }
   if (!found)
-    throw DataError("no fitted family has a curve at the reference q = " + std::to_string(opt.fit.ref.deviator_kpa) +
-                    " kPa, s3' = " + std::to_string(opt.fit.ref.confining_kpa) +
+    throw DataError("no fitted family has a curve at the reference q = " + g4(opt.fit.ref.deviator_kpa) +
+                    " kPa, s3' = " + g4(opt.fit.ref.confining_kpa) +
                     " kPa: it lies beyond the fitted failure line; give a reference inside the data (" + c.hull.describe() + ")");
   const Fit& best = c.fits[c.chosen];
   // Each condition on its own, at its own condition (the law is that test's curve).

@@ -3,6 +3,7 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -14,6 +15,13 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A number for a message, 4 significant digits.
+std::string g4(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
 
 // ln(v / ref) for a condition factor; a condition not given (NaN) contributes no factor.
 double log_ratio(double v, double ref) { return std::isfinite(v) && v > 0.0 ? std::log(v / ref) : 0.0; }
@@ -423,9 +431,9 @@ std::string stress_ratio_unfit(const std::vector<Series>& data, const FitOptions
     return "stress-ratio factors need " + std::to_string(need) + " or more levels of q/s3' (the data hold " +
            std::to_string(levels.size()) + ")";
   if (stated && eta_max >= failure_ratio_of(opt.friction_angle_deg))
-    return "stress-ratio factors: the data reach q/s3' = " + std::to_string(eta_max) +
-           ", beyond the Mohr-Coulomb failure line of phi = " + std::to_string(opt.friction_angle_deg) +
-           " deg (q_f/s3' = " + std::to_string(failure_ratio_of(opt.friction_angle_deg)) + ")";
+    return "stress-ratio factors: the data reach q/s3' = " + g4(eta_max) +
+           ", beyond the Mohr-Coulomb failure line of phi = " + g4(opt.friction_angle_deg) +
+           " deg (q_f/s3' = " + g4(failure_ratio_of(opt.friction_angle_deg)) + ")";
   return "";
 }
 
