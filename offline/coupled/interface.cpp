@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include "common/input.hpp"
 
 namespace ts::coupled {
 
@@ -27,6 +30,12 @@ Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, do
 }
 
 void Interface::step(double dt, double fe_damping) {
+  // The walls advance by v dt in the DEM step: with another dt (World lowers an automatic step
+  // at rebuilds) they would drift off the FE nodes.
+  if (w_.dt() != dt) {
+    throw std::logic_error("coupled step: the DEM step " + io::format_number(w_.dt()) + " s differs from the coupled step " +
+                           io::format_number(dt) + " s; give the world settings.dt = the coupled step");
+  }
   fy_ = wall_fy_ = 0.0;
   for (std::size_t k = 0; k < walls_.size(); ++k) {
     const dem::Wall& wl = w_.walls[walls_[k]];

@@ -47,6 +47,7 @@ void World::state_io(Self& w, IO& io) {
   for (auto* v : {&w.wall_fs_, &w.wall_fdn_, &w.wall_fds_, &w.wall_mr_, &w.wfx_, &w.wfy_, &w.wmd_, &w.wcx_, &w.wcy_, &w.wxi_, &w.wov_, &w.wpow_})
     io.vec(*v);
   io.vec(w.wactive_);
+  io.vec(w.built_wall_ids_);
   io.vec(w.bond_ia_);
   io.vec(w.bond_ib_);
   for (auto* v : {&w.bfx_, &w.bfy_, &w.bma_, &w.bmb_}) io.vec(*v);

@@ -106,6 +106,10 @@ class World {
   // Call once after setup: derives contact parameters, the time step and the first contact
   // forces. Throws std::invalid_argument for an unusable set-up.
   void initialize();
+  // After changing settings, materials, walls or adding bodies mid-run (a new stage): re-derives
+  // what initialize derives but keeps time, step, contact history (keyed by disc tags and wall
+  // ids) and the energy ledger; the energy the change adds is booked as boundary work.
+  void reconfigure();
   void step();
   void run(std::int64_t steps) {
     for (std::int64_t k = 0; k < steps; ++k) step();
@@ -159,6 +163,7 @@ class World {
     std::vector<std::int32_t> broken;  // bonds broken in this thread's share this step
   };
 
+  void setup();
   void derive_parameters();
   void estimate_dt(bool first);
   bool needs_rebuild() const;
@@ -214,6 +219,7 @@ class World {
   std::vector<double> wall_fs_, wall_fdn_, wall_fds_, wall_mr_;
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
+  std::vector<std::int64_t> built_wall_ids_;  // wall ids by index at the last build (history keys)
   // Bonds: current disc indices of both ends, per-bond outputs (force on B, moments on A and
   // B), and per-disc lists of (2 bond + side) entries for the gather.
   std::vector<std::int32_t> bond_ia_, bond_ib_;
@@ -244,6 +250,7 @@ class World {
   bool initialized_ = false;
   bool any_dashpot_ = false;
   bool any_rolling_ = false;  // some contact has rolling resistance
+  std::size_t setup_discs_ = 0, setup_clumps_ = 0, setup_bonds_ = 0;  // body counts at the last set-up
   std::size_t contacts_ = 0, wall_contacts_ = 0;
   double wall_power_ = 0.0;  // power delivered by walls to discs at the current step
   double max_disp_ = 0.0, max_wall_disp_ = 0.0;

@@ -251,14 +251,14 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
     w.walls[kPlate].p2 = {c.width, side_top};
     w.walls[kPlate].v1 = w.walls[kPlate].v2 = {0.0, 0.0};
     w.materials[0].friction = c.deposition_friction;
-    w.initialize();
+    w.reconfigure();  // the first lift initializes; later ones keep the clock and the history
     r.dt = w.dt();
 
     // 1. Deposit under gravity.
     bool settled = settle(w, c, L.steps);
     if (c.preparation_friction != c.deposition_friction) {
       w.materials[0].friction = c.preparation_friction;
-      w.initialize();
+      w.reconfigure();
     }
     // 2. Compact: the plate comes down onto the lift until the stack has the target unit weight.
     // From the grains' actual mass (a sample cannot hold a fraction of a grain).
@@ -314,7 +314,7 @@ SampleReport prepare_sample(const SampleConfig& c, World& w,
     x.kn = c.wall_kn;
     x.ks = c.wall_ks;
   }
-  w.initialize();
+  w.reconfigure();
   place_plate(w, side_top, 0.0, c.width);
   std::int64_t final_steps = 0;
   const bool final_settled = settle(w, c, final_steps);

@@ -108,3 +108,44 @@ TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity 
   CHECK(e.gravity_work > 0.0);
   CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
 }
+
+TEST_CASE("a stage change mid-run keeps the clock, the ledger and wall history by wall id", "[dem][energy][stages]") {
+  // A disc on a rough floor pushed sideways at its centre by a constant force F below sliding:
+  // it rolls, and its wall contact holds the static friction of rolling, F I/(I + m r^2) = F/3.
+  // Then a stage change: the first wall of the list
+  // (a far-away wall) is removed, so the floor's index shifts from 1 to 0, and friction is
+  // raised. The clock and step go on, the floor contact keeps its shear force (history keyed by
+  // wall id, not index) and the ledger stays closed across the change.
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.5);
+  add_wall(w, {-1.0, 1.0}, {1.0, 1.0}, 1e6, 1e6, 0.5);    // id 1: a ceiling nobody touches
+  add_wall(w, {-1.0, 0.0}, {1.0, 0.0}, 1e6, 1e6, 0.5);    // id 2: the floor
+  w.walls[1].normal_damping_ratio = 0.5;
+  w.walls[1].shear_damping_ratio = 0.5;
+  const double r = 0.01, m = 2700 * M_PI * r * r, g = 9.81;
+  add_disc(w, 0.0, r - m * g / 1e6, r, mat);
+  w.discs.ext_fx[0] = 0.2 * m * g;  // below mu m g: sticks
+  w.settings.gravity = {0.0, -g};
+  w.settings.dt = 1e-5;
+  w.settings.local_damping = 0.3;
+  w.initialize();
+  w.run(40000);
+  const auto before = w.contacts();
+  REQUIRE(before.size() == 1);
+  const double fs = before[0].fs, t = w.time();
+  const std::int64_t step = w.step_index();
+  CHECK(std::fabs(fs) == Approx(0.2 * m * g / 3.0).epsilon(1e-2));  // local damping: ~0.1 %
+  w.walls.erase(w.walls.begin());
+  w.materials[0].friction = 0.9;
+  w.reconfigure();
+  CHECK(w.time() == t);
+  CHECK(w.step_index() == step);
+  const auto after = w.contacts();
+  REQUIRE(after.size() == 1);
+  CHECK(after[0].j == 2);
+  CHECK(after[0].fs == fs);  // carried, not reset or taken from another wall
+  w.run(1000);
+  CHECK(w.time() == Approx(t + 1000 * 1e-5).epsilon(1e-12));
+  const dem::EnergyLedger e = w.energy();
+  CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
+}

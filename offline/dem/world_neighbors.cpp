@@ -1,0 +1,219 @@
+// World: neighbour-list maintenance. Rebuilds carry the contact history (shear springs,
+// dashpot forces, rolling moments) keyed by the discs' permanent tags and the walls' ids.
+#include <omp.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "dem/world.hpp"
+
+namespace ts::dem {
+namespace {
+
+inline std::uint64_t tag_key(std::int32_t a, std::int32_t b) {
+  const std::uint64_t lo = static_cast<std::uint32_t>(std::min(a, b));
+  const std::uint64_t hi = static_cast<std::uint32_t>(std::max(a, b));
+  return lo << 32 | hi;
+}
+
+// 16-bit interleave for Morton order.
+inline std::uint32_t spread(std::uint32_t v) {
+  v &= 0xffff;
+  v = (v | (v << 8)) & 0x00ff00ff;
+  v = (v | (v << 4)) & 0x0f0f0f0f;
+  v = (v | (v << 2)) & 0x33333333;
+  v = (v | (v << 1)) & 0x55555555;
+  return v;
+}
+
+// Contact state carried across neighbour-list rebuilds, keyed by the bodies' permanent tags.
+struct Carried {
+  double fs = 0.0, fdn = 0.0, fds = 0.0, mr = 0.0;
+};
+using History = std::vector<std::pair<std::uint64_t, Carried>>;
+
+Carried lookup(const History& h, std::uint64_t key) {
+  auto it = std::lower_bound(h.begin(), h.end(), key,
+                             [](const auto& e, std::uint64_t k) { return e.first < k; });
+  return (it != h.end() && it->first == key) ? it->second : Carried{};
+}
+
+// Disc-wall history is keyed by the wall's id, not its index: walls added or removed between
+// stages (a box base replaced by FE interface walls) must not inherit another wall's history.
+inline std::uint64_t wall_key(std::int32_t tag, std::int64_t wall_id) {
+  return static_cast<std::uint64_t>(static_cast<std::uint32_t>(tag)) << 32 | static_cast<std::uint32_t>(wall_id);
+}
+
+bool by_key(const std::pair<std::uint64_t, Carried>& a, const std::pair<std::uint64_t, Carried>& b) {
+  return a.first < b.first;
+}
+
+}  // namespace
+
+
+bool World::needs_rebuild() const {
+  return 2.0 * max_disp_ > skin_ || max_disp_ + max_wall_disp_ > skin_;
+}
+
+void World::reorder() {
+  const std::size_t n = discs.size();
+  if (n < 2) return;
+  double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300, rsum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    xmin = std::min(xmin, discs.x[i]);
+    xmax = std::max(xmax, discs.x[i]);
+    ymin = std::min(ymin, discs.y[i]);
+    ymax = std::max(ymax, discs.y[i]);
+    rsum += discs.radius[i];
+  }
+  const double h = std::max(2.0 * rsum / static_cast<double>(n),
+                            std::max(xmax - xmin, ymax - ymin) / 65535.0);
+  std::vector<std::uint64_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto cx = static_cast<std::uint32_t>((discs.x[i] - xmin) / h);
+    const auto cy = static_cast<std::uint32_t>((discs.y[i] - ymin) / h);
+    code[i] = (static_cast<std::uint64_t>(spread(cx) | (spread(cy) << 1)) << 32) |
+              static_cast<std::uint32_t>(discs.tag[i]);
+  }
+  std::vector<std::int32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+    return code[static_cast<std::size_t>(a)] < code[static_cast<std::size_t>(b)];
+  });
+  discs.permute(order);
+  for (std::size_t i = 0; i < n; ++i) {
+    index_of_tag_[static_cast<std::size_t>(discs.tag[i])] = static_cast<std::int32_t>(i);
+  }
+}
+
+void World::rebuild() {
+  const std::size_t n = discs.size();
+  // Keep contact history keyed by the discs' permanent tags.
+  History pair_hist, wall_hist;
+  for (std::size_t i = 0; i + 1 < pairs_.row_start.size(); ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      const std::size_t pu = static_cast<std::size_t>(p);
+      const Carried c{pair_fs_[pu], pair_fdn_[pu], pair_fds_[pu], pair_mr_[pu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
+      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      pair_hist.emplace_back(tag_key(discs.tag[i], discs.tag[j]), c);
+    }
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      const std::size_t eu = static_cast<std::size_t>(e);
+      const Carried c{wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu], wall_mr_[eu]};
+      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
+      wall_hist.emplace_back(wall_key(discs.tag[i], built_wall_ids_[static_cast<std::size_t>(wall_pairs_.wall[eu])]), c);
+    }
+  }
+  std::sort(pair_hist.begin(), pair_hist.end(), by_key);
+  std::sort(wall_hist.begin(), wall_hist.end(), by_key);
+
+  if (cell.any()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (discs.fixed[i] != 2) cell.wrap(discs.x[i], discs.y[i]);
+    }
+    for (std::size_t c = 0; c < clumps.size(); ++c) {
+      cell.wrap(clumps.x[c], clumps.y[c]);
+      place_members(c);
+    }
+  }
+  if (settings.reorder_every > 0 && rebuilds_ % settings.reorder_every == 0) reorder();
+  ++rebuilds_;
+  index_bonds();
+
+  search_.build(discs, walls, cell, skin_, pairs_, wall_pairs_);
+
+  const std::size_t np = pairs_.size();
+  pair_fs_.assign(np, 0.0);
+  pair_fdn_.assign(np, 0.0);
+  pair_fds_.assign(np, 0.0);
+  pair_mr_.assign(np, 0.0);
+  if (!pair_hist.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+        const std::size_t pu = static_cast<std::size_t>(p);
+        const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+        const Carried c = lookup(pair_hist, tag_key(discs.tag[i], discs.tag[j]));
+        pair_fs_[pu] = c.fs;
+        pair_fdn_[pu] = c.fdn;
+        pair_fds_[pu] = c.fds;
+        pair_mr_[pu] = c.mr;
+      }
+    }
+  }
+  const std::size_t nw = wall_pairs_.size();
+  wall_fs_.assign(nw, 0.0);
+  wall_fdn_.assign(nw, 0.0);
+  wall_fds_.assign(nw, 0.0);
+  wall_mr_.assign(nw, 0.0);
+  if (!wall_hist.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+        const std::size_t eu = static_cast<std::size_t>(e);
+        const Carried c = lookup(wall_hist, wall_key(discs.tag[i], walls[static_cast<std::size_t>(wall_pairs_.wall[eu])].id));
+        wall_fs_[eu] = c.fs;
+        wall_fdn_[eu] = c.fdn;
+        wall_fds_[eu] = c.fds;
+        wall_mr_[eu] = c.mr;
+      }
+    }
+  }
+  // First disc of each pair, and the pairs grouped by their second disc for the gather.
+  pair_i_.resize(np);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      pair_i_[static_cast<std::size_t>(p)] = static_cast<std::int32_t>(i);
+    }
+  }
+  rev_start_.assign(n + 1, 0);
+  for (std::size_t p = 0; p < np; ++p) ++rev_start_[static_cast<std::size_t>(pairs_.j[p]) + 1];
+  std::partial_sum(rev_start_.begin(), rev_start_.end(), rev_start_.begin());
+  rev_pair_.resize(np);
+  {
+    std::vector<std::int32_t> fill(rev_start_.begin(), rev_start_.end() - 1);
+    for (std::size_t p = 0; p < np; ++p) {
+      rev_pair_[static_cast<std::size_t>(fill[static_cast<std::size_t>(pairs_.j[p])]++)] =
+          static_cast<std::int32_t>(p);
+    }
+  }
+  out_fx_.assign(np, 0.0);
+  out_fy_.assign(np, 0.0);
+  out_mi_.assign(np, 0.0);
+  out_mj_.assign(np, 0.0);
+  wall_disc_.resize(nw);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      wall_disc_[static_cast<std::size_t>(e)] = static_cast<std::int32_t>(i);
+    }
+  }
+  for (auto* v : {&wfx_, &wfy_, &wmd_, &wcx_, &wcy_, &wxi_, &wov_, &wpow_}) v->assign(nw, 0.0);
+  wactive_.assign(nw, 0);
+
+  for (std::size_t i = 0; i < n; ++i) {
+    discs.x_build[i] = discs.x[i];
+    discs.y_build[i] = discs.y[i];
+  }
+  for (Wall& w : walls) {
+    w.p1_build = w.p1;
+    w.p2_build = w.p2;
+  }
+  built_wall_ids_.resize(walls.size());
+  for (std::size_t k = 0; k < walls.size(); ++k) built_wall_ids_[k] = walls[k].id;
+  max_disp_ = 0.0;
+  max_wall_disp_ = 0.0;
+  // Automatic: one thread for a small world (a step of a few hundred discs costs less than
+  // waking a second thread every step), the OpenMP default from kAutoThreadsMinDiscs on.
+  set_threads(settings.threads > 0 ? settings.threads : (n < kAutoThreadsMinDiscs ? 1 : omp_get_max_threads()));
+  if (initialized_ && settings.dt <= 0.0) estimate_dt(false);
+}
+
+void World::set_threads(int threads) {
+  threads_ = std::max(1, threads);
+  // Same size: keep the storage (this runs inside the step's parallel region at rebuilds).
+  if (acc_.size() != static_cast<std::size_t>(threads_)) {
+    acc_.assign(static_cast<std::size_t>(threads_), ThreadAcc{});
+  }
+}
+
+
+}  // namespace ts::dem
