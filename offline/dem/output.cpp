@@ -18,6 +18,8 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
     : dir_(dir), vtk_(vtk), measures_(std::move(measures)), events_written_(events_written) {
   std::filesystem::create_directories(dir);
   const bool resume = resume_step >= 0;
+  resume_ = resume;
+  resume_step_ = resume_step;
   auto open = [&](const std::string& name, const char* header) {
     const std::string path = dir + "/" + name;
     if (!resume) return io::CsvWriter(path, header);
@@ -227,7 +229,53 @@ void OutputWriter::write_contacts(const World& w) {
   }
 }
 
+void OutputWriter::set_monitors(std::vector<Monitor> monitors) {
+  monitors_ = std::move(monitors);
+  if (monitors_.empty()) return;
+  const std::string path = dir_ + "/monitor.csv";
+  const char* header = "step,time_s,monitor,kind,id,x,y,vx,vy,omega,fx,fy,moment";
+  if (!resume_) {
+    monitor_ = io::CsvWriter(path, header);
+    return;
+  }
+  io::CsvWriter::truncate_after(path, static_cast<double>(resume_step_));
+  monitor_ = io::CsvWriter(path, header, io::CsvWriter::Append{});
+}
+
+void OutputWriter::write_monitors(const World& w) {
+  const std::int64_t step = w.step_index();
+  const double t = w.time();
+  for (const Monitor& m : monitors_) {
+    if (step % m.every != 0) continue;
+    const std::string_view name(m.name);
+    for (std::int32_t tag : m.disc_tags) {
+      const std::size_t i = w.index_of_tag(tag);
+      double vx, vy, om;
+      w.sync_velocity(i, vx, vy, om);
+      const Discs& d = w.discs;
+      monitor_ << step << t << name << std::string_view("disc") << d.id[i] << d.x[i] << d.y[i] << vx << vy << om << d.fx[i]
+               << d.fy[i] << d.moment[i];
+      monitor_.end_row();
+    }
+    for (std::size_t k : m.walls) {
+      const Wall& x = w.walls[k];
+      monitor_ << step << t << name << std::string_view("wall") << x.id << 0.5 * (x.p1.x + x.p2.x) << 0.5 * (x.p1.y + x.p2.y)
+               << 0.5 * (x.v1.x + x.v2.x) << 0.5 * (x.v1.y + x.v2.y) << 0.0 << x.force.x << x.force.y << x.moment;
+      monitor_.end_row();
+    }
+    for (std::size_t c : m.clumps) {
+      double vx, vy, om;
+      w.clump_sync_velocity(c, vx, vy, om);
+      const Clumps& cl = w.clumps;
+      monitor_ << step << t << name << std::string_view("clump") << cl.id[c] << cl.x[c] << cl.y[c] << vx << vy << om << cl.fx[c]
+               << cl.fy[c] << cl.moment[c];
+      monitor_.end_row();
+    }
+  }
+}
+
 void OutputWriter::flush() {
+  if (monitor_.is_open()) monitor_.flush();
   if (servo_.is_open()) servo_.flush();
   if (stress_.is_open()) stress_.flush();
   if (breaks_.is_open()) breaks_.flush();

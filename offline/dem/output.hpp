@@ -11,6 +11,9 @@
 //                 computed union mass (kg/m), inertia (kg m^2/m), centroid, synchronous velocity)
 //   servo.csv     step,time_s,wall,target_pa,measured_pa,velocity,displacement  (servos)
 //   stress.csv    step,time_s,region,sxx,syy,sxy,syx  (Love-Weber, compression positive)
+//   monitor.csv   step,time_s,monitor,kind,id,x,y,vx,vy,omega,fx,fy,moment  ([[monitor]] every N
+//                 steps; kind disc | wall | clump; walls: midpoint, end-point velocity mean, force of
+//                 the discs on the wall; velocities synchronous)
 //   vtk/discs.pvd, vtk/contacts.pvd, vtk/walls.pvd and their per-step .vtp files
 #pragma once
 
@@ -34,6 +37,8 @@ class OutputWriter {
   void write_step(const World& w);          // discs, walls, energy rows
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv
+  void set_monitors(std::vector<Monitor> monitors);  // before the first step
+  void write_monitors(const World& w);      // the monitors due at this step
   // Bond-break events not yet written (they are otherwise written at output steps). Called
   // before every checkpoint, which takes every event so far as written.
   void write_events(const World& w) { if (breaks_.is_open()) write_breaks(w); }
@@ -42,7 +47,10 @@ class OutputWriter {
  private:
   std::string dir_;
   bool vtk_;
-  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_, clumps_;
+  io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_, clumps_, monitor_;
+  std::vector<Monitor> monitors_;
+  bool resume_ = false;
+  std::int64_t resume_step_ = -1;
   std::vector<MeasureRegion> measures_;
   io::PvdSeries discs_pvd_, contacts_pvd_, walls_pvd_, bonds_pvd_, breaks_pvd_;
   std::size_t events_written_ = 0;

@@ -66,7 +66,9 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   if (resumed && options.progress)
     std::fprintf(stderr, "dem: resuming at step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
                  static_cast<long long>(rs.steps), w.time());
+  out.set_monitors(scene.monitors);
   if (!resumed) {
+    out.write_monitors(w);
     out.write_step(w);
     if (vtk) out.write_vtk(w);
   }
@@ -80,6 +82,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   for (; k <= rs.steps; ++k) {
     w.step();
     const bool last = k == rs.steps;
+    out.write_monitors(w);
     if (k % rs.output_every == 0 || last) out.write_step(w);
     if (vtk && (k % vtk_every == 0 || last)) out.write_vtk(w);
     if (k % ck_every == 0 && !last) {

@@ -510,6 +510,42 @@ void read_velocity(const Table& t, World& w, const IdMap& ids) {
   w.drives.push_back(d);
 }
 
+// [[monitor]]: name, discs / walls / clumps = [ids], every = N steps (default output_every).
+Monitor read_monitor(const Table& t, const World& w, const IdMap& ids, std::int64_t output_every) {
+  Monitor m;
+  m.name = t.string("name");
+  if (m.name.empty() || m.name.find_first_of(",\n\"") != std::string::npos)
+    t.fail("name", "must be a non-empty name without commas, quotes or newlines (a CSV field)");
+  m.every = t.integer_or("every", output_every);
+  if (m.every <= 0) t.fail("every", "must be > 0 (steps)");
+  if (t.has("discs")) {
+    for (std::int64_t id : t.integers("discs")) {
+      auto it = ids.find(id);
+      if (it == ids.end()) t.fail("discs", "disc id " + std::to_string(id) + " does not exist");
+      m.disc_tags.push_back(it->second);
+    }
+  }
+  if (t.has("walls")) {
+    for (std::int64_t id : t.integers("walls")) {
+      std::size_t k = 0;
+      while (k < w.walls.size() && w.walls[k].id != id) ++k;
+      if (k == w.walls.size()) t.fail("walls", "wall id " + std::to_string(id) + " does not exist");
+      m.walls.push_back(k);
+    }
+  }
+  if (t.has("clumps")) {
+    for (std::int64_t id : t.integers("clumps")) {
+      std::size_t k = 0;
+      while (k < w.clumps.size() && w.clumps.id[k] != id) ++k;
+      if (k == w.clumps.size()) t.fail("clumps", "clump id " + std::to_string(id) + " does not exist");
+      m.clumps.push_back(k);
+    }
+  }
+  if (m.disc_tags.empty() && m.walls.empty() && m.clumps.empty()) t.fail("discs", "a monitor needs discs, walls or clumps");
+  t.finish();
+  return m;
+}
+
 }  // namespace
 
 StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback) {
@@ -567,6 +603,7 @@ Scene load_scene(const std::string& file) {
   for (std::size_t k = 0; k < w.walls.size(); ++k) wall_index[w.walls[k].id] = k;
   for (const Table& t : root.tables("servo")) read_servo(t, w, wall_index);
   for (const Table& t : root.tables("measure")) s.measures.push_back(read_measure(t));
+  for (const Table& t : root.tables("monitor")) s.monitors.push_back(read_monitor(t, w, id_to_tag, s.run.output_every));
   root.finish();
   if (w.discs.size() == 0) throw InputError(file + ": disc: the scene has no discs");
   return s;

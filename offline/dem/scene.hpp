@@ -27,10 +27,21 @@ struct MeasureRegion {
   double xmin = 0.0, xmax = 0.0, ymin = 0.0, ymax = 0.0;
 };
 
+// A monitor (LAMMPS `fix print`-like): chosen discs, walls and clumps written to monitor.csv
+// every `every` steps, for time histories finer than the output rows.
+struct Monitor {
+  std::string name;
+  std::vector<std::int32_t> disc_tags;
+  std::vector<std::size_t> walls;   // indices
+  std::vector<std::size_t> clumps;  // indices
+  std::int64_t every = 1;
+};
+
 struct Scene {
   World world;
   RunSettings run;
   std::vector<MeasureRegion> measures;
+  std::vector<Monitor> monitors;
   std::string file;
 };
 

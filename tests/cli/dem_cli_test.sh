@@ -17,6 +17,10 @@ r=$(awk -F, 'NR > 1 { t = $2; y = $5; vy = $7 } END {
   if ((t - 0.5) < 1e-12 && (0.5 - t) < 1e-12 && (y - ye) < 1e-12 && (ye - y) < 1e-12 && (vy - ve) < 1e-12 && (ve - vy) < 1e-12) print "ok";
   else printf "t=%g y=%.15g expected %.15g vy=%g expected %g", t, y, ye, vy, ve }' "$out/ff/discs.csv")
 check "free fall y(t) = y0 + v0 t - g t^2/2" "$r"
+# The monitor: every 7 steps (dt = 1e-4), each row on the closed form.
+r=$(awk -F, 'NR > 1 { n++; t = $2; ye = 2.0 + 1.5 * t - 0.5 * 9.81 * t * t; d = $7 - ye; if (d < 0) d = -d; if (d > 1e-12) bad++; if ($1 % 7 != 0) off++ }
+  END { if (n == int(5000 / 7) + 1 && bad == 0 && off == 0) print "ok"; else printf "rows %d (expected %d), %d off the closed form, %d off the cadence", n, int(5000 / 7) + 1, bad, off }' "$out/ff/monitor.csv")
+check "monitor.csv every 7 steps on y0 + v0 t - g t^2/2" "$r"
 [ -f "$out/ff/vtk/discs.pvd" ] && check "ParaView series written" ok || check "ParaView series written" "no vtk/discs.pvd"
 
 # Impact with dashpots: restitution from the final velocities.
@@ -61,7 +65,7 @@ set -e
 "$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume --stop-after 2300 > /dev/null
 "$exe" dem --scene "$scenes/resume.toml" --out "$out/rs_part" --quiet --resume > /dev/null
 r=ok
-for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv contacts.csv vtk/discs.pvd; do
+for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv monitor.csv contacts.csv vtk/discs.pvd; do
   cmp -s "$out/rs_full/$f" "$out/rs_part/$f" || r="$f differs after stop and resume"
 done
 nb=$(($(wc -l < "$out/rs_full/bond_breaks.csv") - 1))

@@ -35,7 +35,7 @@ for round in $(seq 1 8); do
   done
 done
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 > /dev/null
-for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv contacts.csv vtk/discs.pvd; do
+for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv monitor.csv contacts.csv vtk/discs.pvd; do
   cmp -s "$out/full/$f" "$out/killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
 done
 ls "$out"/killed/*.tmp > /dev/null 2>&1 && echo "note: a temporary file was left by a kill (harmless: rewritten next time)"
