@@ -4,3 +4,15 @@ target_link_libraries(tracksettle-traffic PRIVATE ts_msgs ts_warnings)
 # A tap on the daemon's predictions and status (latency summary for the throughput benchmark).
 add_executable(tracksettle-listen traffic/listen.cpp)
 target_link_libraries(tracksettle-listen PRIVATE ts_msgs ts_warnings)
+
+# Read-only planning on the runtime's database: the shared library (reader, forecasts from the
+# runtime's own rules, schedule, output tables) and the planner's command line.
+add_library(ts_planning STATIC planning/line_db.cpp planning/forecast.cpp planning/timefmt.cpp
+  planning/table.cpp planning/schedule.cpp)
+target_include_directories(ts_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/planning)
+target_link_libraries(ts_planning PUBLIC ts_runtime SQLite::SQLite3 PRIVATE ts_warnings)
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(tracksettle-plan plan/main.cpp plan/context.cpp plan/due.cpp plan/segment.cpp plan/whatif.cpp
+    plan/schedule_cmd.cpp plan/tamped.cpp)
+  target_link_libraries(tracksettle-plan PRIVATE ts_planning ts_msgs CLI11::CLI11 ts_warnings)
+endif()

@@ -1,0 +1,207 @@
+#include "line_db.hpp"
+
+#include <sqlite3.h>
+#include <sys/stat.h>
+
+#include <cstring>
+#include <unordered_map>
+
+namespace ts::planning {
+namespace {
+
+// A prepared statement that finalizes itself.
+struct Stmt {
+  sqlite3_stmt* st = nullptr;
+  Stmt(sqlite3* db, const std::string& sql, const std::string& path) {
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) {
+      throw DbError(path + ": " + sqlite3_errmsg(db) + " (reading the runtime's tables)");
+    }
+  }
+  ~Stmt() { sqlite3_finalize(st); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  bool row() { return sqlite3_step(st) == SQLITE_ROW; }
+  std::string text(int c) const {
+    const unsigned char* t = sqlite3_column_text(st, c);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+  double real(int c) const { return sqlite3_column_double(st, c); }
+  std::int64_t integer(int c) const { return sqlite3_column_int64(st, c); }
+  bool null(int c) const { return sqlite3_column_type(st, c) == SQLITE_NULL; }
+};
+
+// Percent-encodes what a URI filename must not carry literally.
+std::string uri_path(const std::string& path) {
+  std::string out;
+  for (const char ch : path) {
+    if (ch == '%' || ch == '?' || ch == '#') {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", static_cast<unsigned char>(ch));
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+LineDb::LineDb(const std::string& path) : path_(path) {
+  struct stat sb {};
+  if (::stat(path.c_str(), &sb) != 0) throw DbError(path + ": no such database file");
+  if (!S_ISREG(sb.st_mode)) throw DbError(path + ": not a regular file");
+  const std::string uri = "file:" + uri_path(path) + "?mode=ro";
+  if (sqlite3_open_v2(uri.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr) != SQLITE_OK) {
+    const std::string why = db_ ? sqlite3_errmsg(db_) : "cannot open";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw DbError(path + ": cannot open read-only: " + why);
+  }
+  sqlite3_busy_timeout(db_, 2000);
+  int version = 0;
+  try {
+    Stmt v(db_, "PRAGMA user_version", path_);
+    if (v.row()) version = static_cast<int>(v.integer(0));
+    Stmt t(db_, "SELECT COUNT(*) FROM sqlite_master WHERE type='table' AND name IN "
+                "('calibration','segments','segment_state','source_cursor','maintenance')", path_);
+    const bool tables = t.row() && t.integer(0) == 5;
+    if (version < 1 || !tables) {
+      throw DbError(path + ": not a tracksettle runtime database (no segments/segment_state/calibration tables; "
+                           "create one with `tracksettle-runtime --config runtime.toml --init`)");
+    }
+  } catch (const DbError& e) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    // A file that is not SQLite at all fails at the first statement.
+    const std::string what = e.what();
+    if (what.find("not a tracksettle") != std::string::npos) throw;
+    throw DbError(path + ": not a tracksettle runtime database (" + what.substr(path.size() + 2) + ")");
+  }
+}
+
+LineDb::~LineDb() { sqlite3_close(db_); }
+
+std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
+  std::string sql =
+      "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
+      "t.calibration_id, t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, "
+      "t.settlement_p90_mm, t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.last_utime, "
+      "t.last_maintenance_utime FROM segments s LEFT JOIN segment_state t USING(segment_id)";
+  std::string where;
+  if (!f.line.empty()) where += " s.line = ?1";
+  if (!f.segment_id.empty()) where += std::string(where.empty() ? "" : " AND") + " s.segment_id = ?2";
+  if (!where.empty()) sql += " WHERE" + where;
+  sql += " ORDER BY s.line, s.chainage_from_m, s.segment_id";
+  Stmt st(db_, sql, path_);
+  if (!f.line.empty()) sqlite3_bind_text(st.st, 1, f.line.c_str(), -1, SQLITE_TRANSIENT);
+  if (!f.segment_id.empty()) sqlite3_bind_text(st.st, 2, f.segment_id.c_str(), -1, SQLITE_TRANSIENT);
+  std::vector<PlanSegment> out;
+  std::unordered_map<std::string, std::size_t> index;
+  while (st.row()) {
+    PlanSegment s;
+    s.id = st.text(0);
+    s.line = st.text(1);
+    s.from_m = st.real(2);
+    s.to_m = st.real(3);
+    s.warning_mm = st.real(4);
+    s.limit_mm = st.real(5);
+    s.has_state = !st.null(6);
+    if (s.has_state) {
+      s.calibration_id = st.integer(6);
+      s.axles_total = st.integer(7);
+      s.equivalent_cycles = st.real(8);
+      for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = st.real(9 + b);
+      s.breakage_cycles = st.real(12);
+      s.rate_cycles_per_s = st.real(13);
+      s.mean_factor = st.real(14);
+      s.last_utime = st.integer(15);
+      s.last_maintenance_utime = st.integer(16);
+    }
+    if (f.with_bins) index.emplace(s.id, out.size());
+    out.push_back(std::move(s));
+  }
+  if (!f.with_bins) return out;
+  Stmt c(db_, f.segment_id.empty() ? "SELECT segment_id, n_bins, axle_load_t, axles FROM source_cursor"
+                                   : "SELECT segment_id, n_bins, axle_load_t, axles FROM source_cursor WHERE segment_id = ?1",
+         path_);
+  if (!f.segment_id.empty()) sqlite3_bind_text(c.st, 1, f.segment_id.c_str(), -1, SQLITE_TRANSIENT);
+  while (c.row()) {
+    auto it = index.find(c.text(0));
+    if (it == index.end()) continue;
+    const int n = static_cast<int>(c.integer(1));
+    if (n < 0 || n > runtime::kMaxBins || sqlite3_column_bytes(c.st, 2) != 4 * n || sqlite3_column_bytes(c.st, 3) != 8 * n) {
+      throw DbError(path_ + ": source_cursor: corrupt bins for segment " + c.text(0));
+    }
+    std::array<float, runtime::kMaxBins> loads{};
+    std::array<std::int64_t, runtime::kMaxBins> axles{};
+    if (n > 0) {
+      std::memcpy(loads.data(), sqlite3_column_blob(c.st, 2), 4 * static_cast<std::size_t>(n));
+      std::memcpy(axles.data(), sqlite3_column_blob(c.st, 3), 8 * static_cast<std::size_t>(n));
+    }
+    std::vector<Bin>& bins = out[it->second].bins;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
+      bool merged = false;
+      for (Bin& b : bins) {
+        if (b.axle_t == static_cast<double>(loads[k])) {
+          b.axles += axles[k];
+          merged = true;
+        }
+      }
+      if (!merged) bins.push_back({static_cast<double>(loads[k]), axles[k]});
+    }
+  }
+  return out;
+}
+
+std::map<std::int64_t, CalibrationInfo> LineDb::calibrations() const {
+  Stmt st(db_, "SELECT calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent, "
+               "breakage_law, breakage_params, data, code_version, record_json FROM calibration ORDER BY calibration_id",
+          path_);
+  std::map<std::int64_t, CalibrationInfo> out;
+  while (st.row()) {
+    CalibrationInfo c;
+    c.cal.id = st.integer(0);
+    c.created_utc = st.text(1);
+    c.law = st.text(2);
+    for (int b = 0; b < 3; ++b) c.params[b] = st.text(3 + b);
+    c.cal.load_exponent = st.real(6);
+    c.breakage_law = st.text(7);
+    c.breakage_params = st.text(8);
+    c.data = st.text(9);
+    c.code_version = st.text(10);
+    c.record_json = st.text(11);
+    const std::string where = path_ + ": calibration " + std::to_string(c.cal.id) + ": ";
+    laws::Family fam;
+    if (!laws::parse_family(c.law, fam) || fam == laws::Family::BreakageHyperbolic || fam == laws::Family::BreakageLog) {
+      throw DbError(where + "unknown settlement law \"" + c.law + "\"");
+    }
+    for (std::size_t b = 0; b < 3; ++b) {
+      const std::string err = laws::Law::parse(fam, c.params[b], c.cal.settlement[b]);
+      if (!err.empty()) throw DbError(where + err);
+    }
+    if (!(c.cal.load_exponent >= 0.0 && c.cal.load_exponent < 20.0)) throw DbError(where + "load_exponent out of range");
+    if (!c.breakage_law.empty() && laws::parse_family(c.breakage_law, fam)) {
+      c.cal.has_breakage = laws::Law::parse(fam, c.breakage_params, c.cal.breakage).empty();
+    }
+    out.emplace(c.cal.id, std::move(c));
+  }
+  return out;
+}
+
+std::vector<Maintenance> LineDb::maintenance(const std::string& segment_id, int limit) const {
+  Stmt st(db_, "SELECT segment_id, utime, kind FROM maintenance WHERE ?1 = '' OR segment_id = ?1 "
+               "ORDER BY utime DESC LIMIT ?2", path_);
+  sqlite3_bind_text(st.st, 1, segment_id.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int(st.st, 2, limit);
+  std::vector<Maintenance> out;
+  while (st.row()) out.push_back({st.text(0), st.text(2), st.integer(1)});
+  return out;
+}
+
+std::int64_t LineDb::newest_utime() const {
+  Stmt st(db_, "SELECT COALESCE(MAX(last_utime), 0) FROM segment_state", path_);
+  return st.row() ? st.integer(0) : 0;
+}
+
+}  // namespace ts::planning

@@ -1,0 +1,80 @@
+// Read-only view of the runtime's SQLite database (schema in runtime/store.cpp and
+// runtime/README.md) for planners: opened as `file:PATH?mode=ro`, so it never writes, never
+// creates a missing file and, the database being in WAL mode, never blocks the daemon's commits
+// (a reader sees the last committed state while a write transaction is open).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine.hpp"
+
+struct sqlite3;
+
+namespace ts::planning {
+
+// A database that is missing, unreadable or not a tracksettle runtime database.
+class DbError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct CalibrationInfo {
+  runtime::Calibration cal;
+  std::string created_utc, law, params[3], breakage_law, breakage_params, data, code_version, record_json;
+};
+
+struct Bin {  // traffic of one axle-load bin, summed over the segment's sources
+  double axle_t = 0.0;
+  std::int64_t axles = 0;
+};
+
+struct PlanSegment {
+  std::string id, line;
+  double from_m = 0.0, to_m = 0.0, warning_mm = 0.0, limit_mm = 0.0;
+  bool has_state = false;  // no row in segment_state yet: no traffic counted
+  std::int64_t calibration_id = 0, axles_total = 0, last_utime = 0, last_maintenance_utime = 0;
+  std::array<double, 3> settlement_mm{};  // P10, P50, P90 curves
+  double equivalent_cycles = 0.0, breakage_cycles = 0.0, rate_cycles_per_s = 0.0, mean_factor = 1.0;
+  std::vector<Bin> bins;  // cumulative counts since each source's boot (traffic mix)
+};
+
+struct Maintenance {
+  std::string segment_id, kind;
+  std::int64_t utime = 0;
+};
+
+struct Filter {
+  std::string line;        // empty: every line
+  std::string segment_id;  // empty: every segment
+  bool with_bins = true;   // read source_cursor for the traffic mix
+};
+
+class LineDb {
+ public:
+  // Throws DbError naming `path` when it is missing, not SQLite, or lacks the runtime's tables.
+  explicit LineDb(const std::string& path);
+  ~LineDb();
+  LineDb(const LineDb&) = delete;
+  LineDb& operator=(const LineDb&) = delete;
+
+  std::vector<PlanSegment> segments(const Filter& f) const;  // ordered by line, chainage, id
+  std::map<std::int64_t, CalibrationInfo> calibrations() const;
+  std::vector<Maintenance> maintenance(const std::string& segment_id, int limit) const;  // newest first
+  // Newest message time over all segments (0 if none): the moment the stored state describes.
+  std::int64_t newest_utime() const;
+  const std::string& path() const { return path_; }
+  sqlite3* handle() const { return db_; }
+
+ private:
+  sqlite3* db_ = nullptr;
+  std::string path_;
+};
+
+}  // namespace ts::planning
