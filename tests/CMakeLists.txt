@@ -46,3 +46,11 @@ add_test(NAME runtime:e2e_udpm
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
           $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Planning queries (tools/plan) on databases built from known state.
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(test_plan main.cpp plan/test_plan.cpp)
+  target_link_libraries(test_plan PRIVATE ts_plan_cmds Catch2::Catch2 ts_warnings)
+  target_include_directories(test_plan PRIVATE ${PROJECT_SOURCE_DIR}/tools/plan)
+  catch_discover_tests(test_plan TEST_PREFIX "plan:")
+endif()

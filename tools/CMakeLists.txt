@@ -12,7 +12,9 @@ add_library(ts_planning STATIC planning/line_db.cpp planning/forecast.cpp planni
 target_include_directories(ts_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/planning)
 target_link_libraries(ts_planning PUBLIC ts_runtime SQLite::SQLite3 PRIVATE ts_warnings)
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
-  add_executable(tracksettle-plan plan/main.cpp plan/context.cpp plan/due.cpp plan/segment.cpp plan/whatif.cpp
+  add_library(ts_plan_cmds STATIC plan/context.cpp plan/due.cpp plan/segment.cpp plan/whatif.cpp
     plan/schedule_cmd.cpp plan/tamped.cpp)
-  target_link_libraries(tracksettle-plan PRIVATE ts_planning ts_msgs CLI11::CLI11 ts_warnings)
+  target_link_libraries(ts_plan_cmds PUBLIC ts_planning ts_msgs PRIVATE ts_warnings)
+  add_executable(tracksettle-plan plan/main.cpp)
+  target_link_libraries(tracksettle-plan PRIVATE ts_plan_cmds CLI11::CLI11 ts_warnings)
 endif()

@@ -1,6 +1,7 @@
 #include "schedule.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -65,13 +66,14 @@ class Planner {
     if (st_[i].deadline >= 0) due_.insert({st_[i].deadline, i});
   }
 
-  // Segments that must be done this week so the later deadlines stay feasible.
+  // Segments still keepable (deadline not passed) that must be done this week so the later
+  // deadlines stay feasible.
   std::size_t needed_now(std::int64_t t, int capacity) const {
     long long x = 0, k = 0;
     const long long n = static_cast<long long>(due_.size());
-    for (const auto& [d, i] : due_) {
+    for (auto it = due_.lower_bound({t, 0}); it != due_.end(); ++it) {
       ++k;
-      const long long j = d < t ? 0 : (d - t) / kWeek_us;
+      const long long j = (it->first - t) / kWeek_us;
       if (j * capacity >= n) break;  // later deadlines cannot need more
       x = std::max(x, k - j * capacity);
     }
@@ -139,21 +141,32 @@ class Planner {
     s.deadline = -1;
   }
 
+  // The next possession's segment: the earliest keepable deadline while keepable ones are
+  // needed, then the earliest passed one (already over the limit: tamped when capacity allows,
+  // never at the cost of a deadline that can still be kept).
+  std::size_t primary(std::int64_t t, int w, bool keepable) const {
+    auto it = keepable ? due_.lower_bound({t, 0}) : due_.begin();
+    for (; it != due_.end() && (keepable || it->first < t); ++it) {
+      if (st_[it->second].visited_week != w) return it->second;
+    }
+    return SIZE_MAX;
+  }
+
   void week(int w, Schedule& out) {
     const std::int64_t t = o_.start_utime + w * kWeek_us;
     const std::size_t need = needed_now(t, out.capacity);
     std::size_t covered = 0;
     std::vector<std::size_t> done;
-    for (int p = 0; p < out.capacity && covered < need; ++p) {
-      auto it = std::find_if(due_.begin(), due_.end(), [&](const auto& e) { return st_[e.second].visited_week != w; });
-      if (it == due_.end()) break;
-      const std::size_t primary = it->second;
+    for (int p = 0; p < out.capacity; ++p) {
+      std::size_t i = covered < need ? primary(t, w, true) : SIZE_MAX;
+      if (i == SIZE_MAX) i = primary(t, w, false);
+      if (i == SIZE_MAX) break;
       const int crew = 1 + p % o_.crews;
-      for (std::size_t j : possession(primary, t, w)) {
-        const bool grouped = j != primary && st_[j].deadline >= t + kWeek_us;
+      for (std::size_t j : possession(i, t, w)) {
+        const bool grouped = j != i && st_[j].deadline >= t + kWeek_us;
+        if (st_[j].deadline >= t) ++covered;
         visit(j, t, w, crew, grouped, out);
         done.push_back(j);
-        ++covered;
       }
       ++possession_;
       ++out.possessions;

@@ -2,9 +2,11 @@
 // over a horizon. The algorithm (tools/plan/README.md):
 //   week by week, from the planning time, each segment has a deadline (the date its chosen curve
 //   reaches the limit). The week's number of segments that must be done now is the smallest x
-//   that keeps the rest feasible: x = max_k (k + 1 - C j_k) over the deadlines in order, j_k the
-//   week of the k-th deadline counted from this one, C possessions a week. Possessions are
-//   opened earliest deadline first until x segments are covered or the week's capacity is used.
+//   that keeps the rest feasible: x = max_k (k - C j_k) over the deadlines not yet passed, in
+//   order (k = 1, 2, ...), j_k the week of the k-th deadline counted from this one, C possessions
+//   a week. Possessions are opened earliest deadline first until x segments are covered; capacity
+//   left over goes to segments already past their deadline (earliest first), never at the cost
+//   of a deadline that can still be kept.
 //   A possession grows from its segment to the neighbours on the same line (consecutive in
 //   chainage, the stretch at most `possession_m` long) that must be done this week anyway, or
 //   whose tamping now saves a visit over the horizon: visits needed if tamped now,
