@@ -54,3 +54,9 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_include_directories(test_plan PRIVATE ${PROJECT_SOURCE_DIR}/tools/plan)
   catch_discover_tests(test_plan TEST_PREFIX "plan:")
 endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/plan_cli_test.sh $<TARGET_FILE:tracksettle-plan>
+            $<TARGET_FILE:tracksettle-runtime> $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/plan_cli)
+  set_tests_properties(plan:cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

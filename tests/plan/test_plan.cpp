@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <random>
 #include <set>
@@ -329,4 +330,64 @@ TEST_CASE("schedule: random lines against a reference (unit jobs, weekly capacit
     for (const auto& m : p.missed) unvisited += m.visit_utime < 0;
     CHECK(static_cast<int>(seen.size()) + unvisited == n);
   }
+}
+
+TEST_CASE("a query answers while a writer holds a write transaction (WAL reader)", "[plan]") {
+  const std::string db = fresh_db("ts_plan_wal.sqlite", {due_in("A", 30), due_in("B", 10)});
+  sqlite3* w = nullptr;
+  REQUIRE(sqlite3_open(db.c_str(), &w) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(w, "BEGIN IMMEDIATE; UPDATE segment_state SET settlement_mm = 11.5 WHERE segment_id = 'A'",
+                       nullptr, nullptr, nullptr) == SQLITE_OK);
+  // The reader sees the last committed state at once (no busy wait), and the writer then commits.
+  auto c = ctx(db);
+  std::ostringstream out;
+  ts::plan::run_due(c, {"180d", "", "p50", 0.0}, out);
+  const auto rows = csv(out.str());
+  REQUIRE(rows.size() == 3);
+  CHECK(rows[2][1] == "A");
+  CHECK(rows[2][5] == "10");  // settlement_mm as committed, not the open transaction's 11.5
+  CHECK(sqlite3_exec(w, "COMMIT", nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(w);
+  std::ostringstream again;
+  auto c2 = ctx(db);
+  ts::plan::run_due(c2, {"180d", "", "p50", 0.0}, again);
+  // A now: (e^5 - e^4.75) / (e^5 - e^4) x 30 d = 10.5 d, after B's 10 d.
+  const auto after = csv(again.str());
+  REQUIRE(after.size() == 3);
+  CHECK(after[2][1] == "A");
+  CHECK(after[2][5] == "11.5");
+}
+
+TEST_CASE("missing, foreign and corrupt databases are usage errors naming --db", "[plan]") {
+  const auto dir = std::filesystem::temp_directory_path();
+  auto expect = [](const std::string& path, const std::string& what) {
+    auto c = ctx(path);
+    std::ostringstream out;
+    try {
+      ts::plan::run_due(c, {"180d", "", "p50", 0.0}, out);
+      FAIL("no error for " << path);
+    } catch (const ts::plan::UsageError& e) {
+      const std::string m = e.what();
+      CHECK(m.rfind("--db: ", 0) == 0);
+      CHECK(m.find(what) != std::string::npos);
+    }
+  };
+  expect((dir / "ts_plan_missing.sqlite").string(), "no such database file");
+  CHECK_FALSE(std::filesystem::exists(dir / "ts_plan_missing.sqlite"));  // read-only: never created
+  const std::string foreign = (dir / "ts_plan_foreign.sqlite").string();
+  std::filesystem::remove(foreign);
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open(foreign.c_str(), &h) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(h, "CREATE TABLE t(x); INSERT INTO t VALUES(1)", nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(h);
+  expect(foreign, "not a tracksettle runtime database");
+  const std::string text = (dir / "ts_plan_text.sqlite").string();
+  { std::ofstream(text) << "segment_id,limit_mm\nA,12\n"; }
+  expect(text, "not a tracksettle runtime database");
+  // A runtime database whose calibration text is broken: named, with the calibration.
+  const std::string bad = fresh_db("ts_plan_badcal.sqlite", {due_in("A", 30)});
+  REQUIRE(sqlite3_open(bad.c_str(), &h) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(h, "UPDATE calibration SET params_p50 = 'a=x'", nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(h);
+  expect(bad, "calibration 1");
 }

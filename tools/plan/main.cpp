@@ -59,6 +59,22 @@ int main(int argc, char** argv) {
   t->add_option("--url", tp.url, "LCM url (default: the config's lcm_url, else udpm://239.255.76.67:7667?ttl=0)");
   t->add_option("--channel", tp.channel, "channel (default: the config's, else TRACK_MAINTENANCE)");
 
+  // CLI11 reports a misspelt subcommand only as "a subcommand is required": name it.
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--db" || a == "--config" || a == "--format" || a == "--now") {
+      ++i;
+      continue;
+    }
+    if (a.rfind("-", 0) == 0) continue;
+    const auto subs = app.get_subcommands([&](const CLI::App* x) { return x->get_name() == a; });
+    if (subs.empty()) {
+      std::cerr << "tracksettle-plan: error: unknown subcommand \"" << a
+                << "\" (due, segment, whatif, schedule, tamped; see --help)\n";
+      return 2;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
