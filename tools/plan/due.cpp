@@ -42,6 +42,7 @@ void run_due(Context& c, const DueArgs& a, std::ostream& out) {
   planning::Table t({{"rank", 0}, {"segment_id"}, {"line"}, {"from_m", 5}, {"to_m", 5}, {"settlement_mm", 3},
                      {"limit_mm", 3}, {"date_p10"}, {"date_p50"}, {"date_p90"}, {"days_p50", 3},
                      {"mgt_per_year", 3}, {"axles_per_day", 3}, {"calibration"}});
+  t.reserve(rows.size());
   int rank = 0;
   for (const Row& r : rows) {
     const planning::PlanSegment& s = segs[r.i];

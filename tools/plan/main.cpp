@@ -9,6 +9,7 @@
 
 int main(int argc, char** argv) {
   using namespace ts::plan;
+  std::ios::sync_with_stdio(false);  // 100,000-row answers: no stdio call per field
   CLI::App app{"tracksettle-plan: which segments reach their limit, and when; tamping plans; what-ifs.\n"
                "Reads the runtime's SQLite database read-only (never blocks the daemon)."};
   app.require_subcommand(1, 1);

@@ -59,6 +59,7 @@ void run_whatif(Context& c, const WhatifArgs& a, std::ostream& out) {
   });
   planning::Table t({{"segment_id"}, {"line"}, {"limit_mm", 3}, {"load_factor", 4}, {"load_factor_whatif", 4},
                      {"date_" + a.by}, {"date_" + a.by + "_whatif"}, {"years", 3}, {"years_whatif", 3}, {"ratio", 4}});
+  t.reserve(rows.size());
   for (const Row& r : rows) {
     const planning::PlanSegment& s = segs[r.i];
     const double y0 = years_from(r.now, s.last_utime), y1 = years_from(r.then, s.last_utime);

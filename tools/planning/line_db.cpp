@@ -3,11 +3,11 @@
 #include <sqlite3.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstring>
-#include <unordered_map>
+#include <string_view>
 
 namespace ts::planning {
-namespace {
 
 // A prepared statement that finalizes itself.
 struct Stmt {
@@ -29,6 +29,8 @@ struct Stmt {
   std::int64_t integer(int c) const { return sqlite3_column_int64(st, c); }
   bool null(int c) const { return sqlite3_column_type(st, c) == SQLITE_NULL; }
 };
+
+namespace {
 
 // Percent-encodes what a URI filename must not carry literally.
 std::string uri_path(const std::string& path) {
@@ -83,23 +85,31 @@ LineDb::LineDb(const std::string& path) : path_(path) {
 LineDb::~LineDb() { sqlite3_close(db_); }
 
 std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
-  std::string sql =
-      "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
-      "t.calibration_id, t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, "
-      "t.settlement_p90_mm, t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.last_utime, "
-      "t.last_maintenance_utime FROM segments s LEFT JOIN segment_state t USING(segment_id)";
   std::string where;
   if (!f.line.empty()) where += " s.line = ?1";
   if (!f.segment_id.empty()) where += std::string(where.empty() ? "" : " AND") + " s.segment_id = ?2";
-  if (!where.empty()) sql += " WHERE" + where;
-  sql += " ORDER BY s.line, s.chainage_from_m, s.segment_id";
+  if (!where.empty()) where = " WHERE" + where;
+  std::size_t count = 0;
+  {
+    Stmt n(db_, "SELECT COUNT(*) FROM segments s" + where, path_);
+    if (!f.line.empty()) sqlite3_bind_text(n.st, 1, f.line.c_str(), -1, SQLITE_TRANSIENT);
+    if (!f.segment_id.empty()) sqlite3_bind_text(n.st, 2, f.segment_id.c_str(), -1, SQLITE_TRANSIENT);
+    if (n.row()) count = static_cast<std::size_t>(n.integer(0));
+  }
+  const std::string sql =
+      "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
+      "t.calibration_id, t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, "
+      "t.settlement_p90_mm, t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.last_utime, "
+      "t.last_maintenance_utime FROM segments s LEFT JOIN segment_state t USING(segment_id)" +
+      where + " ORDER BY s.line, s.chainage_from_m, s.segment_id";
   Stmt st(db_, sql, path_);
   if (!f.line.empty()) sqlite3_bind_text(st.st, 1, f.line.c_str(), -1, SQLITE_TRANSIENT);
   if (!f.segment_id.empty()) sqlite3_bind_text(st.st, 2, f.segment_id.c_str(), -1, SQLITE_TRANSIENT);
   std::vector<PlanSegment> out;
-  std::unordered_map<std::string, std::size_t> index;
+  out.reserve(count);
   while (st.row()) {
-    PlanSegment s;
+    out.emplace_back();
+    PlanSegment& s = out.back();
     s.id = st.text(0);
     s.line = st.text(1);
     s.from_m = st.real(2);
@@ -107,51 +117,73 @@ std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
     s.warning_mm = st.real(4);
     s.limit_mm = st.real(5);
     s.has_state = !st.null(6);
-    if (s.has_state) {
-      s.calibration_id = st.integer(6);
-      s.axles_total = st.integer(7);
-      s.equivalent_cycles = st.real(8);
-      for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = st.real(9 + b);
-      s.breakage_cycles = st.real(12);
-      s.rate_cycles_per_s = st.real(13);
-      s.mean_factor = st.real(14);
-      s.last_utime = st.integer(15);
-      s.last_maintenance_utime = st.integer(16);
-    }
-    if (f.with_bins) index.emplace(s.id, out.size());
-    out.push_back(std::move(s));
+    if (!s.has_state) continue;
+    s.calibration_id = st.integer(6);
+    s.axles_total = st.integer(7);
+    s.equivalent_cycles = st.real(8);
+    for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = st.real(9 + b);
+    s.breakage_cycles = st.real(12);
+    s.rate_cycles_per_s = st.real(13);
+    s.mean_factor = st.real(14);
+    s.last_utime = st.integer(15);
+    s.last_maintenance_utime = st.integer(16);
   }
-  if (!f.with_bins) return out;
-  Stmt c(db_, f.segment_id.empty() ? "SELECT segment_id, n_bins, axle_load_t, axles FROM source_cursor"
-                                   : "SELECT segment_id, n_bins, axle_load_t, axles FROM source_cursor WHERE segment_id = ?1",
+  if (f.with_bins) read_bins(f, out);
+  return out;
+}
+
+void LineDb::read_bins(const Filter& f, std::vector<PlanSegment>& out) const {
+  // The cursors in segment_id order, merged with the segments sorted the same way: no map
+  // from ids and no allocation per segment (the bins of a segment are consecutive in the pool).
+  // (source_cursor's key is (source_id, segment_id): a join on segment_id alone would scan it
+  // once per segment, and a read-only reader cannot add an index.)
+  std::vector<std::uint32_t> by_id(out.size());
+  for (std::size_t i = 0; i < out.size(); ++i) by_id[i] = static_cast<std::uint32_t>(i);
+  std::sort(by_id.begin(), by_id.end(), [&](std::uint32_t a, std::uint32_t b) { return out[a].id < out[b].id; });
+  Stmt c(db_, std::string("SELECT segment_id, n_bins, axle_load_t, axles FROM source_cursor") +
+                  (f.segment_id.empty() ? "" : " WHERE segment_id = ?1") + " ORDER BY segment_id",
          path_);
   if (!f.segment_id.empty()) sqlite3_bind_text(c.st, 1, f.segment_id.c_str(), -1, SQLITE_TRANSIENT);
+  std::vector<std::pair<std::size_t, std::size_t>> spans(out.size(), {0, 0});
+  pool_.clear();
+  pool_.reserve(2 * out.size());
+  std::size_t k = 0;
   while (c.row()) {
-    auto it = index.find(c.text(0));
-    if (it == index.end()) continue;
-    const int n = static_cast<int>(c.integer(1));
-    if (n < 0 || n > runtime::kMaxBins || sqlite3_column_bytes(c.st, 2) != 4 * n || sqlite3_column_bytes(c.st, 3) != 8 * n) {
-      throw DbError(path_ + ": source_cursor: corrupt bins for segment " + c.text(0));
+    const std::string_view id(reinterpret_cast<const char*>(sqlite3_column_text(c.st, 0)),
+                              static_cast<std::size_t>(sqlite3_column_bytes(c.st, 0)));
+    while (k < by_id.size() && out[by_id[k]].id < id) ++k;
+    if (k == by_id.size()) break;
+    if (out[by_id[k]].id != id) continue;  // a cursor of a segment not asked for
+    auto& span = spans[by_id[k]];
+    if (span.second == 0) span.first = pool_.size();
+    add_bins(c, span);
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].bins = {pool_.data() + spans[i].first, spans[i].second};
+}
+
+void LineDb::add_bins(Stmt& c, std::pair<std::size_t, std::size_t>& span) const {
+  const int n = static_cast<int>(c.integer(1));
+  if (n < 0 || n > runtime::kMaxBins || sqlite3_column_bytes(c.st, 2) != 4 * n || sqlite3_column_bytes(c.st, 3) != 8 * n) {
+    throw DbError(path_ + ": source_cursor: corrupt bins for segment " + c.text(0));
+  }
+  std::array<float, runtime::kMaxBins> loads{};
+  std::array<std::int64_t, runtime::kMaxBins> axles{};
+  if (n > 0) {
+    std::memcpy(loads.data(), sqlite3_column_blob(c.st, 2), 4 * static_cast<std::size_t>(n));
+    std::memcpy(axles.data(), sqlite3_column_blob(c.st, 3), 8 * static_cast<std::size_t>(n));
+  }
+  for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
+    Bin* same = nullptr;
+    for (std::size_t j = span.first; j < span.first + span.second; ++j) {
+      if (pool_[j].axle_t == static_cast<double>(loads[k])) same = &pool_[j];
     }
-    std::array<float, runtime::kMaxBins> loads{};
-    std::array<std::int64_t, runtime::kMaxBins> axles{};
-    if (n > 0) {
-      std::memcpy(loads.data(), sqlite3_column_blob(c.st, 2), 4 * static_cast<std::size_t>(n));
-      std::memcpy(axles.data(), sqlite3_column_blob(c.st, 3), 8 * static_cast<std::size_t>(n));
-    }
-    std::vector<Bin>& bins = out[it->second].bins;
-    for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
-      bool merged = false;
-      for (Bin& b : bins) {
-        if (b.axle_t == static_cast<double>(loads[k])) {
-          b.axles += axles[k];
-          merged = true;
-        }
-      }
-      if (!merged) bins.push_back({static_cast<double>(loads[k]), axles[k]});
+    if (same) {
+      same->axles += axles[k];
+    } else {
+      pool_.push_back({static_cast<double>(loads[k]), axles[k]});
+      ++span.second;
     }
   }
-  return out;
 }
 
 std::map<std::int64_t, CalibrationInfo> LineDb::calibrations() const {

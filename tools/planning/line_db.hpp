@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +19,8 @@
 struct sqlite3;
 
 namespace ts::planning {
+
+struct Stmt;
 
 // A database that is missing, unreadable or not a tracksettle runtime database.
 class DbError : public std::runtime_error {
@@ -42,7 +45,9 @@ struct PlanSegment {
   std::int64_t calibration_id = 0, axles_total = 0, last_utime = 0, last_maintenance_utime = 0;
   std::array<double, 3> settlement_mm{};  // P10, P50, P90 curves
   double equivalent_cycles = 0.0, breakage_cycles = 0.0, rate_cycles_per_s = 0.0, mean_factor = 1.0;
-  std::vector<Bin> bins;  // cumulative counts since each source's boot (traffic mix)
+  // Cumulative counts since each source's boot (the traffic mix), summed over sources per load;
+  // they live in the LineDb's pool (valid while it lives, until the next segments() call).
+  std::span<const Bin> bins;
 };
 
 struct Maintenance {
@@ -64,7 +69,8 @@ class LineDb {
   LineDb(const LineDb&) = delete;
   LineDb& operator=(const LineDb&) = delete;
 
-  std::vector<PlanSegment> segments(const Filter& f) const;  // ordered by line, chainage, id
+  // Ordered by line, chainage, id, with their state and (with_bins) the cursors' traffic mix.
+  std::vector<PlanSegment> segments(const Filter& f) const;
   std::map<std::int64_t, CalibrationInfo> calibrations() const;
   std::vector<Maintenance> maintenance(const std::string& segment_id, int limit) const;  // newest first
   // Newest message time over all segments (0 if none): the moment the stored state describes.
@@ -75,6 +81,9 @@ class LineDb {
  private:
   sqlite3* db_ = nullptr;
   std::string path_;
+  mutable std::vector<Bin> pool_;
+  void add_bins(Stmt& row, std::pair<std::size_t, std::size_t>& span) const;
+  void read_bins(const Filter& f, std::vector<PlanSegment>& out) const;
 };
 
 }  // namespace ts::planning

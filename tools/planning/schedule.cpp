@@ -27,6 +27,11 @@ class Planner {
   Planner(const std::vector<PlanSegment>& segs, const Forecaster& f, const ScheduleOptions& o)
       : segs_(segs), f_(f), o_(o), st_(segs.size()) {
     end_ = o.start_utime + static_cast<std::int64_t>(o.horizon_s * 1e6);
+    double shortest = o.possession_m;
+    for (const PlanSegment& p : segs) {
+      if (p.to_m - p.from_m > 0.0) shortest = std::min(shortest, p.to_m - p.from_m);
+    }
+    cap_ = static_cast<long long>(o.crews) * o.per_week * (1 + static_cast<long long>(o.possession_m / shortest));
     for (std::size_t i = 0; i < segs.size(); ++i) {
       SimState& s = st_[i];
       s.since = segs[i].last_utime;
@@ -60,6 +65,7 @@ class Planner {
   std::set<std::pair<std::int64_t, std::size_t>> due_;  // deadlines inside the horizon
   std::int64_t end_ = 0;
   int possession_ = 0;
+  long long cap_ = 1;  // segments a week's possessions can cover at most
 
   void set_deadline(std::size_t i, std::int64_t d) {
     st_[i].deadline = d >= 0 && d < end_ ? d : -1;
@@ -74,8 +80,9 @@ class Planner {
     for (auto it = due_.lower_bound({t, 0}); it != due_.end(); ++it) {
       ++k;
       const long long j = (it->first - t) / kWeek_us;
-      if (j * capacity >= n) break;  // later deadlines cannot need more
+      if (n - j * capacity <= x) break;  // later deadlines cannot need more
       x = std::max(x, k - j * capacity);
+      if (x >= cap_) break;  // more than the week's possessions can cover anyway
     }
     return static_cast<std::size_t>(x);
   }

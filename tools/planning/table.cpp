@@ -1,28 +1,33 @@
 #include "table.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace ts::planning {
 
-Table& Table::add(const std::string& text) {
-  rows_.back().push_back({text, 0.0, false, false});
+Table& Table::push(Cell::Kind k, double v, std::string_view t) {
+  Cell c;
+  c.kind = k;
+  c.number = v;
+  c.at = static_cast<std::uint32_t>(arena_.size());
+  c.size = static_cast<std::uint32_t>(t.size());
+  arena_.append(t);
+  cells_.push_back(c);
   return *this;
 }
+
+Table& Table::add(const std::string& text) { return push(Cell::Text, 0.0, text); }
 Table& Table::add(double number) {
   if (!std::isfinite(number)) return add_empty();
-  rows_.back().push_back({{}, number, true, false});
-  return *this;
+  return push(Cell::Number, number, {});
 }
 Table& Table::add_int(std::int64_t number) {
-  rows_.back().push_back({std::to_string(number), static_cast<double>(number), true, false});
-  return *this;
+  char buf[24];
+  const int n = std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(number));
+  return push(Cell::Integer, static_cast<double>(number), std::string_view(buf, static_cast<std::size_t>(n)));
 }
-Table& Table::add_empty() {
-  rows_.back().push_back({{}, 0.0, false, true});
-  return *this;
-}
+Table& Table::add_empty() { return push(Cell::Empty, 0.0, {}); }
 
 std::string sig(double v, int digits) {
   if (!std::isfinite(v)) return "";
@@ -68,79 +73,109 @@ std::string json_string(const std::string& s) {
 
 namespace {
 
-std::string exact(const Cell& c) {
-  if (!c.text.empty()) return c.text;  // integers keep their digits
+// A number as machines read it back: 10 significant digits.
+void put_exact(std::ostream& out, double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", c.number);
-  return buf;
+  const int n = std::snprintf(buf, sizeof buf, "%.10g", v);
+  out.write(buf, n);
 }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (const char ch : s) {
-    if (ch == '"') out += '"';
-    out += ch;
+void put_csv(std::ostream& out, std::string_view s) {
+  if (s.find_first_of(",\"\n\r") == std::string_view::npos) {
+    out << s;
+    return;
   }
-  return out + "\"";
+  out << '"';
+  for (const char ch : s) {
+    if (ch == '"') out << '"';
+    out << ch;
+  }
+  out << '"';
 }
 
 }  // namespace
 
 void Table::write_json_array(std::ostream& out) const {
   out << "[";
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    out << (r ? ",\n " : "\n ") << "{";
-    for (std::size_t c = 0; c < columns_.size(); ++c) {
-      const Cell& x = rows_[r][c];
-      out << (c ? ", " : "") << json_string(columns_[c].name) << ": ";
-      if (x.empty) out << "null";
-      else if (x.is_number) out << exact(x);
-      else out << json_string(x.text);
+  const std::size_t nc = columns_.size();
+  std::vector<std::string> keys;
+  for (const Column& c : columns_) keys.push_back(json_string(c.name) + ": ");
+  for (std::size_t r = 0; r < n_rows_; ++r) {
+    out << (r ? ",\n {" : "\n {");
+    for (std::size_t c = 0; c < nc; ++c) {
+      const Cell& x = at(r, c);
+      out << (c ? ", " : "") << keys[c];
+      switch (x.kind) {
+        case Cell::Empty: out << "null"; break;
+        case Cell::Number: put_exact(out, x.number); break;
+        case Cell::Integer: out << text(x); break;
+        case Cell::Text: out << json_string(std::string(text(x))); break;
+      }
     }
     out << "}";
   }
-  out << (rows_.empty() ? "]" : "\n]");
+  out << (n_rows_ ? "\n]" : "]");
 }
 
 void Table::write(std::ostream& out, Format f) const {
+  const std::size_t nc = columns_.size();
   if (f == Format::Json) {
     write_json_array(out);
     out << "\n";
     return;
   }
   if (f == Format::Csv) {
-    for (std::size_t c = 0; c < columns_.size(); ++c) out << (c ? "," : "") << csv_field(columns_[c].name);
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (c) out << ',';
+      put_csv(out, columns_[c].name);
+    }
     out << "\n";
-    for (const auto& r : rows_) {
-      for (std::size_t c = 0; c < columns_.size(); ++c) {
-        out << (c ? "," : "") << (r[c].empty ? "" : r[c].is_number ? exact(r[c]) : csv_field(r[c].text));
+    for (std::size_t r = 0; r < n_rows_; ++r) {
+      for (std::size_t c = 0; c < nc; ++c) {
+        if (c) out << ',';
+        const Cell& x = at(r, c);
+        if (x.kind == Cell::Number) put_exact(out, x.number);
+        else if (x.kind != Cell::Empty) put_csv(out, text(x));
       }
       out << "\n";
     }
     return;
   }
-  std::vector<std::vector<std::string>> text(rows_.size());
-  std::vector<std::size_t> width(columns_.size());
-  for (std::size_t c = 0; c < columns_.size(); ++c) width[c] = columns_[c].name.size();
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    for (std::size_t c = 0; c < columns_.size(); ++c) {
-      const Cell& x = rows_[r][c];
-      text[r].push_back(x.empty ? "-" : !x.is_number ? x.text : !x.text.empty() ? x.text : sig(x.number, columns_[c].digits));
-      width[c] = std::max(width[c], text[r].back().size());
+  // Text table: numbers rounded to their column's digits, right-aligned.
+  std::string shown;
+  std::vector<std::uint32_t> ends;
+  ends.reserve(cells_.size());
+  std::vector<std::size_t> width(nc);
+  for (std::size_t c = 0; c < nc; ++c) width[c] = columns_[c].name.size();
+  for (std::size_t r = 0; r < n_rows_; ++r) {
+    for (std::size_t c = 0; c < nc; ++c) {
+      const Cell& x = at(r, c);
+      const std::size_t before = shown.size();
+      if (x.kind == Cell::Empty) shown += '-';
+      else if (x.kind == Cell::Number) shown += sig(x.number, columns_[c].digits);
+      else shown += text(x);
+      ends.push_back(static_cast<std::uint32_t>(shown.size()));
+      width[c] = std::max(width[c], shown.size() - before);
     }
   }
-  auto line = [&](auto cell, auto numeric) {
-    for (std::size_t c = 0; c < columns_.size(); ++c) {
-      const std::string s = cell(c);
-      const std::string pad(width[c] - s.size(), ' ');
-      out << (c ? "  " : "") << (numeric(c) ? pad + s : s + (c + 1 < columns_.size() ? pad : ""));
+  const std::string spaces(*std::max_element(width.begin(), width.end()) + 2, ' ');
+  auto put = [&](std::size_t c, std::string_view s, bool right) {
+    const std::size_t pad = width[c] - s.size();
+    if (c) out << "  ";
+    if (right) out.write(spaces.data(), static_cast<std::streamsize>(pad));
+    out << s;
+    if (!right && c + 1 < nc) out.write(spaces.data(), static_cast<std::streamsize>(pad));
+  };
+  for (std::size_t c = 0; c < nc; ++c) put(c, columns_[c].name, false);
+  out << "\n";
+  std::size_t k = 0;
+  for (std::size_t r = 0; r < n_rows_; ++r) {
+    for (std::size_t c = 0; c < nc; ++c, ++k) {
+      const std::size_t b = k ? ends[k - 1] : 0;
+      const Cell& x = at(r, c);
+      put(c, std::string_view(shown).substr(b, ends[k] - b), x.kind == Cell::Number || x.kind == Cell::Integer);
     }
     out << "\n";
-  };
-  line([&](std::size_t c) { return columns_[c].name; }, [&](std::size_t) { return false; });
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    line([&](std::size_t c) { return text[r][c]; }, [&](std::size_t c) { return rows_[r][c].is_number; });
   }
 }
 

@@ -6,17 +6,19 @@
 #include <cstdint>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ts::planning {
 
 enum class Format { Table, Csv, Json };
 
+// Texts live in the table's arena (one string), so 100,000 rows cost no allocation per cell.
 struct Cell {
-  std::string text;
+  enum Kind : std::uint8_t { Text, Number, Integer, Empty };
   double number = 0.0;
-  bool is_number = false;
-  bool empty = false;
+  std::uint32_t at = 0, size = 0;  // text in the arena (Text, Integer)
+  Kind kind = Empty;
 };
 
 struct Column {
@@ -28,22 +30,27 @@ class Table {
  public:
   explicit Table(std::vector<Column> columns) : columns_(std::move(columns)) {}
   Table& row() {
-    rows_.emplace_back();
-    rows_.back().reserve(columns_.size());
+    ++n_rows_;
     return *this;
   }
   Table& add(const std::string& text);
   Table& add(double number);
   Table& add_int(std::int64_t number);
   Table& add_empty();
-  std::size_t size() const { return rows_.size(); }
+  std::size_t size() const { return n_rows_; }
+  void reserve(std::size_t rows) { cells_.reserve(rows * columns_.size()); }
   void write(std::ostream& out, Format f) const;
   // The rows as a JSON array (for documents that hold several tables).
   void write_json_array(std::ostream& out) const;
 
  private:
   std::vector<Column> columns_;
-  std::vector<std::vector<Cell>> rows_;
+  std::vector<Cell> cells_;  // row-major, columns_.size() a row
+  std::string arena_;
+  std::size_t n_rows_ = 0;
+  Table& push(Cell::Kind k, double v, std::string_view text);
+  std::string_view text(const Cell& c) const { return std::string_view(arena_).substr(c.at, c.size); }
+  const Cell& at(std::size_t r, std::size_t c) const { return cells_[r * columns_.size() + c]; }
 };
 
 // "12.3", "0.00123", "1.23e+06" with `digits` significant digits (trailing zeros dropped).
