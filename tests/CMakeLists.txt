@@ -60,3 +60,11 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
             $<TARGET_FILE:tracksettle-runtime> $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/plan_cli)
   set_tests_properties(plan:cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:report_screenshot
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/report_screenshot_test.sh $<TARGET_FILE:tracksettle-report>
+            $<TARGET_FILE:tracksettle-offline>
+            ${PROJECT_SOURCE_DIR}/calibration_data/sun_indraratna_nimbalkar_2016_cyclic_triaxial.csv
+            $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_screenshot)
+  set_tests_properties(plan:report_screenshot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
