@@ -49,8 +49,8 @@ set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
 
 # Planning queries (tools/plan) on databases built from known state.
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
-  add_executable(test_plan main.cpp plan/test_plan.cpp plan/test_report.cpp)
-  target_link_libraries(test_plan PRIVATE ts_plan_cmds ts_report Catch2::Catch2 ts_warnings)
+  add_executable(test_plan main.cpp plan/test_plan.cpp plan/test_report.cpp plan/test_traffic.cpp)
+  target_link_libraries(test_plan PRIVATE ts_plan_cmds ts_report ts_traffic Catch2::Catch2 ts_warnings)
   target_include_directories(test_plan PRIVATE ${PROJECT_SOURCE_DIR}/tools/plan)
   catch_discover_tests(test_plan TEST_PREFIX "plan:")
 endif()

@@ -1,6 +1,6 @@
 # Tools people run: the synthetic traffic publisher (load counts over LCM).
 add_executable(tracksettle-traffic traffic/publish.cpp)
-target_link_libraries(tracksettle-traffic PRIVATE ts_msgs ts_warnings)
+target_link_libraries(tracksettle-traffic PRIVATE ts_traffic ts_msgs ts_warnings)
 # A tap on the daemon's predictions and status (latency summary for the throughput benchmark).
 add_executable(tracksettle-listen traffic/listen.cpp)
 target_link_libraries(tracksettle-listen PRIVATE ts_msgs ts_warnings)
@@ -11,6 +11,10 @@ add_library(ts_planning STATIC planning/line_db.cpp planning/forecast.cpp planni
   planning/table.cpp planning/schedule.cpp)
 target_include_directories(ts_planning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/planning)
 target_link_libraries(ts_planning PUBLIC ts_runtime SQLite::SQLite3 PRIVATE ts_warnings)
+# Timetable traffic (train types, wayside stations, counter restarts) and CSV replay.
+add_library(ts_traffic STATIC traffic/timetable.cpp)
+target_include_directories(ts_traffic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/traffic)
+target_link_libraries(ts_traffic PUBLIC ts_planning tomlplusplus::tomlplusplus PRIVATE ts_warnings)
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_library(ts_plan_cmds STATIC plan/context.cpp plan/due.cpp plan/segment.cpp plan/whatif.cpp
     plan/schedule_cmd.cpp plan/tamped.cpp)

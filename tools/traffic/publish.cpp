@@ -9,9 +9,20 @@
 // --utime-now stamps each message with the wall clock at sending (instead of the synthetic
 // clock start-utime + round x interval-s), so a listener can measure publish-to-prediction
 // latency (tracksettle-listen).
+//
+// Timetable mode (tools/README.md): trains from a TOML timetable, or the built-in heavy haul,
+// counted by wayside stations, cumulative bins per (station, segment), counter restarts:
+//   tracksettle-traffic (--timetable FILE.toml | --heavy-haul) [--seed S] [--duration 2y]
+//                       [--speedup X] [--start-utime US] [--record FILE.csv] [--url URL]
+// Replay of a recorded timetable CSV (time,station,segment,<axle load t>...):
+//   tracksettle-traffic --replay-csv FILE.csv [--speedup X] [--url URL]
+// --speedup X runs the timetable's clock X times faster than real time (1 = real time, the
+// default; 0 = as fast as possible). Message utime is the timetable's clock.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -20,9 +31,69 @@
 
 #include "tracksettle/load_count_t.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
+#include "timefmt.hpp"
+#include "timetable.hpp"
+
+namespace {
+
+// Publishes timetable counts, paced to the timetable clock / speedup, optionally recording
+// each passage (the increments) as a replayable CSV.
+struct Pacer {
+  lcm::LCM& lc;
+  std::string channel;
+  double speedup = 1.0;
+  std::int64_t first_utime = -1;
+  std::chrono::steady_clock::time_point t0;
+  std::ofstream* record = nullptr;
+  std::map<std::pair<std::string, std::string>, std::pair<std::int64_t, std::vector<std::int64_t>>> last;
+  tracksettle::load_count_t m;
+  long long sent = 0;
+
+  void operator()(const ts::traffic::Count& c) {
+    if (first_utime < 0) {
+      first_utime = c.utime;
+      t0 = std::chrono::steady_clock::now();
+      if (record) {
+        *record << "time,station,segment";
+        for (float a : c.axle_load_t) *record << "," << a;
+        *record << "\n";
+      }
+    }
+    if (speedup > 0) {
+      std::this_thread::sleep_until(t0 + std::chrono::duration<double>(1e-6 * static_cast<double>(c.utime - first_utime) / speedup));
+    }
+    m.utime = c.utime;
+    m.source_id = c.station;
+    m.segment_id = c.segment;
+    m.boot_id = c.boot_id;
+    m.seq = c.seq;
+    m.n_bins = static_cast<int32_t>(c.axle_load_t.size());
+    m.axle_load_t = c.axle_load_t;
+    m.axles_cumulative = c.axles;
+    m.speed_kmh = c.speed_kmh;
+    lc.publish(channel, &m);
+    ++sent;
+    if (record) write_increment(c);
+  }
+  void write_increment(const ts::traffic::Count& c) {
+    auto& [boot, prev] = last[{c.station, c.segment}];
+    if (boot != c.boot_id) prev.assign(c.axles.size(), 0);  // a restart: counts from zero
+    boot = c.boot_id;
+    *record << c.utime << "," << c.station << "," << c.segment;
+    for (std::size_t k = 0; k < c.axles.size(); ++k) *record << "," << c.axles[k] - prev[k];
+    *record << "\n";
+    prev = c.axles;
+  }
+};
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::string url = "udpm://239.255.76.67:7667?ttl=0", channel = "TRACK_LOAD", maint;
+  std::string timetable, replay, record, duration = "1d";
+  bool heavy = false, start_given = false;
+  double speedup = 1.0;
+  long long seed = -1;
   long long segments = 10, messages = 100, axles = 4, bins = 3, boot = 1, start_seq = 1;
   long long start_utime = 1767225600000000LL;  // 2026-01-01T00:00:00Z
   double interval_s = 600.0, rate = 0.0;
@@ -45,7 +116,27 @@ int main(int argc, char** argv) {
       else if (a == "--bins") bins = std::stoll(next());
       else if (a == "--boot") boot = std::stoll(next());
       else if (a == "--start-seq") start_seq = std::stoll(next());
-      else if (a == "--start-utime") start_utime = std::stoll(next());
+      else if (a == "--start-utime") {
+        start_utime = std::stoll(next());
+        start_given = true;
+      }
+      else if (a == "--timetable") timetable = next();
+      else if (a == "--heavy-haul") heavy = true;
+      else if (a == "--replay-csv") replay = next();
+      else if (a == "--record") record = next();
+      else if (a == "--duration") duration = next();
+      else if (a == "--speedup") speedup = std::stod(next());
+      else if (a == "--seed") seed = std::stoll(next());
+      else if (a == "--help" || a == "-h") {
+        std::printf("usage: see the header of tools/traffic/publish.cpp and tools/README.md\n"
+                    "  synthetic: [--segments N] [--messages M] [--axles A] [--bins B] [--boot ID] [--start-seq S]\n"
+                    "             [--start-utime US] [--interval-s DT] [--rate MSG_PER_S] [--utime-now]\n"
+                    "  timetable: (--timetable FILE.toml | --heavy-haul) [--seed S] [--duration 2y] [--speedup X]\n"
+                    "             [--start-utime US] [--record FILE.csv]\n"
+                    "  replay:    --replay-csv FILE.csv [--speedup X]\n"
+                    "  all:       [--url URL] [--channel TRACK_LOAD] [--maintenance SEGMENT:KIND]\n");
+        return 0;
+      }
       else if (a == "--interval-s") interval_s = std::stod(next());
       else if (a == "--rate") rate = std::stod(next());
       else if (a == "--maintenance") maint = next();
@@ -67,6 +158,48 @@ int main(int argc, char** argv) {
   if (!lc.good()) {
     std::fprintf(stderr, "error: --url %s: cannot open LCM\n", url.c_str());
     return 1;
+  }
+  if (!timetable.empty() || heavy || !replay.empty()) {
+    if ((!timetable.empty()) + heavy + (!replay.empty()) > 1) {
+      std::fprintf(stderr, "error: --timetable, --heavy-haul and --replay-csv exclude each other\n");
+      return 2;
+    }
+    if (!(speedup >= 0.0)) {
+      std::fprintf(stderr, "error: --speedup: must be >= 0 (0 = as fast as possible)\n");
+      return 2;
+    }
+    double duration_s = 0.0;
+    if (const std::string e = ts::planning::parse_duration(duration, duration_s); !e.empty()) {
+      std::fprintf(stderr, "error: --duration: %s\n", e.c_str());
+      return 2;
+    }
+    std::ofstream rec;
+    Pacer pace{lc, channel, speedup, -1, {}, nullptr, {}, {}, 0};
+    if (!record.empty()) {
+      rec.open(record);
+      if (!rec) {
+        std::fprintf(stderr, "error: --record %s: cannot write\n", record.c_str());
+        return 2;
+      }
+      pace.record = &rec;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      if (!replay.empty()) {
+        ts::traffic::replay_csv(replay, std::ref(pace));
+      } else {
+        ts::traffic::Timetable tt = heavy ? ts::traffic::heavy_haul() : ts::traffic::load_timetable(timetable);
+        if (seed >= 0) tt.seed = static_cast<std::uint64_t>(seed);
+        const std::int64_t start = start_given ? start_utime : ts::planning::now_utime();
+        ts::traffic::run_timetable(tt, start, duration_s, std::ref(pace));
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "tracksettle-traffic: %lld messages in %.3f s\n", pace.sent, secs);
+    return 0;
   }
   if (!maint.empty()) {
     const auto colon = maint.find(':');
