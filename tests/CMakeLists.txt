@@ -68,3 +68,9 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
             $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_screenshot)
   set_tests_properties(plan:report_screenshot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:report_cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/report_cli_test.sh $<TARGET_FILE:tracksettle-report>
+            $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
+  set_tests_properties(plan:report_cli PROPERTIES TIMEOUT 120)
+endif()

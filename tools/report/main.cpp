@@ -61,7 +61,9 @@ int main(int argc, char** argv) {
       in.now = ts::planning::now_utime();
     }
     if (in.calibrations.empty()) return usage("--db: " + db + ": no calibration in table `calibration`");
-    if (in.segments.empty()) return usage("--db: " + db + ": no segments" + (line.empty() ? "" : " on line " + line));
+    if (in.segments.empty()) {
+      return usage(line.empty() ? "--db: " + db + ": no segments in table `segments`" : "--line: no segments on line \"" + line + "\" in " + db);
+    }
     const ts::planning::Forecaster f(in.calibrations, cfg.model);
     // Written next to the target and renamed: a reader never sees half a report.
     const std::string tmp = out + ".tmp";
