@@ -28,6 +28,7 @@ void run_schedule(Context& c, const ScheduleArgs& a, std::ostream& out) {
   planning::Table v({{"week", 0}, {"date"}, {"crew", 0}, {"possession", 0}, {"line"}, {"segment_id"}, {"from_m", 5},
                      {"to_m", 5}, {"settlement_p10_mm", 3}, {"settlement_mm", 3}, {"settlement_p90_mm", 3},
                      {"limit_mm", 3}, {"deadline"}, {"grouped"}, {"kept"}});
+  v.reserve(plan.visits.size());
   for (const planning::Visit& x : plan.visits) {
     const planning::PlanSegment& s = segs[x.segment];
     v.row().add_int(x.week).add(planning::iso_date(x.utime)).add_int(x.crew).add_int(x.possession).add(s.line).add(s.id);
@@ -38,6 +39,7 @@ void run_schedule(Context& c, const ScheduleArgs& a, std::ostream& out) {
   }
   planning::Table m({{"segment_id"}, {"line"}, {"deadline"}, {"visit"}, {"settlement_mm", 3}, {"settlement_p90_mm", 3},
                      {"limit_mm", 3}});
+  m.reserve(plan.missed.size());
   for (const planning::Missed& x : plan.missed) {
     const planning::PlanSegment& s = segs[x.segment];
     m.row().add(s.id).add(s.line).add(planning::iso_utc(x.deadline_utime));

@@ -38,7 +38,10 @@ class Table {
   Table& add_int(std::int64_t number);
   Table& add_empty();
   std::size_t size() const { return n_rows_; }
-  void reserve(std::size_t rows) { cells_.reserve(rows * columns_.size()); }
+  void reserve(std::size_t rows) {
+    cells_.reserve(rows * columns_.size());
+    arena_.reserve(rows * columns_.size() * 8);  // ids, dates: a few text cells of ~10-20 chars a row
+  }
   void write(std::ostream& out, Format f) const;
   // The rows as a JSON array (for documents that hold several tables).
   void write_json_array(std::ostream& out) const;
