@@ -3,6 +3,8 @@
 // unusable database (the message names the argument), 1 other failure.
 #include <CLI/CLI.hpp>
 
+#include "cli_parse.hpp"
+
 #include <iostream>
 
 #include "commands.hpp"
@@ -76,14 +78,7 @@ int main(int argc, char** argv) {
     }
     break;
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const auto rc = ts::planning::parse_or_exit(app, argc, argv)) return *rc;
   c.format = format == "csv" ? ts::planning::Format::Csv : format == "json" ? ts::planning::Format::Json
                                                                              : ts::planning::Format::Table;
   try {

@@ -3,6 +3,8 @@
 // 1 other failure (e.g. the output cannot be written).
 #include <CLI/CLI.hpp>
 
+#include "cli_parse.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -23,14 +25,7 @@ int main(int argc, char** argv) {
   app.add_option("--within", within, "due list horizon: d, w or y (default 180d)");
   app.add_option("--line", line, "only this line");
   app.add_option("--forecasts", forecasts, "forecast charts, earliest due first (default 12)")->check(CLI::Range(0, 500));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  }
+  if (const auto rc = ts::planning::parse_or_exit(app, argc, argv)) return *rc;
   auto usage = [](const std::string& m) {
     std::cerr << "tracksettle-report: error: " << m << "\n";
     return 2;
