@@ -74,3 +74,7 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
             $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
   set_tests_properties(plan:report_cli PROPERTIES TIMEOUT 120)
 endif()
+add_test(NAME plan:traffic_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh $<TARGET_FILE:tracksettle-traffic>
+          $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
+set_tests_properties(plan:traffic_cli PROPERTIES TIMEOUT 120)
