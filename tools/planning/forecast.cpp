@@ -67,16 +67,16 @@ runtime::Segment scratch_of(const PlanSegment& s, double factor, double rate, do
 }  // namespace
 
 Dates Forecaster::limit_dates(const PlanSegment& s, const Traffic& t, double limit_mm) const {
+  if (!s.has_state) return {};  // no traffic counted yet: no date
   runtime::Segment x = scratch_of(s, load_factor(s, t), s.rate_cycles_per_s * t.rate_factor, limit_mm);
-  if (!s.has_state) return {};
   return dates(engine(s), x);
 }
 
 Dates Forecaster::limit_dates_after_tamping(const PlanSegment& s, std::int64_t since, const Traffic& t) const {
+  if (!s.has_state) return {};
   runtime::Segment x = scratch_of(s, load_factor(s, t), s.rate_cycles_per_s * t.rate_factor, 0.0);
   x.settlement_mm = {0.0, 0.0, 0.0};
   x.last_utime = since;
-  if (!s.has_state) return {};
   return dates(engine(s), x);
 }
 
