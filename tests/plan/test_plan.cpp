@@ -5,6 +5,9 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <thread>
 #include <fstream>
 #include <cmath>
 #include <random>
@@ -390,4 +393,62 @@ TEST_CASE("missing, foreign and corrupt databases are usage errors naming --db",
   REQUIRE(sqlite3_exec(h, "UPDATE calibration SET params_p50 = 'a=x'", nullptr, nullptr, nullptr) == SQLITE_OK);
   sqlite3_close(h);
   expect(bad, "calibration 1");
+}
+
+TEST_CASE("reads during random commits see one committed state each (snapshot per query)", "[plan]") {
+  // A writer commits transactions that set every segment's settlement and its cursor's counts to
+  // the transaction's number i, at random moments; each reader (one LineDb, as one command) must
+  // see a single i across all segments and cursors, never a mix, and never go backwards.
+  std::vector<SegmentSpec> specs;
+  for (int k = 0; k < 40; ++k) specs.push_back(due_in("s" + std::to_string(k), 30 + k));
+  const std::string db = fresh_db("ts_plan_snapshot.sqlite", specs);
+  for (const auto& s : specs) put_bins(db, s.id, {30.0f}, {0});
+  {
+    sqlite3* h = nullptr;
+    REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
+    REQUIRE(sqlite3_exec(h, "UPDATE segment_state SET settlement_mm = 0", nullptr, nullptr, nullptr) == SQLITE_OK);
+    sqlite3_close(h);
+  }
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    sqlite3* w = nullptr;
+    sqlite3_open(db.c_str(), &w);
+    sqlite3_busy_timeout(w, 5000);
+    std::mt19937 rng(7);
+    for (int i = 1; i <= 150; ++i) {
+      const std::string v = std::to_string(i);
+      sqlite3_exec(w, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+      sqlite3_exec(w, ("UPDATE segment_state SET settlement_mm = " + v).c_str(), nullptr, nullptr, nullptr);
+      std::this_thread::sleep_for(std::chrono::microseconds(rng() % 2000));  // readers run mid-transaction
+      std::vector<std::int64_t> axles = {i};
+      sqlite3_stmt* st = nullptr;
+      sqlite3_prepare_v2(w, "UPDATE source_cursor SET axles = ?1", -1, &st, nullptr);
+      sqlite3_bind_blob(st, 1, axles.data(), 8, SQLITE_TRANSIENT);
+      sqlite3_step(st);
+      sqlite3_finalize(st);
+      sqlite3_exec(w, "COMMIT", nullptr, nullptr, nullptr);
+      std::this_thread::sleep_for(std::chrono::microseconds(rng() % 1000));
+    }
+    sqlite3_close(w);
+    done = true;
+  });
+  double last = 0.0;
+  int reads = 0, torn = 0, backwards = 0;
+  while (!done) {
+    ts::planning::LineDb d(db);
+    const auto segs = d.segments({});
+    const double v = segs.front().settlement_mm[1];
+    for (const auto& s : segs) {
+      torn += s.settlement_mm[1] != v;
+      torn += s.bins.size() != 1 || static_cast<double>(s.bins[0].axles) != v;
+    }
+    backwards += v < last;
+    last = v;
+    ++reads;
+  }
+  writer.join();
+  INFO(reads << " reads");
+  CHECK(reads > 10);
+  CHECK(torn == 0);
+  CHECK(backwards == 0);
 }

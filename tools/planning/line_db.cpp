@@ -63,6 +63,10 @@ LineDb::LineDb(const std::string& path) : path_(path) {
   sqlite3_busy_timeout(db_, 2000);
   int version = 0;
   try {
+    // One read transaction for the object's life: every query of a command sees the same
+    // committed state (segments, their cursors, calibrations), whatever the daemon commits
+    // meanwhile. A WAL reader's snapshot blocks no writer.
+    if (sqlite3_exec(db_, "BEGIN", nullptr, nullptr, nullptr) != SQLITE_OK) throw DbError(path + ": " + sqlite3_errmsg(db_));
     Stmt v(db_, "PRAGMA user_version", path_);
     if (v.row()) version = static_cast<int>(v.integer(0));
     Stmt t(db_, "SELECT COUNT(*) FROM sqlite_master WHERE type='table' AND name IN "
@@ -82,7 +86,10 @@ LineDb::LineDb(const std::string& path) : path_(path) {
   }
 }
 
-LineDb::~LineDb() { sqlite3_close(db_); }
+LineDb::~LineDb() {
+  sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);  // ends the read transaction
+  sqlite3_close(db_);
+}
 
 std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
   std::string where;

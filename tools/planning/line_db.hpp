@@ -1,7 +1,8 @@
 // Read-only view of the runtime's SQLite database (schema in runtime/store.cpp and
 // runtime/README.md) for planners: opened as `file:PATH?mode=ro`, so it never writes, never
 // creates a missing file and, the database being in WAL mode, never blocks the daemon's commits
-// (a reader sees the last committed state while a write transaction is open).
+// (a reader sees the last committed state while a write transaction is open). All reads through
+// one LineDb are one read transaction: one consistent snapshot.
 #pragma once
 
 #include <array>
