@@ -247,8 +247,8 @@ void forecast_section(std::ostream& o, const ReportInput& in, const std::vector<
 void segment_table(std::ostream& o, const ReportInput& in, const planning::Forecaster& f) {
   constexpr std::size_t kMax = 2000;
   o << "<section><h2>Segments: state and traffic</h2><div class=\"scroll\"><table id=\"segments\"><tr><th>segment</th><th>line</th>"
-       "<th>chainage (km)</th><th>status</th><th>P10 (mm)</th><th>P50 (mm)</th><th>P90 (mm)</th><th>warning (mm)</th>"
-       "<th>limit (mm)</th><th>P50 limit date</th><th>axles/day</th><th>mean axle (t)</th><th>MGT/year</th>"
+       "<th>chainage (km)</th><th>status</th><th>P50 (mm)</th><th>P10-P90 (mm)</th><th>warning / limit (mm)</th>"
+       "<th>P50 limit date</th><th>axles/day</th><th>mean axle (t)</th><th>MGT/year</th>"
        "<th>last maintenance</th></tr>";
   std::size_t k = 0;
   for (const PlanSegment& s : in.segments) {
@@ -258,9 +258,8 @@ void segment_table(std::ostream& o, const ReportInput& in, const planning::Forec
     o << "<tr data-segment=\"" << xml_escape(s.id) << "\"><td>" << xml_escape(s.id) << "</td><td>" << xml_escape(s.line)
       << "</td><td class=\"n\">" << num(s.from_m / 1000.0, 4) << "-" << num(s.to_m / 1000.0, 4)
       << "</td><td><span class=\"st s" << st << "\">" << status_name(st) << "</span></td>";
-    for (double v : {s.settlement_mm[0], s.settlement_mm[1], s.settlement_mm[2], s.warning_mm, s.limit_mm}) {
-      o << "<td class=\"n\">" << num(v) << "</td>";
-    }
+    o << "<td class=\"n\">" << num(s.settlement_mm[1]) << "</td><td class=\"n\">" << num(s.settlement_mm[0]) << "-"
+      << num(s.settlement_mm[2]) << "</td><td class=\"n\">" << num(s.warning_mm) << " / " << num(s.limit_mm) << "</td>";
     o << "<td>" << (s.has_state ? date_or_dash(f.limit_dates(s, {}).p50) : "no traffic yet") << "</td><td class=\"n\">"
       << num(planning::axles_per_day(s, f.settings())) << "</td><td class=\"n\">"
       << num(planning::mean_axle_t(s, f.settings(), n)) << "</td><td class=\"n\">"
