@@ -53,3 +53,35 @@ add_test(NAME runtime:e2e_udpm
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
           $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Planning queries (tools/plan) on databases built from known state.
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(test_plan main.cpp plan/test_plan.cpp plan/test_report.cpp plan/test_traffic.cpp)
+  target_link_libraries(test_plan PRIVATE ts_plan_cmds ts_report ts_traffic Catch2::Catch2 ts_warnings)
+  target_include_directories(test_plan PRIVATE ${PROJECT_SOURCE_DIR}/tools/plan)
+  catch_discover_tests(test_plan TEST_PREFIX "plan:")
+endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/plan_cli_test.sh $<TARGET_FILE:tracksettle-plan>
+            $<TARGET_FILE:tracksettle-runtime> $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/plan_cli)
+  set_tests_properties(plan:cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:report_screenshot
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/report_screenshot_test.sh $<TARGET_FILE:tracksettle-report>
+            $<TARGET_FILE:tracksettle-offline>
+            ${PROJECT_SOURCE_DIR}/calibration_data/sun_indraratna_nimbalkar_2016_cyclic_triaxial.csv
+            $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_screenshot)
+  set_tests_properties(plan:report_screenshot PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_test(NAME plan:report_cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/report_cli_test.sh $<TARGET_FILE:tracksettle-report>
+            $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/report_cli)
+  set_tests_properties(plan:report_cli PROPERTIES TIMEOUT 120)
+endif()
+add_test(NAME plan:traffic_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh $<TARGET_FILE:tracksettle-traffic>
+          $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
+set_tests_properties(plan:traffic_cli PROPERTIES TIMEOUT 120)
