@@ -1,13 +1,39 @@
 #include "engine.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 
 namespace ts::runtime {
 
+bool valid_id(std::string_view id) {
+  if (id.empty() || id.size() > kMaxIdLength) return false;
+  for (const char ch : id) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b < 0x20 || b == 0x7f) return false;
+  }
+  return true;
+}
+
+MaintenanceKind parse_maintenance_kind(std::string_view kind) {
+  if (kind == "tamping") return MaintenanceKind::Tamping;
+  if (kind == "renewal") return MaintenanceKind::Renewal;
+  return MaintenanceKind::None;
+}
+
+const char* maintenance_kind_name(MaintenanceKind k) {
+  switch (k) {
+    case MaintenanceKind::Tamping: return "tamping";
+    case MaintenanceKind::Renewal: return "renewal";
+    case MaintenanceKind::None: break;
+  }
+  return "none";
+}
+
 Engine::Engine(Calibration calibration, Settings settings) : cal_(calibration), set_(settings) {
-  key_.reserve(2 * kMaxIdLength + 2);
+  key_.reserve(2 * kMaxIdLength + 24);
+  maint_log_.reserve(256);  // the daemon commits after each applied event; this never fills
 }
 
 Segment& Engine::add_segment(const Segment& s) {
@@ -16,6 +42,9 @@ Segment& Engine::add_segment(const Segment& s) {
   // Each segment is in changed() at most once, so this capacity keeps the message path free of
   // allocation.
   if (changed_.capacity() < segments_.size()) changed_.reserve(2 * segments_.size());
+  // The future-time check goes on from the stored state: the newest applied message is the
+  // newest count or maintenance event of some segment.
+  newest_utime_ = std::max({newest_utime_, s.last_utime, s.last_maintenance_utime});
   return segments_.back();
 }
 
@@ -50,9 +79,15 @@ void Engine::mark_changed(Segment& s) {
   }
 }
 
+const std::string& Engine::cursor_key(std::string_view source_id, std::string_view segment_id) {
+  char len[24];
+  const auto r = std::to_chars(len, len + sizeof len, source_id.size());
+  key_.assign(len, r.ptr).append(1, ':').append(source_id).append(segment_id);
+  return key_;
+}
+
 Cursor& Engine::add_cursor(const Cursor& c, const float* loads, const std::int64_t* axles) {
-  key_.assign(c.source_id).append(1, '\n').append(c.segment_id);
-  cur_index_[key_] = cursors_.size();
+  cur_index_[cursor_key(c.source_id, c.segment_id)] = cursors_.size();
   cursors_.push_back(c);
   Cursor& nc = cursors_.back();
   nc.bins_cap = 0;
@@ -62,8 +97,13 @@ Cursor& Engine::add_cursor(const Cursor& c, const float* loads, const std::int64
     bin_axles_[nc.bins_at + static_cast<std::uint32_t>(k)] = axles ? axles[k] : 0;
   }
   const Segment* s = find_segment(c.segment_id);
-  cursors_.back().segment = s ? static_cast<std::uint32_t>(s - segments_.data()) : UINT32_MAX;
-  return cursors_.back();
+  nc.segment = s ? static_cast<std::uint32_t>(s - segments_.data()) : UINT32_MAX;
+  auto [it, added] = src_index_.try_emplace(c.source_id, sources_.size());
+  if (added) sources_.push_back(Source{c.source_id, -1.0});
+  nc.source = static_cast<std::uint32_t>(it->second);
+  Source& src = sources_[it->second];
+  src.last_receipt_wall_s = std::max(src.last_receipt_wall_s, c.last_receipt_wall_s);
+  return nc;
 }
 
 Segment* Engine::find_segment(std::string_view id) {
@@ -79,39 +119,153 @@ double Engine::harden(const laws::Law& law, double s_mm, double factor, double c
   return factor * law.value(n_star + cycles);
 }
 
-Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
-  ++counters_.received;
-  // Field validation: everything finite and in range before anything is touched.
-  auto malformed = [&] {
-    ++counters_.malformed;
-    return Outcome::Malformed;
-  };
-  if (m.source_id.empty() || m.source_id.size() > kMaxIdLength || m.segment_id.empty() ||
-      m.segment_id.size() > kMaxIdLength) {
-    return malformed();
+Outcome Engine::count_in(Counters& c, Outcome o) {
+  ++c.received;
+  switch (o) {
+    case Outcome::Applied: ++c.applied; break;
+    case Outcome::Duplicate: ++c.duplicate; break;
+    case Outcome::OutOfOrder: ++c.out_of_order; break;
+    case Outcome::Malformed: ++c.malformed; break;
+    case Outcome::UnknownSegment: ++c.unknown_segment; break;
+    case Outcome::Rejected: ++c.rejected; break;
   }
-  if (m.n_bins < 1 || m.n_bins > kMaxBins || m.utime <= 0 || m.seq < 0 || m.boot_id < 0) return malformed();
-  if (!std::isfinite(m.speed_kmh) || m.speed_kmh < 0.0f || m.speed_kmh > 1000.0f) return malformed();
+  return o;
+}
+
+// Everything finite and in range before anything is looked up.
+bool Engine::valid(const LoadCount& m) const {
+  if (!valid_id(m.source_id) || !valid_id(m.segment_id)) return false;
+  if (m.n_bins < 1 || m.n_bins > kMaxBins || m.utime <= 0 || m.seq < 0 || m.boot_id < 0) return false;
+  if (!std::isfinite(m.speed_kmh) || m.speed_kmh < 0.0f || m.speed_kmh > 1000.0f) return false;
   for (int k = 0; k < m.n_bins; ++k) {
     const float a = m.axle_load_t[static_cast<std::size_t>(k)];
-    if (!std::isfinite(a) || !(a > 0.0f) || a > set_.max_axle_t) return malformed();
-    if (m.axles[static_cast<std::size_t>(k)] < 0) return malformed();
-    if (k > 0 && !(a > m.axle_load_t[static_cast<std::size_t>(k - 1)])) return malformed();
+    if (!std::isfinite(a) || !(a > 0.0f) || a > set_.max_axle_t) return false;
+    if (m.axles[static_cast<std::size_t>(k)] < 0) return false;
+    if (k > 0 && !(a > m.axle_load_t[static_cast<std::size_t>(k - 1)])) return false;
   }
+  return true;
+}
+
+// Ordering against the cursor (none yet: a new counter from zero): a smaller boot_id, or an
+// older seq within the boot, is out of order; the same seq again a duplicate; a larger boot_id
+// starts new counters from zero. Within a boot the bins must be the same and no count may go
+// down. The increment is summed with overflow checks: each bin's difference is >= 0 and at
+// most its count, but the sum of crafted bins can pass int64, and so can the segment's total.
+Outcome Engine::check_order(const LoadCount& m, const Cursor* cur, std::array<std::int64_t, kMaxBins>& base,
+                            std::int64_t& total) const {
+  base.fill(0);
+  if (cur && m.boot_id < cur->boot_id) return Outcome::OutOfOrder;
+  if (cur && m.boot_id == cur->boot_id) {
+    if (m.seq == cur->seq) return Outcome::Duplicate;
+    if (m.seq < cur->seq) return Outcome::OutOfOrder;
+    if (m.n_bins != cur->n_bins) return Outcome::Rejected;
+    const float* cl = loads(*cur);
+    const std::int64_t* ca = axles(*cur);
+    for (int k = 0; k < m.n_bins; ++k) {
+      const std::size_t u = static_cast<std::size_t>(k);
+      if (m.axle_load_t[u] != cl[k] || m.axles[u] < ca[k]) return Outcome::Rejected;
+      base[u] = ca[k];
+    }
+  }
+  total = 0;
+  for (int k = 0; k < m.n_bins; ++k) {
+    const std::size_t u = static_cast<std::size_t>(k);
+    const std::int64_t d = m.axles[u] - base[u];  // 0 <= base <= axles: cannot overflow
+    if (d > set_.max_axles_per_message || __builtin_add_overflow(total, d, &total)) return Outcome::Rejected;
+  }
+  return total > set_.max_axles_per_message ? Outcome::Rejected : Outcome::Applied;
+}
+
+// Each bin's cycles advance every band's curve by strain hardening, and the breakage.
+void Engine::advance_model(Segment& seg, const LoadCount& m, const std::array<std::int64_t, kMaxBins>& base,
+                           double& cycles, double& factor_cycles) const {
+  cycles = factor_cycles = 0.0;
+  for (int k = 0; k < m.n_bins; ++k) {
+    const std::size_t u = static_cast<std::size_t>(k);
+    const std::int64_t d = m.axles[u] - base[u];
+    if (d <= 0) continue;
+    const double n = static_cast<double>(d) * set_.cycles_per_axle;
+    const double q = set_.reference_stress_pa * m.axle_load_t[u] / set_.reference_axle_t;
+    const double F = laws::load_factor(q, set_.reference_stress_pa, cal_.load_exponent);
+    for (std::size_t b = 0; b < 3; ++b) seg.settlement_mm[b] = harden(cal_.settlement[b], seg.settlement_mm[b], F, n);
+    seg.breakage_cycles += n * F;
+    cycles += n;
+    factor_cycles += n * F;
+  }
+}
+
+// Traffic in message time: a message's cycles happened in (last_utime, utime]; cycles at an
+// unchanged utime wait in pending_cycles; the first message of a segment starts the clock.
+// Rate and mean load factor are moving averages with one time constant; a message with no new
+// axles lowers the rate, as it should.
+void Engine::advance_rate(Segment& seg, std::int64_t utime, double cycles, double factor_cycles) const {
+  if (seg.last_utime > 0 && utime > seg.last_utime) {
+    const double dt = 1e-6 * static_cast<double>(utime - seg.last_utime);
+    const double keep = std::exp(-dt / set_.rate_time_constant_s);
+    const double inst = (seg.pending_cycles + cycles) / dt;
+    seg.rate_cycles_per_s = seg.rate_cycles_per_s == 0.0 ? inst : inst + keep * (seg.rate_cycles_per_s - inst);
+    seg.pending_cycles = 0.0;
+    seg.factor_weight *= keep;
+  } else if (seg.last_utime > 0) {
+    seg.pending_cycles += cycles;
+  }
+  if (cycles > 0.0) {
+    seg.mean_factor = (seg.mean_factor * seg.factor_weight + factor_cycles) / (seg.factor_weight + cycles);
+    seg.factor_weight += cycles;
+  }
+  seg.last_utime = std::max(seg.last_utime, utime);
+}
+
+void Engine::store_counts(Cursor& cur, const LoadCount& m, double now_wall_s) {
+  cur.boot_id = m.boot_id;
+  cur.seq = m.seq;
+  cur.n_bins = m.n_bins;
+  ensure_bins(cur, m.n_bins);
+  for (int k = 0; k < m.n_bins; ++k) {
+    bin_load_[cur.bins_at + static_cast<std::uint32_t>(k)] = m.axle_load_t[static_cast<std::size_t>(k)];
+    bin_axles_[cur.bins_at + static_cast<std::uint32_t>(k)] = m.axles[static_cast<std::size_t>(k)];
+  }
+  cur.last_receipt_wall_s = now_wall_s;
+  Source& src = sources_[cur.source];
+  src.last_receipt_wall_s = std::max(src.last_receipt_wall_s, now_wall_s);
+  cur.dirty = true;
+}
+
+void Engine::record_audit(const Segment& seg, const Cursor& cur, const LoadCount& m, std::int64_t total, double cycles) {
+  if (!audit_on_) return;
+  if (audit_.size() == audit_.capacity()) {
+    ++audit_overflow_;
+    return;
+  }
+  AuditEntry a;
+  a.segment = static_cast<std::uint32_t>(&seg - segments_.data());
+  a.cursor = static_cast<std::uint32_t>(&cur - cursors_.data());
+  a.utime = m.utime;
+  a.boot_id = m.boot_id;
+  a.seq = m.seq;
+  a.axles = total;
+  a.cycles = cycles;
+  a.settlement_mm = seg.settlement_mm[1];
+  audit_.push_back(a);
+}
+
+Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
+  if (!valid(m)) return count(Outcome::Malformed);
   // One hash lookup once a source is known: its cursor holds the segment's index.
-  key_.assign(m.source_id).append(1, '\n').append(m.segment_id);
-  auto it = cur_index_.find(std::string_view(key_));
+  auto it = cur_index_.find(std::string_view(cursor_key(m.source_id, m.segment_id)));
   Cursor* cur = it == cur_index_.end() ? nullptr : &cursors_[it->second];
   Segment* seg = cur ? (cur->segment == UINT32_MAX ? nullptr : &segments_[cur->segment]) : find_segment(m.segment_id);
-  if (!seg) {
-    ++counters_.unknown_segment;
-    return Outcome::UnknownSegment;
-  }
-  if (newest_utime_ > 0 && m.utime > newest_utime_ + set_.max_future_us) {
-    ++counters_.rejected;
-    return Outcome::Rejected;
-  }
-  bool fresh = false;
+  if (!seg) return count(Outcome::UnknownSegment);
+  // Subtraction, not newest + max_future_us: both are positive, so it cannot overflow.
+  if (newest_utime_ > 0 && m.utime - newest_utime_ > set_.max_future_us) return count(Outcome::Rejected);
+  std::array<std::int64_t, kMaxBins> base;
+  std::int64_t total = 0;
+  const Outcome o = check_order(m, cur, base, total);
+  if (o != Outcome::Applied) return count(o);
+  std::int64_t new_total = 0;
+  if (__builtin_add_overflow(seg->axles_total, total, &new_total)) return count(Outcome::Rejected);
+  // Only now, with the message accepted, is a new (source, segment) counter created: a
+  // rejected first message leaves nothing behind that a restart would not also have.
   if (!cur) {
     Cursor c;
     c.source_id.assign(m.source_id);
@@ -120,126 +274,63 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
     c.seq = -1;
     c.n_bins = m.n_bins;
     cur = &add_cursor(c);
-    fresh = true;
-  }
-  // Ordering: a smaller boot_id, or an older seq within the boot, is out of order; the same
-  // seq again is a duplicate; a larger boot_id starts new counters from zero.
-  std::array<std::int64_t, kMaxBins> base{};
-  if (!fresh) {
-    if (m.boot_id < cur->boot_id) {
-      ++counters_.out_of_order;
-      return Outcome::OutOfOrder;
-    }
-    if (m.boot_id == cur->boot_id) {
-      if (m.seq == cur->seq) {
-        ++counters_.duplicate;
-        return Outcome::Duplicate;
-      }
-      if (m.seq < cur->seq) {
-        ++counters_.out_of_order;
-        return Outcome::OutOfOrder;
-      }
-      // Same boot: the bins must be the same and no count may go down.
-      if (m.n_bins != cur->n_bins) {
-        ++counters_.rejected;
-        return Outcome::Rejected;
-      }
-      const float* cl = loads(*cur);
-      const std::int64_t* ca = axles(*cur);
-      for (int k = 0; k < m.n_bins; ++k) {
-        const std::size_t u = static_cast<std::size_t>(k);
-        if (m.axle_load_t[u] != cl[k] || m.axles[u] < ca[k]) {
-          ++counters_.rejected;
-          return Outcome::Rejected;
-        }
-        base[u] = ca[k];
-      }
-    }
-  }
-  std::int64_t total = 0;
-  for (int k = 0; k < m.n_bins; ++k) total += m.axles[static_cast<std::size_t>(k)] - base[static_cast<std::size_t>(k)];
-  if (total > set_.max_axles_per_message) {
-    ++counters_.rejected;
-    return Outcome::Rejected;
   }
   if (hook_ && (seg->pending || cur->pending)) hook_->before_change(*seg, cur);
-  // Apply: each bin's cycles advance every band's curve by strain hardening.
-  double cycles_all = 0.0, factor_cycles = 0.0;
-  for (int k = 0; k < m.n_bins; ++k) {
-    const std::size_t u = static_cast<std::size_t>(k);
-    const std::int64_t d = m.axles[u] - base[u];
-    if (d <= 0) continue;
-    const double n = static_cast<double>(d) * set_.cycles_per_axle;
-    const double q = set_.reference_stress_pa * m.axle_load_t[u] / set_.reference_axle_t;
-    const double F = laws::load_factor(q, set_.reference_stress_pa, cal_.load_exponent);
-    for (std::size_t b = 0; b < 3; ++b) seg->settlement_mm[b] = harden(cal_.settlement[b], seg->settlement_mm[b], F, n);
-    seg->breakage_cycles += n * F;
-    cycles_all += n;
-    factor_cycles += n * F;
-  }
-  seg->axles_total += total;
-  // Traffic in message time: this message's cycles happened in (last_utime, utime]; cycles at
-  // an unchanged utime wait in pending_cycles; the first message of a segment starts the clock.
-  // Rate and mean load factor are moving averages with one time constant; a message with no
-  // new axles lowers the rate, as it should.
-  if (seg->last_utime > 0 && m.utime > seg->last_utime) {
-    const double dt = 1e-6 * static_cast<double>(m.utime - seg->last_utime);
-    const double keep = std::exp(-dt / set_.rate_time_constant_s);
-    const double inst = (seg->pending_cycles + cycles_all) / dt;
-    seg->rate_cycles_per_s = seg->rate_cycles_per_s == 0.0 ? inst : inst + keep * (seg->rate_cycles_per_s - inst);
-    seg->pending_cycles = 0.0;
-    seg->factor_weight *= keep;
-  } else if (seg->last_utime > 0) {
-    seg->pending_cycles += cycles_all;
-  }
-  if (cycles_all > 0.0) {
-    seg->mean_factor = (seg->mean_factor * seg->factor_weight + factor_cycles) / (seg->factor_weight + cycles_all);
-    seg->factor_weight += cycles_all;
-  }
-  seg->last_utime = std::max(seg->last_utime, m.utime);
+  double cycles = 0.0, factor_cycles = 0.0;
+  advance_model(*seg, m, base, cycles, factor_cycles);
+  seg->axles_total = new_total;
+  advance_rate(*seg, m.utime, cycles, factor_cycles);
   seg->last_receipt_wall_s = now_wall_s;
+  seg->stale = false;
   mark_changed(*seg);
   newest_utime_ = std::max(newest_utime_, m.utime);
-  cur->boot_id = m.boot_id;
-  cur->seq = m.seq;
-  cur->n_bins = m.n_bins;
-  ensure_bins(*cur, m.n_bins);
-  for (int k = 0; k < m.n_bins; ++k) {
-    bin_load_[cur->bins_at + static_cast<std::uint32_t>(k)] = m.axle_load_t[static_cast<std::size_t>(k)];
-    bin_axles_[cur->bins_at + static_cast<std::uint32_t>(k)] = m.axles[static_cast<std::size_t>(k)];
-  }
-  cur->last_receipt_wall_s = now_wall_s;
-  cur->dirty = true;
-  if (audit_on_) {
-    if (audit_.size() < audit_.capacity()) {
-      AuditEntry a;
-      a.segment = static_cast<std::uint32_t>(seg - segments_.data());
-      a.cursor = static_cast<std::uint32_t>(cur - cursors_.data());
-      a.utime = m.utime;
-      a.boot_id = m.boot_id;
-      a.seq = m.seq;
-      a.axles = total;
-      a.cycles = cycles_all;
-      a.settlement_mm = seg->settlement_mm[1];
-      audit_.push_back(a);
-    } else {
-      ++audit_overflow_;
-    }
-  }
-  ++counters_.applied;
-  return Outcome::Applied;
+  store_counts(*cur, m, now_wall_s);
+  record_audit(*seg, *cur, m, total, cycles);
+  return count(Outcome::Applied);
 }
 
-bool Engine::maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime) {
+Outcome Engine::maintenance(std::string_view segment_id, std::string_view kind_name, std::int64_t utime) {
+  auto done = [&](Outcome o) {
+    count_in(maint_counters_, o);
+    return count(o);
+  };
+  const MaintenanceKind kind = parse_maintenance_kind(kind_name);
+  if (!valid_id(segment_id) || kind == MaintenanceKind::None || utime <= 0) return done(Outcome::Malformed);
   Segment* s = find_segment(segment_id);
-  if (!s) return false;
-  if (kind != "tamping" && kind != "renewal") return false;
+  if (!s) return done(Outcome::UnknownSegment);
+  if (newest_utime_ > 0 && utime - newest_utime_ > set_.max_future_us) return done(Outcome::Rejected);
+  // Events are ordered by (utime, kind); the segment remembers its last applied one.
+  const auto key = std::make_pair(utime, kind);
+  const auto last = std::make_pair(s->last_maintenance_utime, s->last_maintenance_kind);
+  if (key == last) return done(Outcome::Duplicate);
+  // Older than the last event, or than traffic already applied: applying it would erase that
+  // traffic's settlement, so it is refused (never re-ordered).
+  if (key < last || utime < s->last_utime) return done(Outcome::OutOfOrder);
   if (hook_ && s->pending) hook_->before_change(*s, nullptr);
   s->settlement_mm = {0.0, 0.0, 0.0};
-  if (kind == "renewal") s->breakage_cycles = 0.0;
+  if (kind == MaintenanceKind::Renewal) s->breakage_cycles = 0.0;
   s->last_maintenance_utime = utime;
+  s->last_maintenance_kind = kind;
   mark_changed(*s);
-  return true;
+  newest_utime_ = std::max(newest_utime_, utime);
+  maint_log_.push_back(MaintenanceEntry{static_cast<std::uint32_t>(s - segments_.data()), utime, kind});
+  return done(Outcome::Applied);
+}
+
+int Engine::update_stale(double now_wall_s) {
+  int n = 0;
+  for (Segment& s : segments_) {
+    const bool st = is_stale(s, now_wall_s);
+    n += st;
+    if (st == s.stale) continue;
+    s.stale = st;
+    // Published, not stored: staleness follows from last_receipt_wall_s, which is.
+    if (!s.publish) {
+      s.publish = true;
+      changed_.push_back(static_cast<std::uint32_t>(&s - segments_.data()));
+    }
+  }
+  return n;
 }
 
 Prediction Engine::predict(const Segment& s, double now_wall_s) const {
@@ -263,23 +354,28 @@ Prediction Engine::predict(const Segment& s, double now_wall_s) const {
       const double n_now = cal_.settlement[b].inverse(S / F);
       const double n_lim = cal_.settlement[b].inverse(s.limit_mm / F);
       const double secs = (n_lim - n_now) / s.rate_cycles_per_s;
-      if (std::isfinite(secs) && secs <= set_.horizon_s) t = s.last_utime + static_cast<std::int64_t>(secs * 1e6);
+      // The conversion and the sum are range-checked (a configured horizon could pass int64 µs).
+      if (std::isfinite(secs) && secs >= 0.0 && secs <= set_.horizon_s && secs * 1e6 < 9e18 &&
+          __builtin_add_overflow(s.last_utime, static_cast<std::int64_t>(secs * 1e6), &t)) {
+        t = -1;
+      }
     }
     *out[b] = t;
   }
-  if (s.last_receipt_wall_s >= 0.0 && now_wall_s - s.last_receipt_wall_s > set_.stale_after_s) {
-    p.status = 3;
+  // Both thresholds inclusive: at exactly warning_mm the status is Warning.
+  if (is_stale(s, now_wall_s)) {
+    p.status = Status::Stale;
   } else if (s.limit_mm > 0.0 && p.settlement_mm >= s.limit_mm) {
-    p.status = 2;
+    p.status = Status::Limit;
   } else if (s.warning_mm > 0.0 && p.settlement_mm >= s.warning_mm) {
-    p.status = 1;
+    p.status = Status::Warning;
   }
   return p;
 }
 
 int Engine::stale_sources(double now_wall_s) const {
   int n = 0;
-  for (const Cursor& c : cursors_) n += c.last_receipt_wall_s >= 0.0 && now_wall_s - c.last_receipt_wall_s > set_.stale_after_s;
+  for (const Source& c : sources_) n += c.last_receipt_wall_s >= 0.0 && now_wall_s - c.last_receipt_wall_s > set_.stale_after_s;
   return n;
 }
 

@@ -1,6 +1,6 @@
-// The settlement runtime's state machine: validates load counts, turns cumulative axle counts
-// into cycle increments, accumulates settlement per segment by strain hardening, and produces
-// predictions. No I/O here (the daemon owns LCM and SQLite), and no heap allocation on the
+// The settlement runtime's state machine: validates load counts and maintenance events, turns
+// cumulative axle counts into cycle increments, accumulates settlement per segment by strain
+// hardening, and produces predictions. No I/O here (the daemon owns LCM and SQLite), and no heap allocation on the
 // per-message path once the segments and sources are known.
 #pragma once
 
@@ -17,6 +17,24 @@ namespace ts::runtime {
 
 constexpr int kMaxBins = 32;
 constexpr std::size_t kMaxIdLength = 63;
+
+// An id is 1-63 bytes with no control character (< 0x20 or 0x7f): ids are printed, logged and
+// stored, and a newline or NUL in one only ever comes from a crafted or corrupted message.
+bool valid_id(std::string_view id);
+
+// A segment's status in settlement_prediction_t.status.
+enum class Status : std::int8_t {
+  Ok = 0,
+  Warning = 1,  // P50 settlement at or over warning_mm
+  Limit = 2,    // at or over limit_mm
+  Stale = 3,    // no applied count for stale_after_s of wall-clock time
+};
+
+// Maintenance kinds, ordered: at the same utime a renewal comes after (and includes) a tamping.
+enum class MaintenanceKind : std::int8_t { None = 0, Tamping = 1, Renewal = 2 };
+// "tamping" | "renewal"; None for anything else.
+MaintenanceKind parse_maintenance_kind(std::string_view kind);
+const char* maintenance_kind_name(MaintenanceKind k);
 
 struct Calibration {
   std::int64_t id = 0;
@@ -51,8 +69,10 @@ struct Segment {
   double factor_weight = 0.0;
   std::int64_t last_utime = 0;             // newest message time of an applied count
   double pending_cycles = 0.0;             // cycles not yet in the rate (same utime)
-  std::int64_t last_maintenance_utime = 0;
-  double last_receipt_wall_s = -1.0;
+  std::int64_t last_maintenance_utime = 0;  // identity of the last applied maintenance event:
+  MaintenanceKind last_maintenance_kind = MaintenanceKind::None;  // (segment, utime, kind)
+  double last_receipt_wall_s = -1.0;       // wall clock (Unix s) of the last applied count; -1 never
+  bool stale = false;                      // stale when last evaluated (update_stale / apply)
   bool dirty = false;                      // changed since the last commit began
   bool pending = false;                    // in the commit in flight, row not yet written
   bool publish = false;                    // changed since the last prediction (in changed())
@@ -70,6 +90,12 @@ struct Cursor {  // one per (source_id, segment_id)
   bool dirty = false;
   bool pending = false;
   std::uint32_t segment = UINT32_MAX;  // index of its segment (set by add_cursor; none if unknown)
+  std::uint32_t source = 0;            // index of its source in sources()
+};
+
+struct Source {  // one per source_id, for staleness by source
+  std::string id;
+  double last_receipt_wall_s = -1.0;  // newest over its cursors
 };
 
 struct Counters {
@@ -90,6 +116,13 @@ struct LoadCount {
 
 enum class Outcome { Applied, Duplicate, OutOfOrder, Malformed, UnknownSegment, Rejected };
 
+// One applied maintenance event, stored in the commit that holds the state it produced.
+struct MaintenanceEntry {
+  std::uint32_t segment = 0;
+  std::int64_t utime = 0;
+  MaintenanceKind kind = MaintenanceKind::None;
+};
+
 // One applied increment, for the optional audit log (fixed size: no allocation per message).
 struct AuditEntry {
   std::uint32_t segment = 0, cursor = 0;  // indices into segments() and cursors()
@@ -102,7 +135,7 @@ struct Prediction {
   const Segment* segment = nullptr;
   double settlement_mm = 0.0, p10_mm = 0.0, p90_mm = 0.0, breakage = 0.0;
   std::int64_t limit_p10_utime = -1, limit_p50_utime = -1, limit_p90_utime = -1;
-  std::int8_t status = 0;
+  Status status = Status::Ok;
 };
 
 struct TransparentHash {
@@ -132,28 +165,45 @@ class Engine {
   const std::int64_t* axles(const Cursor& c) const { return bin_axles_.data() + c.bins_at; }
   void reserve_cursors(std::size_t n);
 
-  // One message. now_wall_s: the receipt time on the wall clock (staleness only).
+  // One load count. now_wall_s: the receipt time on the wall clock (staleness only).
   Outcome apply(const LoadCount& m, double now_wall_s);
-  // Counts a message that could not be decoded.
-  void count_malformed() {
-    ++counters_.received;
-    ++counters_.malformed;
+  // Counts a load count that could not be decoded.
+  void count_malformed() { count(Outcome::Malformed); }
+  // One maintenance event: tamping resets the settlement since tamping; renewal also resets
+  // breakage. Identity (segment, utime, kind): the segment's last applied event again is a
+  // duplicate; an older one, or one older than the segment's newest applied count, is out of
+  // order; utime <= 0, an unknown kind or a bad id is malformed; more than max_future_us past
+  // the newest message is rejected (runtime/README.md).
+  Outcome maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime);
+  // Counts a maintenance event that could not be decoded.
+  void count_malformed_maintenance() {
+    count(Outcome::Malformed);
+    count_in(maint_counters_, Outcome::Malformed);
   }
-  // Tamping resets the settlement since tamping; renewal also resets breakage. Returns false
-  // for an unknown segment or kind.
-  bool maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime);
 
   Prediction predict(const Segment& s, double now_wall_s) const;
+  bool is_stale(const Segment& s, double now_wall_s) const {
+    return s.last_receipt_wall_s >= 0.0 && now_wall_s - s.last_receipt_wall_s > set_.stale_after_s;
+  }
+  // Re-evaluates every segment's staleness at now_wall_s; a segment whose staleness changed goes
+  // into changed() so its new status is published. Returns the number of stale segments.
+  int update_stale(double now_wall_s);
   // Cycles at the reference load that give the segment's P50 settlement: s50(N) = S50.
   double equivalent_cycles(const Segment& s) const { return cal_.settlement[1].inverse(s.settlement_mm[1]); }
   // Settlement increment for n cycles at load factor F on curve b (strain hardening).
   static double harden(const laws::Law& law, double s_mm, double factor, double cycles);
 
+  // Every message, load counts and maintenance events together (runtime_status_t).
   const Counters& counters() const { return counters_; }
   Counters& counters() { return counters_; }
+  // Maintenance events only (a part of counters()).
+  const Counters& maintenance_counters() const { return maint_counters_; }
   std::vector<Segment>& segments() { return segments_; }
   const std::vector<Segment>& segments() const { return segments_; }
   std::vector<Cursor>& cursors() { return cursors_; }
+  const std::vector<Source>& sources() const { return sources_; }
+  // The newest utime of an applied message (restored from the segments' stored state).
+  std::int64_t newest_utime() const { return newest_utime_; }
   const Calibration& calibration() const { return cal_; }
   const Settings& settings() const { return set_; }
   // Audit log of applied increments: a buffer of `capacity` entries that the store drains on
@@ -167,10 +217,13 @@ class Engine {
   std::vector<AuditEntry>& audit() { return audit_; }
   bool audit_nearly_full() const { return audit_on_ && audit_.size() + 4096 >= audit_.capacity(); }
   std::int64_t audit_overflow() const { return audit_overflow_; }
+  // Applied maintenance events not yet stored (the store drains them on each commit).
+  std::vector<MaintenanceEntry>& maintenance_log() { return maint_log_; }
   // Indices of the segments changed since the caller last cleared the list, each once, in the
   // order they changed; the publisher walks this instead of every segment.
   std::vector<std::uint32_t>& changed() { return changed_; }
   void set_commit_hook(CommitHook* h) { hook_ = h; }
+  // Distinct sources none of whose counts was applied for stale_after_s.
   int stale_sources(double now_wall_s) const;
   Segment* find_segment(std::string_view id);
 
@@ -179,12 +232,16 @@ class Engine {
   Settings set_;
   std::vector<Segment> segments_;
   std::vector<Cursor> cursors_;
+  std::vector<Source> sources_;
   std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> seg_index_;
-  // Cursor key: source_id + '\n' + segment_id, built in a reused buffer.
+  // Cursor key: the source id's length in decimal, ':', the source id, the segment id (built in
+  // a reused buffer): unambiguous for any bytes in either id.
   std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> cur_index_;
+  std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> src_index_;
   std::string key_;
   std::int64_t newest_utime_ = 0;
-  Counters counters_;
+  Counters counters_, maint_counters_;
+  std::vector<MaintenanceEntry> maint_log_;
   std::vector<std::uint32_t> changed_;
   std::vector<AuditEntry> audit_;
   CommitHook* hook_ = nullptr;
@@ -194,6 +251,20 @@ class Engine {
   bool audit_on_ = false;
   std::int64_t audit_overflow_ = 0;
   void mark_changed(Segment& s);
+  const std::string& cursor_key(std::string_view source_id, std::string_view segment_id);
+  static Outcome count_in(Counters& c, Outcome o);
+  Outcome count(Outcome o) { return count_in(counters_, o); }
+  // The steps of apply(): field validation; future time, ordering and jump checks (which give
+  // each bin's base count and the total increment); the settlement model; the traffic rate;
+  // the cursor's new counts; the audit entry.
+  bool valid(const LoadCount& m) const;
+  Outcome check_order(const LoadCount& m, const Cursor* cur, std::array<std::int64_t, kMaxBins>& base,
+                      std::int64_t& total) const;
+  void advance_model(Segment& seg, const LoadCount& m, const std::array<std::int64_t, kMaxBins>& base,
+                     double& cycles, double& factor_cycles) const;
+  void advance_rate(Segment& seg, std::int64_t utime, double cycles, double factor_cycles) const;
+  void store_counts(Cursor& cur, const LoadCount& m, double now_wall_s);
+  void record_audit(const Segment& seg, const Cursor& cur, const LoadCount& m, std::int64_t total, double cycles);
 };
 
 }  // namespace ts::runtime

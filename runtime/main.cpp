@@ -35,9 +35,16 @@ volatile sig_atomic_t g_stop = 0;
 constexpr std::size_t kCommitRows = 400;
 void on_signal(int) { g_stop = 1; }
 
+// Timers run on the monotonic clock; receipt times ("last heard", staleness) on the wall
+// clock, because they are stored and must mean the same after a restart or a reboot.
 double wall_s() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+double unix_s() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
 }
 
 std::int64_t unix_us() {
@@ -54,7 +61,7 @@ struct Daemon {
   tracksettle::settlement_prediction_t pred;
   ts::runtime::LoadCount msg;
 
-  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) { load(rbuf->data, rbuf->data_size, wall_s()); }
+  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) { load(rbuf->data, rbuf->data_size, unix_s()); }
   void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) { maintenance(rbuf->data, rbuf->data_size); }
   // The direct udpm reader: one datagram's channel and payload (other channels are ignored,
   // as LCM does for channels nobody subscribed to).
@@ -71,16 +78,16 @@ struct Daemon {
   }
   void maintenance(const void* data, std::size_t size) {
     ts::runtime::MaintenanceEvent e;
-    if (!ts::runtime::decode_maintenance(data, size, e) || !engine.maintenance(e.segment_id, e.kind, e.utime)) {
-      engine.count_malformed();
+    if (!ts::runtime::decode_maintenance(data, size, e)) {
+      engine.count_malformed_maintenance();
       return;
     }
-    // Not cumulative like the counts, so it is made durable at once.
-    store.record_maintenance(e.segment_id, e.kind, e.utime);
-    store.commit(engine);
+    // Not cumulative like the counts, so it is made durable at once: the event and the state it
+    // reset go into one transaction (after the one in flight, which holds the older state).
+    if (engine.maintenance(e.segment_id, e.kind, e.utime) == ts::runtime::Outcome::Applied) store.commit(engine);
   }
   void publish_predictions() {
-    const double now = wall_s();
+    const double now = unix_s();
     for (const std::uint32_t i : engine.changed()) {
       ts::runtime::Segment& s = engine.segments()[i];
       const ts::runtime::Prediction p = engine.predict(s, now);
@@ -97,7 +104,7 @@ struct Daemon {
       pred.limit_p10_utime = p.limit_p10_utime;
       pred.limit_p50_utime = p.limit_p50_utime;
       pred.limit_p90_utime = p.limit_p90_utime;
-      pred.status = p.status;
+      pred.status = static_cast<std::int8_t>(p.status);
       out.publish(cfg.prediction_channel, &pred);
       s.publish = false;
     }
@@ -115,7 +122,7 @@ struct Daemon {
     st.unknown_segment = c.unknown_segment;
     st.rejected = c.rejected;
     st.segments = static_cast<std::int32_t>(engine.segments().size());
-    st.stale_sources = engine.stale_sources(wall_s());
+    st.stale_sources = engine.stale_sources(unix_s());
     out.publish(cfg.status_channel, &st);
   }
   // Last predictions and status, state durable and the WAL folded back into the database.
@@ -136,6 +143,14 @@ struct Daemon {
                  static_cast<long long>(c.duplicate), static_cast<long long>(c.out_of_order),
                  static_cast<long long>(c.malformed), static_cast<long long>(c.unknown_segment),
                  static_cast<long long>(c.rejected));
+    const ts::runtime::Counters& m = engine.maintenance_counters();
+    std::fprintf(stderr,
+                 "tracksettle-runtime: of which maintenance events: received %lld, applied %lld, duplicate %lld, "
+                 "out of order %lld, malformed %lld, unknown segment %lld, rejected %lld\n",
+                 static_cast<long long>(m.received), static_cast<long long>(m.applied),
+                 static_cast<long long>(m.duplicate), static_cast<long long>(m.out_of_order),
+                 static_cast<long long>(m.malformed), static_cast<long long>(m.unknown_segment),
+                 static_cast<long long>(m.rejected));
     if (engine.audit_overflow() > 0)
       std::fprintf(stderr, "tracksettle-runtime: %lld audit entries did not fit the buffer (raise audit_buffer)\n",
                    static_cast<long long>(engine.audit_overflow()));
@@ -266,7 +281,7 @@ int main(int argc, char** argv) {
       const int rc = poll(&pfd, 1, timeout_ms);
       if (rc > 0 && (pfd.revents & POLLIN)) {
         if (direct) {
-          const double t_rx = wall_s();
+          const double t_rx = unix_s();
           const int got = direct->drain([&](std::string_view ch, const void* p, std::size_t n) { d.on_datagram(ch, p, n, t_rx); },
                                         [&] { engine.count_malformed(); }, 64);
           // Coalescing: after a small batch, let datagrams gather for coalesce_us before the
@@ -298,6 +313,8 @@ int main(int argc, char** argv) {
         next_commit = t + cfg.commit_interval_s;
       }
       if (t >= next_status) {
+        // Staleness changes are published as predictions (status 3 on, and off again).
+        engine.update_stale(unix_s());
         d.publish_status();
         next_status = t + cfg.status_interval_s;
       }

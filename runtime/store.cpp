@@ -74,6 +74,19 @@ CREATE TABLE IF NOT EXISTS audit(
 CREATE INDEX IF NOT EXISTS audit_segment ON audit(segment_id, utime);
 )sql";
 
+// Version 3: the identity of a segment's last maintenance event (its kind; the utime was
+// already stored) and "last heard" (wall clock, Unix seconds) per segment and cursor, so
+// duplicates and staleness are recognised across restarts. The kind of existing rows comes
+// from the maintenance log (renewal where both kinds share the utime).
+const char* kSchemaV3 = R"sql(
+ALTER TABLE segment_state ADD COLUMN last_maintenance_kind INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE segment_state ADD COLUMN last_heard_unix_s REAL NOT NULL DEFAULT -1;
+ALTER TABLE source_cursor ADD COLUMN last_heard_unix_s REAL NOT NULL DEFAULT -1;
+UPDATE segment_state SET last_maintenance_kind = COALESCE((
+  SELECT MAX(CASE m.kind WHEN 'renewal' THEN 2 WHEN 'tamping' THEN 1 ELSE 0 END) FROM maintenance m
+  WHERE m.segment_id = segment_state.segment_id AND m.utime = segment_state.last_maintenance_utime), 0);
+)sql";
+
 }  // namespace
 
 void Store::fail(const std::string& what) const {
@@ -100,7 +113,7 @@ Store::Store(const std::string& path) : path_(path) {
                      std::to_string(kSchemaVersion) + "); upgrade tracksettle-runtime");
   }
   // Migrations by user_version, each in its own transaction: 0 -> 1 creates the tables, 1 -> 2
-  // adds the audit log. Nothing stored is touched.
+  // adds the audit log, 2 -> 3 the maintenance kind and last-heard columns. Stored rows are kept.
   if (version < 1) {
     exec("BEGIN IMMEDIATE");
     exec(kSchemaV1);
@@ -113,12 +126,18 @@ Store::Store(const std::string& path) : path_(path) {
     exec("PRAGMA user_version=2");
     exec("COMMIT");
   }
+  if (version < 3) {
+    exec("BEGIN IMMEDIATE");
+    exec(kSchemaV3);
+    exec("PRAGMA user_version=3");
+    exec("COMMIT");
+  }
   auto prep = [&](const char* sql, sqlite3_stmt** out) {
     if (sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, out, nullptr) != SQLITE_OK) fail("preparing statements");
   };
   // Whole rows: every column is written, so REPLACE is the upsert.
-  prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
-  prep("INSERT OR REPLACE INTO source_cursor VALUES(?,?,?,?,?,?,?)", &put_cursor_);
+  prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
+  prep("INSERT OR REPLACE INTO source_cursor VALUES(?,?,?,?,?,?,?,?)", &put_cursor_);
   prep("INSERT INTO maintenance VALUES(?,?,?)", &put_maint_);
   prep("INSERT INTO audit VALUES(?,?,?,?,?,?,?,?)", &put_audit_);
 }
@@ -193,7 +212,7 @@ void Store::load(Engine& engine) {
                          "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
                          "t.axles_total, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
                          "t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.factor_weight, t.last_utime, "
-                         "t.pending_cycles, t.last_maintenance_utime "
+                         "t.pending_cycles, t.last_maintenance_utime, t.last_maintenance_kind, t.last_heard_unix_s "
                          "FROM segments s LEFT JOIN segment_state t USING(segment_id) ORDER BY s.segment_id",
                          -1, &st, nullptr) != SQLITE_OK) {
     fail("reading segments");
@@ -201,9 +220,10 @@ void Store::load(Engine& engine) {
   while (sqlite3_step(st) == SQLITE_ROW) {
     Segment s;
     s.id = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
-    if (s.id.empty() || s.id.size() > kMaxIdLength) {
+    if (!valid_id(s.id)) {
       sqlite3_finalize(st);
-      throw StoreError(path_ + ": segments: segment_id \"" + s.id + "\" must have 1-63 characters");
+      throw StoreError(path_ + ": segments: segment_id \"" + s.id +
+                       "\" must have 1-63 characters, none of them a control character");
     }
     const unsigned char* line = sqlite3_column_text(st, 1);
     s.line = line ? reinterpret_cast<const char*>(line) : "";
@@ -221,6 +241,9 @@ void Store::load(Engine& engine) {
       s.last_utime = sqlite3_column_int64(st, 14);
       s.pending_cycles = sqlite3_column_double(st, 15);
       s.last_maintenance_utime = sqlite3_column_int64(st, 16);
+      const int kind = sqlite3_column_int(st, 17);
+      s.last_maintenance_kind = kind == 1 || kind == 2 ? static_cast<MaintenanceKind>(kind) : MaintenanceKind::None;
+      s.last_receipt_wall_s = sqlite3_column_double(st, 18);
     }
     engine.add_segment(s);
   }
@@ -230,7 +253,7 @@ void Store::load(Engine& engine) {
   // Room for two sources per segment before the cursors arrive, so loading them never regrows
   // (and never holds two copies of) the table.
   engine.reserve_cursors(2 * engine.segments().size() + 64);
-  if (sqlite3_prepare_v2(db_, "SELECT source_id, segment_id, boot_id, seq, n_bins, axle_load_t, axles FROM source_cursor",
+  if (sqlite3_prepare_v2(db_, "SELECT source_id, segment_id, boot_id, seq, n_bins, axle_load_t, axles, last_heard_unix_s FROM source_cursor",
                          -1, &st, nullptr) != SQLITE_OK) {
     fail("reading source cursors");
   }
@@ -241,6 +264,7 @@ void Store::load(Engine& engine) {
     c.boot_id = sqlite3_column_int64(st, 2);
     c.seq = sqlite3_column_int64(st, 3);
     c.n_bins = sqlite3_column_int(st, 4);
+    c.last_receipt_wall_s = sqlite3_column_double(st, 7);
     const int nl = sqlite3_column_bytes(st, 5), na = sqlite3_column_bytes(st, 6);
     if (c.n_bins < 0 || c.n_bins > kMaxBins || nl != c.n_bins * 4 || na != c.n_bins * 8) {
       sqlite3_finalize(st);
@@ -280,6 +304,8 @@ void Store::write_segment(const Engine& engine, const Segment& s) {
   sqlite3_bind_int64(st, 12, s.last_utime);
   sqlite3_bind_double(st, 13, s.pending_cycles);
   sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
+  sqlite3_bind_int(st, 15, static_cast<int>(s.last_maintenance_kind));
+  sqlite3_bind_double(st, 16, s.last_receipt_wall_s);
   step_in_commit(st, "writing segment state");
 }
 
@@ -292,6 +318,7 @@ void Store::write_cursor(const Engine& engine, const Cursor& c) {
   sqlite3_bind_int(st, 5, c.n_bins);
   sqlite3_bind_blob(st, 6, engine.loads(c), c.n_bins * 4, SQLITE_STATIC);
   sqlite3_bind_blob(st, 7, engine.axles(c), c.n_bins * 8, SQLITE_STATIC);
+  sqlite3_bind_double(st, 8, c.last_receipt_wall_s);
   step_in_commit(st, "writing source cursors");
 }
 
@@ -318,6 +345,7 @@ void Store::begin_commit(Engine& engine) {
     todo_cur_.push_back(static_cast<std::uint32_t>(i));
   }
   audit_count_ = engine.audit().size();
+  maint_count_ = engine.maintenance_log().size();
 }
 
 void Store::before_change(Segment& s, Cursor* c) {
@@ -367,11 +395,26 @@ bool Store::continue_commit(Engine& engine, std::size_t max_rows) {
     sqlite3_bind_double(st, 8, a.settlement_mm);
     step_in_commit(st, "writing the audit log");
   }
+  // The maintenance events applied before the commit began: in the transaction that holds the
+  // state they produced (a crash keeps both or neither).
+  std::vector<MaintenanceEntry>& maint = engine.maintenance_log();
+  for (std::size_t i = 0; i < maint_count_; ++i) {
+    const MaintenanceEntry& m = maint[i];
+    const Segment& s = engine.segments()[m.segment];
+    sqlite3_stmt* st = put_maint_;
+    const char* kind = maintenance_kind_name(m.kind);
+    sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, m.utime);
+    sqlite3_bind_text(st, 3, kind, -1, SQLITE_STATIC);
+    step_in_commit(st, "writing the maintenance log");
+  }
   exec("COMMIT");
   in_flight_ = false;
   // Keep the entries added meanwhile (no allocation: erase within capacity).
   audit.erase(audit.begin(), audit.begin() + static_cast<std::ptrdiff_t>(audit_count_));
   audit_count_ = 0;
+  maint.erase(maint.begin(), maint.begin() + static_cast<std::ptrdiff_t>(maint_count_));
+  maint_count_ = 0;
   return true;
 }
 
@@ -379,16 +422,6 @@ void Store::commit(Engine& engine) {
   if (in_flight_) continue_commit(engine, static_cast<std::size_t>(-1));
   begin_commit(engine);
   continue_commit(engine, static_cast<std::size_t>(-1));
-}
-
-void Store::record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime) {
-  sqlite3_stmt* st = put_maint_;
-  sqlite3_bind_text(st, 1, segment.data(), static_cast<int>(segment.size()), SQLITE_TRANSIENT);
-  sqlite3_bind_int64(st, 2, utime);
-  sqlite3_bind_text(st, 3, kind.data(), static_cast<int>(kind.size()), SQLITE_TRANSIENT);
-  const int rc = sqlite3_step(st);
-  sqlite3_reset(st);
-  if (rc != SQLITE_DONE) fail("writing maintenance");
 }
 
 void Store::checkpoint() { exec("PRAGMA wal_checkpoint(TRUNCATE)"); }

@@ -1,5 +1,5 @@
 // SQLite persistence for the runtime (WAL, synchronous NORMAL, prepared statements).
-// Schema version 2 (PRAGMA user_version; migrations 0 -> 1 -> 2); see runtime/README.md.
+// Schema version 3 (PRAGMA user_version; migrations 0 -> 1 -> 2 -> 3); see runtime/README.md.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +21,7 @@ class StoreError : public std::runtime_error {
 
 class Store : public CommitHook {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
   // Opens (creating if missing) and migrates the database.
   explicit Store(const std::string& path);
   ~Store() override;
@@ -33,8 +33,8 @@ class Store : public CommitHook {
   Calibration load_calibration(std::int64_t id);
   // Segments from the `segments` table with their saved state, and the saved cursors.
   void load(Engine& engine);
-  // One transaction: every dirty segment state and cursor, and the audit entries, so state,
-  // cursors and audit always agree after a crash. Clears the dirty flags and the audit buffer.
+  // One transaction: every dirty segment state and cursor, the audit entries and the applied
+  // maintenance events, so state, cursors, audit and maintenance log always agree after a crash. Clears the dirty flags and the audit buffer.
   // Finishes a commit in flight first.
   void commit(Engine& engine);
   // The same transaction spread over the daemon's loop so a large commit never stalls
@@ -47,7 +47,6 @@ class Store : public CommitHook {
   bool continue_commit(Engine& engine, std::size_t max_rows);
   bool commit_in_flight() const { return in_flight_; }
   void before_change(Segment& s, Cursor* c) override;
-  void record_maintenance(std::string_view segment, std::string_view kind, std::int64_t utime);
   void checkpoint();  // PRAGMA wal_checkpoint(TRUNCATE)
 
   // Set-up helpers (tools and tests): insert segments and calibrations.
@@ -63,7 +62,7 @@ class Store : public CommitHook {
   Engine* engine_ = nullptr;             // of the commit in flight
   bool in_flight_ = false;
   std::vector<std::uint32_t> todo_seg_, todo_cur_;
-  std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0;
+  std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0, maint_count_ = 0;
   void write_segment(const Engine& e, const Segment& s);
   void write_cursor(const Engine& e, const Cursor& c);
   // One row of the open commit; on failure rolls it back and throws StoreError naming `what`.

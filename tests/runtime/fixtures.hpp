@@ -6,8 +6,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <sqlite3.h>
 
 #include "decode.hpp"
 #include "engine.hpp"
@@ -80,6 +83,39 @@ inline Outcome feed(Engine& e, const tracksettle::load_count_t& m) {
   LoadCount lc;
   REQUIRE(decode_load_count(buf.data(), buf.size(), lc));
   return e.apply(lc, 0.0);
+}
+
+// A database as the first release (schema version 1) wrote it: its tables, verbatim, and
+// user_version 1; `extra_sql` fills it. Opening it with Store migrates it.
+inline void v1_database(const std::string& db, const std::string& extra_sql) {
+  std::filesystem::remove(db);
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
+  const std::string sql = R"sql(
+CREATE TABLE calibration(calibration_id INTEGER PRIMARY KEY, created_utc TEXT NOT NULL, law TEXT NOT NULL,
+  params_p10 TEXT NOT NULL, params_p50 TEXT NOT NULL, params_p90 TEXT NOT NULL,
+  load_exponent REAL NOT NULL DEFAULT 1.0, breakage_law TEXT, breakage_params TEXT, data TEXT,
+  code_version TEXT, record_json TEXT);
+CREATE TABLE segments(segment_id TEXT PRIMARY KEY, line TEXT NOT NULL DEFAULT '',
+  chainage_from_m REAL NOT NULL DEFAULT 0, chainage_to_m REAL NOT NULL DEFAULT 0,
+  warning_mm REAL NOT NULL, limit_mm REAL NOT NULL);
+CREATE TABLE segment_state(segment_id TEXT PRIMARY KEY, calibration_id INTEGER NOT NULL,
+  axles_total INTEGER NOT NULL, equivalent_cycles REAL NOT NULL, settlement_p10_mm REAL NOT NULL,
+  settlement_mm REAL NOT NULL, settlement_p90_mm REAL NOT NULL, breakage_cycles REAL NOT NULL,
+  rate_cycles_per_s REAL NOT NULL, mean_factor REAL NOT NULL, factor_weight REAL NOT NULL,
+  last_utime INTEGER NOT NULL, pending_cycles REAL NOT NULL, last_maintenance_utime INTEGER NOT NULL) WITHOUT ROWID;
+CREATE TABLE source_cursor(source_id TEXT NOT NULL, segment_id TEXT NOT NULL, boot_id INTEGER NOT NULL,
+  seq INTEGER NOT NULL, n_bins INTEGER NOT NULL, axle_load_t BLOB NOT NULL, axles BLOB NOT NULL,
+  PRIMARY KEY(source_id, segment_id)) WITHOUT ROWID;
+CREATE TABLE maintenance(segment_id TEXT NOT NULL, utime INTEGER NOT NULL, kind TEXT NOT NULL);
+PRAGMA user_version=1;
+)sql" + extra_sql;
+  char* err = nullptr;
+  const int rc = sqlite3_exec(h, sql.c_str(), nullptr, nullptr, &err);
+  const std::string msg = err ? err : "";
+  sqlite3_free(err);
+  sqlite3_close(h);
+  if (rc != SQLITE_OK) throw std::runtime_error(db + ": building the version-1 database: " + msg);
 }
 
 // The same, received at wall-clock time now_s (staleness).

@@ -178,10 +178,11 @@ TEST_CASE("strain hardening matches a hand-computed two-load sequence", "[runtim
   CHECK(s.settlement_mm[0] < s.settlement_mm[1]);
   CHECK(s.settlement_mm[2] > s.settlement_mm[1]);
   // Tamping resets the settlement since tamping, not the breakage.
-  REQUIRE(e.maintenance("seg-0", "tamping", 1));
+  const std::int64_t t2 = message("seg-0", 2, {}).utime;  // at the last count's time
+  REQUIRE(e.maintenance("seg-0", "tamping", t2) == Outcome::Applied);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == 0.0);
   CHECK(e.predict(*e.find_segment("seg-0"), 0.0).breakage > 0.0);
-  CHECK_FALSE(e.maintenance("seg-0", "painting", 1));
+  CHECK(e.maintenance("seg-0", "painting", t2) == Outcome::Malformed);
 }
 
 TEST_CASE("time to the limit follows the traffic rate in message time", "[runtime]") {
@@ -199,7 +200,7 @@ TEST_CASE("time to the limit follows the traffic rate in message time", "[runtim
   // P10 curve: N_lim = exp((30 - 1.5)/1.2) = 2.1e10 cycles, ~2,400 years at this rate: beyond
   // the 50-year horizon, so -1.
   CHECK(p.limit_p90_utime == -1);
-  CHECK(p.status == 0);
+  CHECK(p.status == Status::Ok);
 }
 
 TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
@@ -394,19 +395,14 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
   CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
 }
 
-TEST_CASE("audit log: every applied increment is stored with the state it produced; v1 migrates to v2", "[runtime][store]") {
+TEST_CASE("audit log: every applied increment is stored with the state it produced; v1 migrates", "[runtime][store]") {
   const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_audit.sqlite").string();
   std::filesystem::remove(db);
-  {
-    // A version-1 database as the first release wrote it, with a calibration and segments.
-    Store st(db);
-    st.exec("DROP TABLE audit");
-    st.exec("PRAGMA user_version=1");
-    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
-            "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
-    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), ('seg-1', 'L1', 20, 30)");
-  }
-  Store st(db);  // migrates 1 -> 2, keeping what was stored
+  // A version-1 database as the first release wrote it, with a calibration and segments.
+  v1_database(db, "INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+                  "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0);"
+                  "INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), ('seg-1', 'L1', 20, 30);");
+  Store st(db);  // migrates 1 -> 2 -> 3, keeping what was stored
   Engine e(st.load_calibration(0), Settings{});
   st.load(e);
   REQUIRE(e.segments().size() == 2);
