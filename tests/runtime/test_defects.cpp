@@ -157,3 +157,192 @@ TEST_CASE("defect: a crafted (source, segment) pair cannot add axles to another 
   del.source_id = std::string("src") + '\x7f';
   CHECK(feed(e, del) == Outcome::Malformed);
 }
+
+TEST_CASE("defect: a segment that falls silent is published as stale, and again when heard", "[runtime][defects]") {
+  Engine e = make_engine();
+  auto published = [&] {  // what the daemon's publisher does with changed()
+    std::vector<std::string> ids;
+    for (const std::uint32_t i : e.changed()) {
+      ids.push_back(e.segments()[i].id);
+      e.segments()[i].publish = false;
+    }
+    e.changed().clear();
+    return ids;
+  };
+  REQUIRE(feed_at(e, message("seg-0", 1, {0, 10, 0}), 100.0) == Outcome::Applied);
+  CHECK(published() == std::vector<std::string>{"seg-0"});
+  CHECK(e.update_stale(100.0 + 600.0) == 0);  // stale only past stale_after_s (600 s)
+  CHECK(published().empty());
+  CHECK(e.update_stale(100.0 + 600.5) == 1);
+  CHECK(published() == std::vector<std::string>{"seg-0"});  // seg-1 was never heard: not stale
+  CHECK(e.predict(*e.find_segment("seg-0"), 100.0 + 600.5).status == Status::Stale);
+  CHECK(e.update_stale(100.0 + 900.0) == 1);
+  CHECK(published().empty());  // published once, when it changed
+  REQUIRE(feed_at(e, message("seg-0", 2, {0, 11, 0}), 1000.0) == Outcome::Applied);
+  CHECK(published() == std::vector<std::string>{"seg-0"});
+  CHECK(e.predict(*e.find_segment("seg-0"), 1000.0).status == Status::Ok);
+  CHECK(e.update_stale(1000.0) == 0);
+  CHECK(published().empty());
+}
+
+TEST_CASE("maintenance events: every outcome counted, nothing but an applied one changes state", "[runtime][defects]") {
+  Engine e = make_engine();
+  REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
+  const std::int64_t t1 = kT0 + kHourUs;
+  const Segment s0 = *e.find_segment("seg-0");
+  CHECK(e.maintenance("seg-0", "painting", t1) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0", "", t1) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0", "tamping", 0) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0\n", "tamping", t1) == Outcome::Malformed);
+  CHECK(e.maintenance("", "tamping", t1) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-9", "tamping", t1) == Outcome::UnknownSegment);
+  CHECK(e.maintenance("seg-0", "tamping", t1 + 25 * kHourUs) == Outcome::Rejected);  // > 1 day past the newest
+  CHECK(e.maintenance("seg-0", "tamping", t1 - 1) == Outcome::OutOfOrder);            // before the last count
+  CHECK(e.find_segment("seg-0")->settlement_mm == s0.settlement_mm);
+  CHECK(e.maintenance_log().empty());
+  // At the last count's time: applied. Then a renewal at the same time comes after it (it
+  // includes a tamping); the tamping again is then older, the renewal again a duplicate.
+  CHECK(e.maintenance("seg-0", "tamping", t1) == Outcome::Applied);
+  REQUIRE(feed(e, message("seg-0", 2, {0, 150, 0})) == Outcome::Applied);
+  const double after = e.find_segment("seg-0")->settlement_mm[1];
+  REQUIRE(after > 0.0);
+  CHECK(e.maintenance("seg-0", "tamping", t1) == Outcome::Duplicate);
+  CHECK(e.maintenance("seg-0", "renewal", t1) == Outcome::OutOfOrder);  // older than the count at t1 + 1 h
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == after);
+  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs) == Outcome::Applied);
+  CHECK(e.find_segment("seg-0")->breakage_cycles == 0.0);
+  CHECK(e.maintenance("seg-0", "tamping", t1 + kHourUs) == Outcome::OutOfOrder);
+  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs) == Outcome::Duplicate);
+  CHECK(e.maintenance_log().size() == 2);
+  const Counters& m = e.maintenance_counters();
+  CHECK(m.received == 14);
+  CHECK(m.applied == 2);
+  CHECK(m.duplicate == 2);
+  CHECK(m.out_of_order == 3);
+  CHECK(m.malformed == 5);
+  CHECK(m.unknown_segment == 1);
+  CHECK(m.rejected == 1);
+  // counters() holds every message: the 2 applied load counts and the 14 events.
+  const Counters& c = e.counters();
+  CHECK(c.received == 16);
+  CHECK(c.applied == 4);
+  CHECK(c.applied + c.duplicate + c.out_of_order + c.malformed + c.unknown_segment + c.rejected == c.received);
+}
+
+TEST_CASE("a version-1 database is upgraded in place: rows kept, last maintenance identified", "[runtime][defects][store]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_defect_v1.sqlite").string();
+  const std::int64_t T = kT0 + 5 * kHourUs;
+  const std::string t = std::to_string(T);
+  v1_database(db,
+              "INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90) "
+              "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8');"
+              "INSERT INTO segments(segment_id, warning_mm, limit_mm) VALUES('seg-0', 20, 30), ('seg-1', 20, 30);"
+              "INSERT INTO segment_state VALUES('seg-0', 1, 40, 40, 5.5, 7.5, 9.5, 40, 0.01, 1, 40, " + t + ", 0, " + t + ");"
+              "INSERT INTO segment_state VALUES('seg-1', 1, 3, 3, 1, 1, 1, 3, 0, 1, 3, " + t + ", 0, 0);"
+              "INSERT INTO maintenance VALUES('seg-0', " + std::to_string(T - kHourUs) + ", 'renewal'), "
+              "('seg-0', " + t + ", 'tamping'), ('seg-0', " + t + ", 'renewal');"
+              "INSERT INTO source_cursor VALUES('src-a', 'seg-0', 1, 5, 1, x'0000f041', x'2800000000000000');");
+  Store st(db);
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  const Segment& s = *e.find_segment("seg-0");
+  CHECK(s.axles_total == 40);
+  CHECK(s.settlement_mm[1] == 7.5);
+  CHECK(s.last_maintenance_kind == MaintenanceKind::Renewal);  // both kinds at T: the renewal
+  CHECK(e.find_segment("seg-1")->last_maintenance_kind == MaintenanceKind::None);
+  CHECK(s.last_receipt_wall_s == -1.0);  // never heard by this version: not stale
+  CHECK(e.predict(s, 1e9).status == Status::Ok);
+  REQUIRE(e.cursors().size() == 1);
+  CHECK(e.axles(e.cursors()[0])[0] == 40);
+  CHECK(e.newest_utime() == T);
+  CHECK(e.maintenance("seg-0", "renewal", T) == Outcome::Duplicate);
+  CHECK(e.maintenance("seg-0", "tamping", T) == Outcome::OutOfOrder);
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == 7.5);
+}
+
+TEST_CASE("maintenance identity and last heard survive a restart", "[runtime][defects][store]") {
+  const std::string db = fresh_db("ts_defect_maint_restart.sqlite", 2);
+  const std::int64_t t2 = kT0 + 2 * kHourUs;
+  {
+    Store st(db);
+    Engine e(st.load_calibration(0), Settings{});
+    st.load(e);
+    REQUIRE(feed_at(e, message("seg-0", 2, {0, 100, 0}), 5000.0) == Outcome::Applied);
+    REQUIRE(e.maintenance("seg-0", "tamping", t2) == Outcome::Applied);
+    REQUIRE(feed_at(e, message("seg-0", 3, {0, 150, 0}), 5001.0) == Outcome::Applied);
+    st.commit(e);
+  }
+  Store st(db);
+  Engine e(st.load_calibration(0), Settings{});
+  st.load(e);
+  const double s = e.find_segment("seg-0")->settlement_mm[1];
+  REQUIRE(s > 0.0);
+  CHECK(e.maintenance("seg-0", "tamping", t2) == Outcome::Duplicate);  // the datagram again, after the restart
+  CHECK(e.find_segment("seg-0")->settlement_mm[1] == s);
+  CHECK(e.find_segment("seg-0")->last_receipt_wall_s == 5001.0);
+  CHECK(e.update_stale(5001.0 + 601.0) == 1);
+  CHECK(e.stale_sources(5001.0 + 601.0) == 1);
+  CHECK(e.stale_sources(5001.0 + 599.0) == 0);
+}
+
+namespace {
+// The count of maintenance rows per segment and the segment's stored last maintenance time.
+std::string maintenance_vs_state(const std::string& db) {
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
+  sqlite3_stmt* q = nullptr;
+  REQUIRE(sqlite3_prepare_v2(h,
+                             "SELECT s.segment_id, s.last_maintenance_utime, s.settlement_mm, "
+                             "(SELECT COUNT(*) FROM maintenance m WHERE m.segment_id = s.segment_id), "
+                             "(SELECT COALESCE(MAX(utime), 0) FROM maintenance m WHERE m.segment_id = s.segment_id) "
+                             "FROM segment_state s ORDER BY 1",
+                             -1, &q, nullptr) == SQLITE_OK);
+  std::string out;
+  while (sqlite3_step(q) == SQLITE_ROW) {
+    const std::int64_t last = sqlite3_column_int64(q, 1), logged = sqlite3_column_int64(q, 4);
+    const int rows = sqlite3_column_int(q, 3);
+    // The log and the state agree: its newest event is the state's last one, one row each.
+    if (last != logged || rows != (last > 0 ? 1 : 0)) {
+      out += std::string(reinterpret_cast<const char*>(sqlite3_column_text(q, 0))) + " state " + std::to_string(last) +
+             " log " + std::to_string(logged) + " rows " + std::to_string(rows) + "; ";
+    }
+  }
+  sqlite3_finalize(q);
+  sqlite3_close(h);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("defect: a crash at any point keeps a tamping and the state it reset together", "[runtime][defects][store]") {
+  // The daemon's steps around a tamping that arrives while a commit is in flight, as the
+  // store sees them; a "crash" after step k closes the store without committing (SQLite rolls
+  // back the open transaction), for every k.
+  const std::int64_t t1 = kT0 + kHourUs;
+  int steps_total = -1;
+  for (int crash_after = 0; crash_after != steps_total; ++crash_after) {
+    const std::string db = fresh_db("ts_defect_maint_crash.sqlite", 3);
+    {
+      Store st(db);
+      Engine e(st.load_calibration(0), Settings{});
+      st.load(e);
+      e.set_commit_hook(&st);
+      int step = 0;
+      auto run = [&](auto&& f) {
+        if (step++ < crash_after) f();
+      };
+      for (const char* s : {"seg-0", "seg-1", "seg-2"}) run([&] { feed(e, message(s, 1, {0, 50, 0})); });
+      run([&] { st.begin_commit(e); });
+      run([&] { st.continue_commit(e, 1); });
+      run([&] { REQUIRE(e.maintenance("seg-0", "tamping", t1) == Outcome::Applied); });
+      for (int k = 0; k < 8; ++k) run([&] { st.continue_commit(e, 1); });  // the one in flight
+      run([&] { st.begin_commit(e); });  // the daemon's commit after an applied event
+      for (int k = 0; k < 8; ++k) run([&] { st.continue_commit(e, 1); });
+      run([&] { feed(e, message("seg-0", 2, {0, 80, 0})); });
+      run([&] { st.commit(e); });
+      steps_total = step + 1;
+      e.set_commit_hook(nullptr);
+    }
+    INFO("crash after step " << crash_after);
+    CHECK(maintenance_vs_state(db).empty());
+  }
+}
