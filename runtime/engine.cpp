@@ -256,8 +256,7 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
   Cursor* cur = it == cur_index_.end() ? nullptr : &cursors_[it->second];
   Segment* seg = cur ? (cur->segment == UINT32_MAX ? nullptr : &segments_[cur->segment]) : find_segment(m.segment_id);
   if (!seg) return count(Outcome::UnknownSegment);
-  // Subtraction, not newest + max_future_us: both are positive, so it cannot overflow.
-  if (newest_utime_ > 0 && m.utime - newest_utime_ > set_.max_future_us) return count(Outcome::Rejected);
+  if (too_far_ahead(m.utime, now_wall_s)) return count(Outcome::Rejected);
   std::array<std::int64_t, kMaxBins> base;
   std::int64_t total = 0;
   const Outcome o = check_order(m, cur, base, total);
@@ -289,7 +288,18 @@ Outcome Engine::apply(const LoadCount& m, double now_wall_s) {
   return count(Outcome::Applied);
 }
 
-Outcome Engine::maintenance(std::string_view segment_id, std::string_view kind_name, std::int64_t utime) {
+bool Engine::too_far_ahead(std::int64_t utime, double now_wall_s) const {
+  // Nothing applied yet: no reference (the first message sets it). The receipt time only ever
+  // widens the window, so a board whose clock is unset (1970) works as with the newest alone.
+  if (newest_utime_ <= 0) return false;
+  const double now_us = now_wall_s * 1e6;
+  const std::int64_t wall = now_us > 0.0 && now_us < 9e18 ? static_cast<std::int64_t>(now_us) : 0;
+  // Subtraction, not ref + max_future_us: both are positive, so it cannot overflow.
+  return utime - std::max(newest_utime_, wall) > set_.max_future_us;
+}
+
+Outcome Engine::maintenance(std::string_view segment_id, std::string_view kind_name, std::int64_t utime,
+                            double now_wall_s) {
   auto done = [&](Outcome o) {
     count_in(maint_counters_, o);
     return count(o);
@@ -298,7 +308,7 @@ Outcome Engine::maintenance(std::string_view segment_id, std::string_view kind_n
   if (!valid_id(segment_id) || kind == MaintenanceKind::None || utime <= 0) return done(Outcome::Malformed);
   Segment* s = find_segment(segment_id);
   if (!s) return done(Outcome::UnknownSegment);
-  if (newest_utime_ > 0 && utime - newest_utime_ > set_.max_future_us) return done(Outcome::Rejected);
+  if (too_far_ahead(utime, now_wall_s)) return done(Outcome::Rejected);
   // Events are ordered by (utime, kind); the segment remembers its last applied one.
   const auto key = std::make_pair(utime, kind);
   const auto last = std::make_pair(s->last_maintenance_utime, s->last_maintenance_kind);

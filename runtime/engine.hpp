@@ -53,7 +53,9 @@ struct Settings {
   double rate_time_constant_s = 86400.0;  // traffic-rate moving average
   double horizon_s = 50.0 * 365.25 * 86400.0;  // time-to-limit beyond this is -1
   double stale_after_s = 600.0;           // wall-clock silence before a source is stale
-  std::int64_t max_future_us = 86400LL * 1000000LL;  // utime further ahead of the newest is absurd
+  // A utime further ahead than this of both the newest applied message and the receipt time
+  // is absurd.
+  std::int64_t max_future_us = 86400LL * 1000000LL;
 };
 
 struct Segment {
@@ -173,8 +175,8 @@ class Engine {
   // breakage. Identity (segment, utime, kind): the segment's last applied event again is a
   // duplicate; an older one, or one older than the segment's newest applied count, is out of
   // order; utime <= 0, an unknown kind or a bad id is malformed; more than max_future_us past
-  // the newest message is rejected (runtime/README.md).
-  Outcome maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime);
+  // both the newest message and now_wall_s (the receipt time) is rejected (runtime/README.md).
+  Outcome maintenance(std::string_view segment_id, std::string_view kind, std::int64_t utime, double now_wall_s);
   // Counts a maintenance event that could not be decoded.
   void count_malformed_maintenance() {
     count(Outcome::Malformed);
@@ -254,6 +256,11 @@ class Engine {
   const std::string& cursor_key(std::string_view source_id, std::string_view segment_id);
   static Outcome count_in(Counters& c, Outcome o);
   Outcome count(Outcome o) { return count_in(counters_, o); }
+  // More than max_future_us past both the newest applied utime and the receipt time: the
+  // receipt time keeps a line that was silent (or a daemon that was down) for longer than
+  // max_future_us from rejecting every count after it; the newest utime, restored from the
+  // store, stops a count far in the future from moving "newest" with it.
+  bool too_far_ahead(std::int64_t utime, double now_wall_s) const;
   // The steps of apply(): field validation; future time, ordering and jump checks (which give
   // each bin's base count and the total increment); the settlement model; the traffic rate;
   // the cursor's new counts; the audit entry.

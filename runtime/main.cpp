@@ -61,13 +61,24 @@ struct Daemon {
   tracksettle::settlement_prediction_t pred;
   ts::runtime::LoadCount msg;
 
-  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) { load(rbuf->data, rbuf->data_size, unix_s()); }
-  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) { maintenance(rbuf->data, rbuf->data_size); }
+  // Receipt times through LCM: its receive time (in a replay, the time the logger received the
+  // message, so a replay sees the clock the live daemon saw).
+  bool replaying = false;
+  double last_recv_s = 0.0;
+  double now_s() const { return replaying ? last_recv_s : unix_s(); }
+  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
+    load(rbuf->data, rbuf->data_size, last_recv_s);
+  }
+  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
+    maintenance(rbuf->data, rbuf->data_size, last_recv_s);
+  }
   // The direct udpm reader: one datagram's channel and payload (other channels are ignored,
   // as LCM does for channels nobody subscribed to).
   void on_datagram(std::string_view channel, const void* data, std::size_t size, double now) {
     if (channel == cfg.load_channel) load(data, size, now);
-    else if (channel == cfg.maintenance_channel) maintenance(data, size);
+    else if (channel == cfg.maintenance_channel) maintenance(data, size, now);
   }
   void load(const void* data, std::size_t size, double now) {
     if (ts::runtime::decode_load_count(data, size, msg)) {
@@ -76,7 +87,7 @@ struct Daemon {
       engine.count_malformed();
     }
   }
-  void maintenance(const void* data, std::size_t size) {
+  void maintenance(const void* data, std::size_t size, double now) {
     ts::runtime::MaintenanceEvent e;
     if (!ts::runtime::decode_maintenance(data, size, e)) {
       engine.count_malformed_maintenance();
@@ -84,10 +95,10 @@ struct Daemon {
     }
     // Not cumulative like the counts, so it is made durable at once: the event and the state it
     // reset go into one transaction (after the one in flight, which holds the older state).
-    if (engine.maintenance(e.segment_id, e.kind, e.utime) == ts::runtime::Outcome::Applied) store.commit(engine);
+    if (engine.maintenance(e.segment_id, e.kind, e.utime, now) == ts::runtime::Outcome::Applied) store.commit(engine);
   }
   void publish_predictions() {
-    const double now = unix_s();
+    const double now = now_s();
     for (const std::uint32_t i : engine.changed()) {
       ts::runtime::Segment& s = engine.segments()[i];
       const ts::runtime::Prediction p = engine.predict(s, now);
@@ -122,7 +133,7 @@ struct Daemon {
     st.unknown_segment = c.unknown_segment;
     st.rejected = c.rejected;
     st.segments = static_cast<std::int32_t>(engine.segments().size());
-    st.stale_sources = engine.stale_sources(unix_s());
+    st.stale_sources = engine.stale_sources(now_s());
     out.publish(cfg.status_channel, &st);
   }
   // Last predictions and status, state durable and the WAL folded back into the database.
@@ -228,6 +239,7 @@ int main(int argc, char** argv) {
     }
     lcm::LCM& in = replay_in ? *replay_in : out;
     Daemon d{cfg, engine, *store, out, quiet, {}, {}};
+    d.replaying = replay_in != nullptr;
     // Live udpm input is read directly unless configured otherwise; everything else (replay,
     // memq, tcpq, ...) through LCM.
     std::unique_ptr<ts::runtime::UdpmReceiver> direct;
@@ -314,7 +326,7 @@ int main(int argc, char** argv) {
       }
       if (t >= next_status) {
         // Staleness changes are published as predictions (status 3 on, and off again).
-        engine.update_stale(unix_s());
+        engine.update_stale(d.now_s());
         d.publish_status();
         next_status = t + cfg.status_interval_s;
       }

@@ -76,7 +76,11 @@ struct Reference {
       if (c < 0x20 || c == 0x7f) return false;
     return true;
   }
-  bool future(std::int64_t utime) const { return newest > 0 && utime - newest > kDayUs; }
+  // More than a day (max_future_us) past both the newest applied utime and the receipt time.
+  // (Nothing applied yet: no limit.)
+  bool future(std::int64_t utime, double now) const {
+    return newest > 0 && utime - std::max(newest, static_cast<std::int64_t>(now * 1e6)) > kDayUs;
+  }
 
   Outcome load(const tracksettle::load_count_t& m, double now) {
     const Outcome o = classify_and_apply(m, now);
@@ -94,7 +98,7 @@ struct Reference {
     if (!ok) return Outcome::Malformed;
     auto sit = seg.find(m.segment_id);
     if (sit == seg.end() || !sit->second.registered) return Outcome::UnknownSegment;
-    if (future(m.utime)) return Outcome::Rejected;
+    if (future(m.utime, now)) return Outcome::Rejected;
     RefSegment& s = sit->second;
     const auto key = std::make_pair(m.source_id, m.segment_id);
     auto cit = cur.find(key);
@@ -131,18 +135,18 @@ struct Reference {
     return Outcome::Applied;
   }
 
-  Outcome maintenance(const tracksettle::maintenance_event_t& e) {
-    const Outcome o = classify_and_apply(e);
+  Outcome maintenance(const tracksettle::maintenance_event_t& e, double now) {
+    const Outcome o = classify_and_apply(e, now);
     all.add(o);
     maint.add(o);
     return o;
   }
-  Outcome classify_and_apply(const tracksettle::maintenance_event_t& e) {
+  Outcome classify_and_apply(const tracksettle::maintenance_event_t& e, double now) {
     const int rank = e.kind == "tamping" ? 1 : e.kind == "renewal" ? 2 : 0;
     if (!good_id(e.segment_id) || rank == 0 || e.utime <= 0) return Outcome::Malformed;
     auto sit = seg.find(e.segment_id);
     if (sit == seg.end() || !sit->second.registered) return Outcome::UnknownSegment;
-    if (future(e.utime)) return Outcome::Rejected;
+    if (future(e.utime, now)) return Outcome::Rejected;
     RefSegment& s = sit->second;
     if (e.utime == s.maint_utime && rank == s.maint_rank) return Outcome::Duplicate;
     if (std::make_pair(e.utime, rank) < std::make_pair(s.maint_utime, s.maint_rank) || e.utime < s.last_utime)
@@ -382,20 +386,26 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
   const int kMessages = 6000;
   int restarts = 0, in_flight_msgs = 0;
   std::map<Outcome, int> seen;
-  double now = 1.7e9;  // wall clock, Unix s: one message a second
+  double now = 0.0;  // the receipt time (wall clock, Unix s): a minute after the stream's clock
+  int silences = 0;
   for (int i = 0; i < kMessages; ++i) {
-    now += 1.0;
+    now = 1e-6 * static_cast<double>(gen.clock) + 60.0;
     const double action = std::uniform_real_distribution<double>(0.0, 1.0)(gen.rng);
+    if (action > 0.997) {  // every source silent for three days (a line closed, or the daemon down)
+      gen.clock += 3 * kDayUs;
+      ++silences;
+      continue;
+    }
     if (action < 0.10) {  // maintenance event (or a copy of an earlier one)
       const tracksettle::maintenance_event_t e =
           gen.chance(0.3) && !gen.sent_m.empty() ? gen.recent_maintenance() : gen.maintenance();
       const auto buf = encode_any(e);
       MaintenanceEvent me;
       REQUIRE(decode_maintenance(buf.data(), buf.size(), me));
-      const Outcome expect = ref.maintenance(e);
+      const Outcome expect = ref.maintenance(e, now);
       ++seen[expect];
-      CHECK(d.engine->maintenance(me.segment_id, me.kind, me.utime) == expect);
-      CHECK(plain.maintenance(me.segment_id, me.kind, me.utime) == expect);
+      CHECK(d.engine->maintenance(me.segment_id, me.kind, me.utime, now) == expect);
+      CHECK(plain.maintenance(me.segment_id, me.kind, me.utime, now) == expect);
       // As the daemon does: an applied event is committed at once.
       if (expect == Outcome::Applied) d.store->commit(*d.engine);
       continue;
@@ -449,6 +459,7 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
   CHECK(ref.maint.by[Outcome::Duplicate] > 5);
   CHECK(ref.maint.by[Outcome::OutOfOrder] > 5);
   CHECK(restarts > 20);
+  CHECK(silences > 5);
   CHECK(in_flight_msgs > 20);
   // Counters: the reference's, summed over the restarted engine's lifetimes, and the plain one's.
   check_counts(d.total(), ref.all);

@@ -18,16 +18,16 @@ constexpr std::int64_t kT0 = 1767225600000000LL;  // message(...) stamps seq k a
 TEST_CASE("defect: a duplicated tamping does not erase the traffic after the real one", "[runtime][defects]") {
   Engine e = make_engine();
   REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
-  e.maintenance("seg-0", "tamping", kT0 + kHourUs);  // at the last count's time
+  e.maintenance("seg-0", "tamping", kT0 + kHourUs, 0.0);  // at the last count's time
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == 0.0);
   // +50 axles over the next 2.5 h.
   for (int k = 2; k <= 4; ++k) REQUIRE(feed(e, message("seg-0", k, {0, 100 + 50 * (k - 1) / 3, 0})) == Outcome::Applied);
   const Segment before = *e.find_segment("seg-0");
   REQUIRE(before.settlement_mm[1] > 0.0);
-  e.maintenance("seg-0", "tamping", kT0 + kHourUs);  // the identical datagram again
+  e.maintenance("seg-0", "tamping", kT0 + kHourUs, 0.0);  // the identical datagram again
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == before.settlement_mm[1]);
   // An older tamping (before the last applied count) must not erase later traffic either.
-  e.maintenance("seg-0", "tamping", kT0 + 2 * kHourUs);
+  e.maintenance("seg-0", "tamping", kT0 + 2 * kHourUs, 0.0);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == before.settlement_mm[1]);
 }
 
@@ -36,12 +36,12 @@ TEST_CASE("defect: a maintenance event with utime -1 changes nothing; every outc
   REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
   const double s = e.find_segment("seg-0")->settlement_mm[1];
   const Counters c0 = e.counters();
-  e.maintenance("seg-0", "tamping", -1);
+  e.maintenance("seg-0", "tamping", -1, 0.0);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == s);
   CHECK(e.counters().received == c0.received + 1);
   CHECK(e.counters().malformed == c0.malformed + 1);
   // A valid one is counted as applied.
-  e.maintenance("seg-0", "tamping", kT0 + kHourUs);
+  e.maintenance("seg-0", "tamping", kT0 + kHourUs, 0.0);
   CHECK(e.counters().received == c0.received + 2);
   CHECK(e.counters().applied == c0.applied + 1);
 }
@@ -190,29 +190,29 @@ TEST_CASE("maintenance events: every outcome counted, nothing but an applied one
   REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
   const std::int64_t t1 = kT0 + kHourUs;
   const Segment s0 = *e.find_segment("seg-0");
-  CHECK(e.maintenance("seg-0", "painting", t1) == Outcome::Malformed);
-  CHECK(e.maintenance("seg-0", "", t1) == Outcome::Malformed);
-  CHECK(e.maintenance("seg-0", "tamping", 0) == Outcome::Malformed);
-  CHECK(e.maintenance("seg-0\n", "tamping", t1) == Outcome::Malformed);
-  CHECK(e.maintenance("", "tamping", t1) == Outcome::Malformed);
-  CHECK(e.maintenance("seg-9", "tamping", t1) == Outcome::UnknownSegment);
-  CHECK(e.maintenance("seg-0", "tamping", t1 + 25 * kHourUs) == Outcome::Rejected);  // > 1 day past the newest
-  CHECK(e.maintenance("seg-0", "tamping", t1 - 1) == Outcome::OutOfOrder);            // before the last count
+  CHECK(e.maintenance("seg-0", "painting", t1, 0.0) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0", "", t1, 0.0) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0", "tamping", 0, 0.0) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0\n", "tamping", t1, 0.0) == Outcome::Malformed);
+  CHECK(e.maintenance("", "tamping", t1, 0.0) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-9", "tamping", t1, 0.0) == Outcome::UnknownSegment);
+  CHECK(e.maintenance("seg-0", "tamping", t1 + 25 * kHourUs, 0.0) == Outcome::Rejected);  // > 1 day past the newest
+  CHECK(e.maintenance("seg-0", "tamping", t1 - 1, 0.0) == Outcome::OutOfOrder);            // before the last count
   CHECK(e.find_segment("seg-0")->settlement_mm == s0.settlement_mm);
   CHECK(e.maintenance_log().empty());
   // At the last count's time: applied. Then a renewal at the same time comes after it (it
   // includes a tamping); the tamping again is then older, the renewal again a duplicate.
-  CHECK(e.maintenance("seg-0", "tamping", t1) == Outcome::Applied);
+  CHECK(e.maintenance("seg-0", "tamping", t1, 0.0) == Outcome::Applied);
   REQUIRE(feed(e, message("seg-0", 2, {0, 150, 0})) == Outcome::Applied);
   const double after = e.find_segment("seg-0")->settlement_mm[1];
   REQUIRE(after > 0.0);
-  CHECK(e.maintenance("seg-0", "tamping", t1) == Outcome::Duplicate);
-  CHECK(e.maintenance("seg-0", "renewal", t1) == Outcome::OutOfOrder);  // older than the count at t1 + 1 h
+  CHECK(e.maintenance("seg-0", "tamping", t1, 0.0) == Outcome::Duplicate);
+  CHECK(e.maintenance("seg-0", "renewal", t1, 0.0) == Outcome::OutOfOrder);  // older than the count at t1 + 1 h
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == after);
-  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs) == Outcome::Applied);
+  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs, 0.0) == Outcome::Applied);
   CHECK(e.find_segment("seg-0")->breakage_cycles == 0.0);
-  CHECK(e.maintenance("seg-0", "tamping", t1 + kHourUs) == Outcome::OutOfOrder);
-  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs) == Outcome::Duplicate);
+  CHECK(e.maintenance("seg-0", "tamping", t1 + kHourUs, 0.0) == Outcome::OutOfOrder);
+  CHECK(e.maintenance("seg-0", "renewal", t1 + kHourUs, 0.0) == Outcome::Duplicate);
   CHECK(e.maintenance_log().size() == 2);
   const Counters& m = e.maintenance_counters();
   CHECK(m.received == 14);
@@ -255,8 +255,8 @@ TEST_CASE("a version-1 database is upgraded in place: rows kept, last maintenanc
   REQUIRE(e.cursors().size() == 1);
   CHECK(e.axles(e.cursors()[0])[0] == 40);
   CHECK(e.newest_utime() == T);
-  CHECK(e.maintenance("seg-0", "renewal", T) == Outcome::Duplicate);
-  CHECK(e.maintenance("seg-0", "tamping", T) == Outcome::OutOfOrder);
+  CHECK(e.maintenance("seg-0", "renewal", T, 0.0) == Outcome::Duplicate);
+  CHECK(e.maintenance("seg-0", "tamping", T, 0.0) == Outcome::OutOfOrder);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == 7.5);
 }
 
@@ -268,7 +268,7 @@ TEST_CASE("maintenance identity and last heard survive a restart", "[runtime][de
     Engine e(st.load_calibration(0), Settings{});
     st.load(e);
     REQUIRE(feed_at(e, message("seg-0", 2, {0, 100, 0}), 5000.0) == Outcome::Applied);
-    REQUIRE(e.maintenance("seg-0", "tamping", t2) == Outcome::Applied);
+    REQUIRE(e.maintenance("seg-0", "tamping", t2, 0.0) == Outcome::Applied);
     REQUIRE(feed_at(e, message("seg-0", 3, {0, 150, 0}), 5001.0) == Outcome::Applied);
     st.commit(e);
   }
@@ -277,7 +277,7 @@ TEST_CASE("maintenance identity and last heard survive a restart", "[runtime][de
   st.load(e);
   const double s = e.find_segment("seg-0")->settlement_mm[1];
   REQUIRE(s > 0.0);
-  CHECK(e.maintenance("seg-0", "tamping", t2) == Outcome::Duplicate);  // the datagram again, after the restart
+  CHECK(e.maintenance("seg-0", "tamping", t2, 0.0) == Outcome::Duplicate);  // the datagram again, after the restart
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == s);
   CHECK(e.find_segment("seg-0")->last_receipt_wall_s == 5001.0);
   CHECK(e.update_stale(5001.0 + 601.0) == 1);
@@ -333,7 +333,7 @@ TEST_CASE("defect: a crash at any point keeps a tamping and the state it reset t
       for (const char* s : {"seg-0", "seg-1", "seg-2"}) run([&] { feed(e, message(s, 1, {0, 50, 0})); });
       run([&] { st.begin_commit(e); });
       run([&] { st.continue_commit(e, 1); });
-      run([&] { REQUIRE(e.maintenance("seg-0", "tamping", t1) == Outcome::Applied); });
+      run([&] { REQUIRE(e.maintenance("seg-0", "tamping", t1, 0.0) == Outcome::Applied); });
       for (int k = 0; k < 8; ++k) run([&] { st.continue_commit(e, 1); });  // the one in flight
       run([&] { st.begin_commit(e); });  // the daemon's commit after an applied event
       for (int k = 0; k < 8; ++k) run([&] { st.continue_commit(e, 1); });
@@ -345,4 +345,25 @@ TEST_CASE("defect: a crash at any point keeps a tamping and the state it reset t
     INFO("crash after step " << crash_after);
     CHECK(maintenance_vs_state(db).empty());
   }
+}
+
+TEST_CASE("a line silent for longer than max_future_us is not locked out", "[runtime][defects]") {
+  // With the newest applied utime as the only reference, restored across restarts, every count
+  // after three silent days would be rejected for ever. The receipt time widens the window.
+  Engine e = make_engine();
+  const double t0_s = 1e-6 * static_cast<double>(kT0);
+  REQUIRE(feed_at(e, message("seg-0", 1, {0, 10, 0}), t0_s + 3600.0) == Outcome::Applied);
+  auto later = message("seg-0", 2, {0, 20, 0});
+  later.utime = kT0 + 72 * kHourUs;                             // three days later...
+  CHECK(feed_at(e, later, t0_s + 72 * 3600.0 + 60.0) == Outcome::Applied);  // ...received a minute after
+  CHECK(e.maintenance("seg-0", "tamping", later.utime, t0_s + 72 * 3600.0 + 70.0) == Outcome::Applied);
+  // Still rejected: more than a day past both the newest and the receipt time.
+  auto far = message("seg-0", 3, {0, 30, 0});
+  far.utime = later.utime + 25 * kHourUs;
+  CHECK(feed_at(e, far, t0_s + 72 * 3600.0 + 80.0) == Outcome::Rejected);
+  CHECK(e.maintenance("seg-0", "tamping", far.utime, t0_s + 72 * 3600.0 + 90.0) == Outcome::Rejected);
+  // A receipt clock that is unset (1970) never narrows the window below the newest.
+  auto next = message("seg-0", 3, {0, 30, 0});
+  next.utime = later.utime + 23 * kHourUs;
+  CHECK(feed_at(e, next, 5.0) == Outcome::Applied);
 }

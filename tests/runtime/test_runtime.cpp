@@ -179,10 +179,10 @@ TEST_CASE("strain hardening matches a hand-computed two-load sequence", "[runtim
   CHECK(s.settlement_mm[2] > s.settlement_mm[1]);
   // Tamping resets the settlement since tamping, not the breakage.
   const std::int64_t t2 = message("seg-0", 2, {}).utime;  // at the last count's time
-  REQUIRE(e.maintenance("seg-0", "tamping", t2) == Outcome::Applied);
+  REQUIRE(e.maintenance("seg-0", "tamping", t2, 0.0) == Outcome::Applied);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == 0.0);
   CHECK(e.predict(*e.find_segment("seg-0"), 0.0).breakage > 0.0);
-  CHECK(e.maintenance("seg-0", "painting", t2) == Outcome::Malformed);
+  CHECK(e.maintenance("seg-0", "painting", t2, 0.0) == Outcome::Malformed);
 }
 
 TEST_CASE("time to the limit follows the traffic rate in message time", "[runtime]") {
