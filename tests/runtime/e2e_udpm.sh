@@ -3,7 +3,9 @@
 # another, lcm-logger recording; then (1) the stored state is checked against the published
 # cumulative counts, (2) replaying the log into a fresh database gives the same state, and
 # (3) crash test: a daemon killed with SIGKILL at random moments and restarted ends with the
-# state of an uninterrupted daemon that listened to the same stream.
+# state of an uninterrupted daemon that listened to the same stream, (4) maintenance: a daemon
+# killed a few milliseconds after a tamping or renewal keeps the event and the state it reset
+# together (the event re-sent after the restart is a duplicate where it landed).
 # Exit 77 (skipped) when multicast is not available here.
 set -uo pipefail
 rt=$1; pub=$2; dir=$3
@@ -25,7 +27,7 @@ EOC
     VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 4.0);" || exit 1
   for k in $(seq 0 9); do sqlite3 "$1.sqlite" "INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-$k', 'L1', 20, 30);"; done
 }
-state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles) FROM segment_state ORDER BY segment_id;"; }
+state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles), printf('%.9e', breakage_cycles), last_maintenance_utime, last_maintenance_kind FROM segment_state ORDER BY segment_id;"; }
 fail() { echo "FAIL: $*"; exit 1; }
 
 mkconf live; mkconf live_lcm lcm; mkconf replay; mkconf ref; mkconf crash
@@ -69,10 +71,34 @@ sleep 1.5
 # Re-send the last round (duplicates where it arrived), so both hold the final counts.
 "$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq 600 2> /dev/null
 sleep 1
+# Maintenance: round 600 + r - 1 was the last (committed: 0.5 s > commit_interval_s), a tamping
+# or renewal at its time goes out, the daemon is killed 0-40 ms later and restarted, the event
+# is sent again, then round 600 + r (30 axles after the event).
+t0=1767225600000000
+for r in 1 2 3 4 5 6; do
+  kind=tamping; [ $((r % 3)) = 0 ] && kind=renewal
+  u=$((t0 + 600000000 * (600 + r - 2)))
+  sleep 0.5
+  "$pub" --url "$url" --maintenance "seg-$((r % 10)):$kind" --start-utime $u 2> /dev/null
+  sleep 0.0$((RANDOM % 5))
+  kill -KILL $crash; wait $crash 2> /dev/null; kills=$((kills + 1))
+  "$rt" --config crash.toml --quiet & crash=$!
+  sleep 1
+  "$pub" --url "$url" --maintenance "seg-$((r % 10)):$kind" --start-utime $u 2> /dev/null
+  sleep 0.3
+  "$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq $((600 + r)) 2> /dev/null
+done
+sleep 1
 kill -TERM $ref $crash; wait $ref; wait $crash
 [ "$(state ref)" = "$(state crash)" ] || { diff <(state ref) <(state crash); fail "state after $kills SIGKILLs differs from the uninterrupted run"; }
 m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")
-[ "$m" = "18000" ] || fail "crash: $m axles, expected 18000"
+[ "$m" = "18180" ] || fail "crash: $m axles, expected 18180"
+maint() { sqlite3 "$1.sqlite" "SELECT segment_id, utime, kind FROM maintenance ORDER BY 1, 2, 3;"; }
+[ "$(maint ref | wc -l)" = "6" ] || fail "reference: $(maint ref | wc -l) maintenance rows, expected 6"
+[ "$(maint ref)" = "$(maint crash)" ] || { diff <(maint ref) <(maint crash); fail "maintenance log after the SIGKILLs differs from the uninterrupted run"; }
+# The log and the state agree: each segment's newest logged event is its stored last one.
+sqlite3 crash.sqlite "SELECT s.segment_id, s.last_maintenance_utime, COALESCE((SELECT MAX(utime) FROM maintenance m WHERE m.segment_id = s.segment_id), 0) FROM segment_state s;" \
+  | awk -F'|' '$2 != $3 { bad = 1; print "maintenance log and state disagree: " $0 } END { exit bad }' || fail "a maintenance event without the state it reset"
 [ $kills -gt 0 ] || fail "the crash test never killed the daemon"
 # The audit log is written in the same transactions as the state: per segment its increments
 # add up to the stored axle count, however often the daemon was killed.
@@ -82,4 +108,4 @@ audit_sum crash | awk -F'|' '$2 != $3 { bad = 1; print "audit mismatch: " $0 } E
 # under load, and the next cumulative count then carries its axles).
 [ "$(sqlite3 live.sqlite 'SELECT SUM(axles) FROM audit')" = "$(sqlite3 replay.sqlite 'SELECT SUM(axles) FROM audit')" ] || fail "audit: replay logs other axles than live"
 echo "audit: per segment the logged increments add up to the stored axles after the crashes; replay logs the same axles as live"
-echo "crash: $kills SIGKILLs, final state identical to the uninterrupted daemon (18000 axles)"
+echo "crash: $kills SIGKILLs (6 right after a tamping or renewal), final state and maintenance log identical to the uninterrupted daemon (18180 axles)"
