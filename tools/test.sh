@@ -1,8 +1,40 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test. Ends with ctest's summary line.
+#
+#   tools/test.sh                     Release build in build/ (or $TRACKSETTLE_BUILD_DIR), every test
+#   tools/test.sh --sanitize [CMAKE_ARGS...]
+#                                     AddressSanitizer + UndefinedBehaviorSanitizer build in
+#                                     build-sanitize/ (or $TRACKSETTLE_SANITIZE_DIR), every test; the
+#                                     first report aborts its test (-fno-sanitize-recover=all).
+#                                     CMAKE_ARGS go to cmake, e.g. -DTRACKSETTLE_RUNTIME_ONLY=ON.
+# The sanitizer build is not tuned for this CPU (TRACKSETTLE_NATIVE=OFF): GCC 12 with
+# -march=native reports a false uninitialised value inside Eigen's AVX-512 code under the
+# sanitizers, which -Werror would turn into a failed build.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+sanitize=0
+case "${1:-}" in
+  "") ;;
+  --sanitize) sanitize=1; shift ;;
+  --help | -h) usage; exit 0 ;;
+  *) echo "error: unknown argument \"$1\"" >&2; usage >&2; exit 2 ;;
+esac
+[ $sanitize = 1 ] || [ $# = 0 ] || { echo "error: unknown argument \"$1\"" >&2; usage >&2; exit 2; }
 "$root/tools/deps.sh"
-"$root/tools/build.sh"
-cd "${TRACKSETTLE_BUILD_DIR:-$root/build}"
-ctest --output-on-failure --parallel "$(nproc)" --timeout 1200
+if [ $sanitize = 0 ]; then
+  "$root/tools/build.sh"
+  cd "${TRACKSETTLE_BUILD_DIR:-$root/build}"
+  ctest --output-on-failure --parallel "$(nproc)" --timeout 1200
+  exit
+fi
+build=${TRACKSETTLE_SANITIZE_DIR:-$root/build-sanitize}
+san="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+TRACKSETTLE_BUILD_DIR=$build "$root/tools/build.sh" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRACKSETTLE_NATIVE=OFF \
+  "-DCMAKE_CXX_FLAGS=$san" "-DCMAKE_EXE_LINKER_FLAGS=$san" "-DCMAKE_SHARED_LINKER_FLAGS=$san" "$@"
+# Every report is fatal and names its stack; leaks are reported too.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+cd "$build"
+# Instrumented code runs 2-5x slower: a longer per-test limit.
+ctest --output-on-failure --parallel "$(nproc)" --timeout 3600
