@@ -9,10 +9,15 @@
 #                                     CMAKE_ARGS go to cmake, e.g. -DTRACKSETTLE_RUNTIME_ONLY=ON.
 # The sanitizer build is not tuned for this CPU (TRACKSETTLE_NATIVE=OFF): GCC 12 with
 # -march=native reports a false uninitialised value inside Eigen's AVX-512 code under the
-# sanitizers, which -Werror would turn into a failed build.
+# sanitizers, which -Werror would turn into a failed build. For the same reason it drops
+# -Wmaybe-uninitialized (GCC 12 under -fsanitize also reports one inside libstdc++'s
+# std::regex, used by Catch2); the Release build keeps that warning as an error. UBSan's vptr
+# check is off: it misfires on LCM 1.3.1's C++ subscription wrapper (lcm-cpp-impl.hpp,
+# cb_func's static_cast of its own user_data) in a ten-line program that uses nothing but LCM,
+# which runs clean under ASan and under every other UBSan check; all other checks stay on.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 sanitize=0
 case "${1:-}" in
   "") ;;
@@ -29,9 +34,9 @@ if [ $sanitize = 0 ]; then
   exit
 fi
 build=${TRACKSETTLE_SANITIZE_DIR:-$root/build-sanitize}
-san="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer"
 TRACKSETTLE_BUILD_DIR=$build "$root/tools/build.sh" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRACKSETTLE_NATIVE=OFF \
-  "-DCMAKE_CXX_FLAGS=$san" "-DCMAKE_EXE_LINKER_FLAGS=$san" "-DCMAKE_SHARED_LINKER_FLAGS=$san" "$@"
+  "-DCMAKE_CXX_FLAGS=$san -Wno-maybe-uninitialized" "-DCMAKE_EXE_LINKER_FLAGS=$san" "-DCMAKE_SHARED_LINKER_FLAGS=$san" "$@"
 # Every report is fatal and names its stack; leaks are reported too.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

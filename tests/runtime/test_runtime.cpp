@@ -30,9 +30,15 @@
 #include "tracksettle/settlement_prediction_t.hpp"
 
 // Counting allocator: every operator new in this binary bumps the counter. (GCC cannot see
-// that this operator new is malloc-based, hence the pragma.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// that this operator new is malloc-based, hence the pragma.) Not under AddressSanitizer, which
+// brings its own operator new and checks that new/delete pairs match (tools/test.sh --sanitize;
+// the Release build counts).
 static std::atomic<long long> g_allocs{0};
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kCountingAllocations = false;
+#else
+constexpr bool kCountingAllocations = true;
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   ++g_allocs;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -40,6 +46,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 using namespace ts::runtime;
 using namespace ts::runtime::test;
@@ -220,7 +227,11 @@ TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
     REQUIRE(decode_load_count(bufs[k].data(), bufs[k].size(), lc));
     CHECK(e.apply(lc, 0.0) == Outcome::Applied);
   }
-  CHECK(g_allocs.load() - before == 0);
+  if (kCountingAllocations) {
+    CHECK(g_allocs.load() - before == 0);
+  } else {
+    WARN("allocations not counted under AddressSanitizer");
+  }
   CHECK(e.audit().size() == 200);
   CHECK(e.changed().size() == 2);
 }
