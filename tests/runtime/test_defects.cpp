@@ -2,8 +2,11 @@
 // independent publisher sent it, failing on the runtime before its fix.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "fixtures.hpp"
 
@@ -31,7 +34,7 @@ TEST_CASE("defect: a duplicated tamping does not erase the traffic after the rea
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == before.settlement_mm[1]);
 }
 
-TEST_CASE("defect: a maintenance event with utime -1 changes nothing; every outcome is counted", "[runtime][defects]") {
+TEST_CASE("defect: a maintenance event with utime -1 changes nothing, and every outcome is counted", "[runtime][defects]") {
   Engine e = make_engine();
   REQUIRE(feed(e, message("seg-0", 1, {0, 100, 0})) == Outcome::Applied);
   const double s = e.find_segment("seg-0")->settlement_mm[1];

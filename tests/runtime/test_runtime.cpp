@@ -406,7 +406,7 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
   CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
 }
 
-TEST_CASE("audit log: every applied increment is stored with the state it produced; v1 migrates", "[runtime][store]") {
+TEST_CASE("audit log: every applied increment is stored with the state it produced, and v1 migrates", "[runtime][store]") {
   const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_audit.sqlite").string();
   std::filesystem::remove(db);
   // A version-1 database as the first release wrote it, with a calibration and segments.
@@ -492,7 +492,7 @@ TEST_CASE("incremental commit: the transaction holds the state of the moment it 
   e.set_commit_hook(nullptr);
 }
 
-TEST_CASE("a counter restarted with more bins gets room for them; bins survive a restart", "[runtime][store]") {
+TEST_CASE("a counter restarted with more bins gets room for them, and bins survive a restart", "[runtime][store]") {
   const std::string db = fresh_db("ts_runtime_bins.sqlite", 1);
   {
     Store st(db);
