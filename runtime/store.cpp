@@ -94,6 +94,26 @@ void Store::fail(const std::string& what) const {
 }
 
 Store::Store(const std::string& path) : path_(path) {
+  // A constructor that throws runs no destructor: close what was opened before rethrowing.
+  try {
+    open();
+  } catch (...) {
+    close();
+    throw;
+  }
+}
+
+void Store::close() {
+  for (sqlite3_stmt** st : {&put_state_, &put_cursor_, &put_maint_, &put_audit_}) {
+    sqlite3_finalize(*st);
+    *st = nullptr;
+  }
+  sqlite3_close(db_);
+  db_ = nullptr;
+}
+
+void Store::open() {
+  const std::string& path = path_;
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
     fail("cannot open database");
   }
@@ -142,13 +162,7 @@ Store::Store(const std::string& path) : path_(path) {
   prep("INSERT INTO audit VALUES(?,?,?,?,?,?,?,?)", &put_audit_);
 }
 
-Store::~Store() {
-  sqlite3_finalize(put_state_);
-  sqlite3_finalize(put_cursor_);
-  sqlite3_finalize(put_maint_);
-  sqlite3_finalize(put_audit_);
-  sqlite3_close(db_);
-}
+Store::~Store() { close(); }
 
 void Store::exec(const std::string& sql) {
   char* err = nullptr;

@@ -68,6 +68,8 @@ class Store : public CommitHook {
   // One row of the open commit; on failure rolls it back and throws StoreError naming `what`.
   void step_in_commit(sqlite3_stmt* st, const char* what);
   std::string path_;
+  void open();   // the constructor's work
+  void close();  // finalizes the statements and closes the handle (also when open() threw)
   [[noreturn]] void fail(const std::string& what) const;
 };
 

@@ -29,6 +29,16 @@ EOC
 }
 state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles), printf('%.9e', breakage_cycles), last_maintenance_utime, last_maintenance_kind FROM segment_state ORDER BY segment_id;"; }
 fail() { echo "FAIL: $*"; exit 1; }
+# Waits (up to 20 s; the sanitizer build is several times slower) until the committed state of
+# database $1 satisfies the SQL condition $2; returns 1 if it never does.
+wait_for() {
+  for _ in $(seq 100); do
+    [ "$(sqlite3 "$1.sqlite" "SELECT ($2) FROM (SELECT 1)" 2> /dev/null)" = "1" ] && return 0
+    sleep 0.2
+  done
+  return 1
+}
+axles_are() { echo "(SELECT COALESCE(SUM(axles_total), 0) FROM segment_state) = $1"; }
 
 mkconf live; mkconf live_lcm lcm; mkconf replay; mkconf ref; mkconf crash
 echo "coalesce_us = 300" >> crash.toml  # [timing]: the killed daemon also coalesces its reads
@@ -37,7 +47,7 @@ lcm-logger --lcm-url="$url" -q "$dir/traffic.log" & logger=$!
 "$rt" --config live_lcm.toml --quiet & live_lcm=$!
 sleep 1.5
 "$pub" --url "$url" --segments 10 --messages 2000 --axles 4 --rate 4000 2> /dev/null
-sleep 1
+wait_for live "$(axles_are 8000)"; wait_for live_lcm "$(axles_are 8000)"
 kill -TERM $live_lcm; wait $live_lcm; rc_lcm=$?
 kill -TERM $live; wait $live; rc=$?
 kill -INT $logger; wait $logger 2> /dev/null
@@ -67,28 +77,37 @@ while kill -0 $p 2> /dev/null; do
   sleep 0.$((1 + RANDOM % 3))
   "$rt" --config crash.toml --quiet & crash=$!
 done
-sleep 1.5
-# Re-send the last round (duplicates where it arrived), so both hold the final counts.
-"$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq 600 2> /dev/null
-sleep 1
-# Maintenance: round 600 + r - 1 was the last (committed: 0.5 s > commit_interval_s), a tamping
-# or renewal at its time goes out, the daemon is killed 0-40 ms later and restarted, the event
-# is sent again, then round 600 + r (30 axles after the event).
+# Re-send the last round (duplicates where it arrived) until both hold the final counts (the
+# restarted daemon may still be starting).
+for _ in $(seq 10); do
+  sleep 1
+  "$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq 600 2> /dev/null
+  wait_for crash "$(axles_are 18000)" && wait_for ref "$(axles_are 18000)" && break
+done
+# Maintenance: round 600 + r - 1 was the last (committed by both), a tamping or renewal at its
+# time goes out, the daemon is killed 0-40 ms later and restarted, the event is sent again
+# until it is stored (a duplicate where it had landed), then round 600 + r (30 axles after it).
 t0=1767225600000000
 for r in 1 2 3 4 5 6; do
   kind=tamping; [ $((r % 3)) = 0 ] && kind=renewal
   u=$((t0 + 600000000 * (600 + r - 2)))
-  sleep 0.5
-  "$pub" --url "$url" --maintenance "seg-$((r % 10)):$kind" --start-utime $u 2> /dev/null
+  seg="seg-$((r % 10))"
+  n=$((18000 + 30 * (r - 1)))
+  wait_for crash "$(axles_are $n)" && wait_for ref "$(axles_are $n)" || fail "round $((600 + r - 1)) not stored"
+  "$pub" --url "$url" --maintenance "$seg:$kind" --start-utime $u 2> /dev/null
   sleep 0.0$((RANDOM % 5))
   kill -KILL $crash; wait $crash 2> /dev/null; kills=$((kills + 1))
   "$rt" --config crash.toml --quiet & crash=$!
-  sleep 1
-  "$pub" --url "$url" --maintenance "seg-$((r % 10)):$kind" --start-utime $u 2> /dev/null
-  sleep 0.3
+  stored="(SELECT last_maintenance_utime FROM segment_state WHERE segment_id = '$seg') = $u"
+  for _ in $(seq 10); do
+    sleep 0.5
+    "$pub" --url "$url" --maintenance "$seg:$kind" --start-utime $u 2> /dev/null
+    wait_for crash "$stored" && break
+  done
+  wait_for ref "$stored" || fail "reference: $kind of $seg not stored"
   "$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq $((600 + r)) 2> /dev/null
 done
-sleep 1
+wait_for crash "$(axles_are 18180)"; wait_for ref "$(axles_are 18180)"
 kill -TERM $ref $crash; wait $ref; wait $crash
 [ "$(state ref)" = "$(state crash)" ] || { diff <(state ref) <(state crash); fail "state after $kills SIGKILLs differs from the uninterrupted run"; }
 m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include "decode.hpp"
 #include "engine.hpp"
@@ -65,11 +66,30 @@ inline std::vector<unsigned char> encode(const tracksettle::load_count_t& m) {
   return buf;
 }
 
+// A fresh path for a test database: in a directory of this process (two test runs at once,
+// e.g. the Release and the sanitizer build, never share a file), without the -wal and -shm
+// files a killed run may have left.
+struct TestDir {  // removed when the test process exits
+  std::filesystem::path path;
+  TestDir() : path(std::filesystem::temp_directory_path() / ("tracksettle-test-" + std::to_string(getpid()))) {
+    std::filesystem::create_directories(path);
+  }
+  ~TestDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+inline std::string test_db_path(const std::string& name) {
+  static TestDir dir;
+  const std::string db = (dir.path / name).string();
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(db + suffix);
+  return db;
+}
+
 // A new runtime database in the temporary directory: a log-law calibration (id 1, exponent 1)
 // and segments seg-0 .. seg-(n-1) with 20/30 mm limits.
 inline std::string fresh_db(const char* name, int n_segments) {
-  const std::string db = (std::filesystem::temp_directory_path() / name).string();
-  std::filesystem::remove(db);
+  const std::string db = test_db_path(name);
   Store st(db);
   st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
           "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
@@ -88,7 +108,6 @@ inline Outcome feed(Engine& e, const tracksettle::load_count_t& m) {
 // A database as the first release (schema version 1) wrote it: its tables, verbatim, and
 // user_version 1; `extra_sql` fills it. Opening it with Store migrates it.
 inline void v1_database(const std::string& db, const std::string& extra_sql) {
-  std::filesystem::remove(db);
   sqlite3* h = nullptr;
   REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
   const std::string sql = R"sql(

@@ -233,7 +233,7 @@ TEST_CASE("maintenance events: every outcome counted, nothing but an applied one
 }
 
 TEST_CASE("a version-1 database is upgraded in place: rows kept, last maintenance identified", "[runtime][defects][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_defect_v1.sqlite").string();
+  const std::string db = test_db_path("ts_defect_v1.sqlite");
   const std::int64_t T = kT0 + 5 * kHourUs;
   const std::string t = std::to_string(T);
   v1_database(db,

@@ -354,8 +354,7 @@ TEST_CASE("the direct udpm reader receives what LCM publishes on loopback", "[ru
 }
 
 TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_store.sqlite").string();
-  std::filesystem::remove(db);
+  const std::string db = test_db_path("ts_runtime_store.sqlite");
   {
     Store st(db);
     CHECK_THROWS_WITH(st.load_calibration(0), Catch::Contains("no calibration"));
@@ -407,8 +406,7 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
 }
 
 TEST_CASE("audit log: every applied increment is stored with the state it produced, and v1 migrates", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_audit.sqlite").string();
-  std::filesystem::remove(db);
+  const std::string db = test_db_path("ts_runtime_audit.sqlite");
   // A version-1 database as the first release wrote it, with a calibration and segments.
   v1_database(db, "INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
                   "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0);"
