@@ -99,7 +99,7 @@ Cursor& Engine::add_cursor(const Cursor& c, const float* loads, const std::int64
   const Segment* s = find_segment(c.segment_id);
   nc.segment = s ? static_cast<std::uint32_t>(s - segments_.data()) : UINT32_MAX;
   auto [it, added] = src_index_.try_emplace(c.source_id, sources_.size());
-  if (added) sources_.push_back(Source{c.source_id, -1.0});
+  if (added) sources_.push_back(Source{});
   nc.source = static_cast<std::uint32_t>(it->second);
   Source& src = sources_[it->second];
   src.last_receipt_wall_s = std::max(src.last_receipt_wall_s, c.last_receipt_wall_s);

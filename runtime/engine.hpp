@@ -95,8 +95,7 @@ struct Cursor {  // one per (source_id, segment_id)
   std::uint32_t source = 0;            // index of its source in sources()
 };
 
-struct Source {  // one per source_id, for staleness by source
-  std::string id;
+struct Source {  // one per source_id (its id is the key of the engine's index), for staleness by source
   double last_receipt_wall_s = -1.0;  // newest over its cursors
 };
 
