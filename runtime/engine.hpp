@@ -166,7 +166,8 @@ class Engine {
   const std::int64_t* axles(const Cursor& c) const { return bin_axles_.data() + c.bins_at; }
   void reserve_cursors(std::size_t n);
 
-  // One load count. now_wall_s: the receipt time on the wall clock (staleness only).
+  // One load count. now_wall_s: the receipt time on the wall clock (Unix s), for staleness
+  // and the future-time window.
   Outcome apply(const LoadCount& m, double now_wall_s);
   // Counts a load count that could not be decoded.
   void count_malformed() { count(Outcome::Malformed); }
