@@ -19,6 +19,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "fixtures.hpp"
 #include "decode.hpp"
 #include "engine.hpp"
 #include "store.hpp"
@@ -29,9 +30,15 @@
 #include "tracksettle/settlement_prediction_t.hpp"
 
 // Counting allocator: every operator new in this binary bumps the counter. (GCC cannot see
-// that this operator new is malloc-based, hence the pragma.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// that this operator new is malloc-based, hence the pragma.) Not under AddressSanitizer, which
+// brings its own operator new and checks that new/delete pairs match (tools/test.sh --sanitize;
+// the Release build counts).
 static std::atomic<long long> g_allocs{0};
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kCountingAllocations = false;
+#else
+constexpr bool kCountingAllocations = true;
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   ++g_allocs;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -39,77 +46,11 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 using namespace ts::runtime;
+using namespace ts::runtime::test;
 
-namespace {
-
-Calibration log_calibration(double exponent = 1.0) {
-  Calibration c;
-  c.id = 7;
-  c.settlement[0] = {ts::laws::Family::Log, {1.5, 1.2, 0.0}};
-  c.settlement[1] = {ts::laws::Family::Log, {2.0, 1.5, 0.0}};
-  c.settlement[2] = {ts::laws::Family::Log, {2.5, 1.8, 0.0}};
-  c.has_breakage = true;
-  c.breakage = {ts::laws::Family::BreakageHyperbolic, {0.1, 1e4, 0.0}};
-  c.load_exponent = exponent;
-  return c;
-}
-
-Engine make_engine(double exponent = 1.0) {
-  Engine e(log_calibration(exponent), Settings{});
-  Segment s;
-  s.id = "seg-0";
-  s.warning_mm = 20.0;
-  s.limit_mm = 30.0;
-  e.add_segment(s);
-  s.id = "seg-1";
-  e.add_segment(s);
-  return e;
-}
-
-tracksettle::load_count_t message(const char* seg, std::int64_t seq, std::vector<std::int64_t> counts,
-                                  std::int64_t boot = 1, std::vector<float> loads = {20.0f, 30.0f, 36.0f}) {
-  tracksettle::load_count_t m;
-  m.utime = 1767225600000000LL + seq * 3600000000LL;
-  m.source_id = "src-a";
-  m.boot_id = boot;
-  m.seq = seq;
-  m.segment_id = seg;
-  m.n_bins = static_cast<std::int32_t>(loads.size());
-  m.axle_load_t = loads;
-  m.axles_cumulative = counts;
-  m.speed_kmh = 80.0f;
-  return m;
-}
-
-std::vector<unsigned char> encode(const tracksettle::load_count_t& m) {
-  std::vector<unsigned char> buf(static_cast<std::size_t>(m.getEncodedSize()));
-  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
-  return buf;
-}
-
-// A new runtime database in the temporary directory: a log-law calibration (id 1, exponent 1)
-// and segments seg-0 .. seg-(n-1) with 20/30 mm limits.
-std::string fresh_db(const char* name, int n_segments) {
-  const std::string db = (std::filesystem::temp_directory_path() / name).string();
-  std::filesystem::remove(db);
-  Store st(db);
-  st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
-          "VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
-  for (int k = 0; k < n_segments; ++k)
-    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-" + std::to_string(k) + "', 'L', 20, 30)");
-  return db;
-}
-
-Outcome feed(Engine& e, const tracksettle::load_count_t& m) {
-  const auto buf = encode(m);
-  LoadCount lc;
-  REQUIRE(decode_load_count(buf.data(), buf.size(), lc));
-  return e.apply(lc, 0.0);
-}
-
-}  // namespace
 
 TEST_CASE("message fingerprints are pinned", "[runtime][msgs]") {
   // A change here breaks every publisher in the field: add a new type instead.
@@ -244,10 +185,11 @@ TEST_CASE("strain hardening matches a hand-computed two-load sequence", "[runtim
   CHECK(s.settlement_mm[0] < s.settlement_mm[1]);
   CHECK(s.settlement_mm[2] > s.settlement_mm[1]);
   // Tamping resets the settlement since tamping, not the breakage.
-  REQUIRE(e.maintenance("seg-0", "tamping", 1));
+  const std::int64_t t2 = message("seg-0", 2, {}).utime;  // at the last count's time
+  REQUIRE(e.maintenance("seg-0", "tamping", t2, 0.0) == Outcome::Applied);
   CHECK(e.find_segment("seg-0")->settlement_mm[1] == 0.0);
   CHECK(e.predict(*e.find_segment("seg-0"), 0.0).breakage > 0.0);
-  CHECK_FALSE(e.maintenance("seg-0", "painting", 1));
+  CHECK(e.maintenance("seg-0", "painting", t2, 0.0) == Outcome::Malformed);
 }
 
 TEST_CASE("time to the limit follows the traffic rate in message time", "[runtime]") {
@@ -265,7 +207,7 @@ TEST_CASE("time to the limit follows the traffic rate in message time", "[runtim
   // P10 curve: N_lim = exp((30 - 1.5)/1.2) = 2.1e10 cycles, ~2,400 years at this rate: beyond
   // the 50-year horizon, so -1.
   CHECK(p.limit_p90_utime == -1);
-  CHECK(p.status == 0);
+  CHECK(p.status == Status::Ok);
 }
 
 TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
@@ -285,7 +227,11 @@ TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
     REQUIRE(decode_load_count(bufs[k].data(), bufs[k].size(), lc));
     CHECK(e.apply(lc, 0.0) == Outcome::Applied);
   }
-  CHECK(g_allocs.load() - before == 0);
+  if (kCountingAllocations) {
+    CHECK(g_allocs.load() - before == 0);
+  } else {
+    WARN("allocations not counted under AddressSanitizer");
+  }
   CHECK(e.audit().size() == 200);
   CHECK(e.changed().size() == 2);
 }
@@ -408,8 +354,7 @@ TEST_CASE("the direct udpm reader receives what LCM publishes on loopback", "[ru
 }
 
 TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_store.sqlite").string();
-  std::filesystem::remove(db);
+  const std::string db = test_db_path("ts_runtime_store.sqlite");
   {
     Store st(db);
     CHECK_THROWS_WITH(st.load_calibration(0), Catch::Contains("no calibration"));
@@ -460,19 +405,13 @@ TEST_CASE("state and cursors survive a restart through SQLite", "[runtime][store
   CHECK_THROWS_WITH(Store(db), Catch::Contains("newer than this runtime"));
 }
 
-TEST_CASE("audit log: every applied increment is stored with the state it produced; v1 migrates to v2", "[runtime][store]") {
-  const std::string db = (std::filesystem::temp_directory_path() / "ts_runtime_audit.sqlite").string();
-  std::filesystem::remove(db);
-  {
-    // A version-1 database as the first release wrote it, with a calibration and segments.
-    Store st(db);
-    st.exec("DROP TABLE audit");
-    st.exec("PRAGMA user_version=1");
-    st.exec("INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
-            "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0)");
-    st.exec("INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), ('seg-1', 'L1', 20, 30)");
-  }
-  Store st(db);  // migrates 1 -> 2, keeping what was stored
+TEST_CASE("audit log: every applied increment is stored with the state it produced, and v1 migrates", "[runtime][store]") {
+  const std::string db = test_db_path("ts_runtime_audit.sqlite");
+  // A version-1 database as the first release wrote it, with a calibration and segments.
+  v1_database(db, "INSERT INTO calibration(calibration_id, created_utc, law, params_p10, params_p50, params_p90, load_exponent) "
+                  "VALUES(3, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 1.0);"
+                  "INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-0', 'L1', 20, 30), ('seg-1', 'L1', 20, 30);");
+  Store st(db);  // migrates 1 -> 2 -> 3, keeping what was stored
   Engine e(st.load_calibration(0), Settings{});
   st.load(e);
   REQUIRE(e.segments().size() == 2);
@@ -551,7 +490,7 @@ TEST_CASE("incremental commit: the transaction holds the state of the moment it 
   e.set_commit_hook(nullptr);
 }
 
-TEST_CASE("a counter restarted with more bins gets room for them; bins survive a restart", "[runtime][store]") {
+TEST_CASE("a counter restarted with more bins gets room for them, and bins survive a restart", "[runtime][store]") {
   const std::string db = fresh_db("ts_runtime_bins.sqlite", 1);
   {
     Store st(db);
