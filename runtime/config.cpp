@@ -80,6 +80,7 @@ RuntimeConfig load_runtime_config(const std::string& file) {
       t.str("status", c.status_channel);
     } else if (key == "model") {
       t.num("cycles_per_axle", c.model.cycles_per_axle, 1e-6, 1e3);
+      t.num("cycle_length_m", c.model.cycle_length_m, 0.1, 100.0);
       t.num("reference_axle_t", c.model.reference_axle_t, 1e-3, 200.0);
       t.num("reference_stress_pa", c.model.reference_stress_pa, 1.0, 1e8);
       t.num("max_axle_t", c.model.max_axle_t, 1e-3, 1e3);

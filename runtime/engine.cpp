@@ -176,6 +176,20 @@ Outcome Engine::check_order(const LoadCount& m, const Cursor* cur, std::array<st
   return total > set_.max_axles_per_message ? Outcome::Rejected : Outcome::Applied;
 }
 
+// The calibration's condition factor G for a bin's stress q and the train's speed. A row with
+// the whole factor model (runtime/calibration_factors.hpp) gives G(q, -, f) with the loading
+// frequency f = v / cycle_length_m (speed 0 = unknown: the reference frequency; the segment's
+// confinement is not known here: the reference confinement); an older row gives (q/q_ref)^n.
+// Beyond a stress-ratio law's failure line G is infinite: capped at kMaxConditionFactor, so a
+// segment loaded past failure reaches its limit at once instead of storing infinity.
+double Engine::condition_factor(double q_pa, float speed_kmh) const {
+  if (!cal_.has_factors) return laws::load_factor(q_pa, set_.reference_stress_pa, cal_.load_exponent);
+  const double f = speed_kmh > 0.0f ? laws::frequency_from_speed(speed_kmh, set_.cycle_length_m)
+                                    : std::numeric_limits<double>::quiet_NaN();
+  const double G = cal_.factors.factor(q_pa, std::numeric_limits<double>::quiet_NaN(), f);
+  return std::isfinite(G) ? G : kMaxConditionFactor;
+}
+
 // Each bin's cycles advance every band's curve by strain hardening, and the breakage.
 void Engine::advance_model(Segment& seg, const LoadCount& m, const std::array<std::int64_t, kMaxBins>& base,
                            double& cycles, double& factor_cycles) const {
@@ -186,7 +200,7 @@ void Engine::advance_model(Segment& seg, const LoadCount& m, const std::array<st
     if (d <= 0) continue;
     const double n = static_cast<double>(d) * set_.cycles_per_axle;
     const double q = set_.reference_stress_pa * m.axle_load_t[u] / set_.reference_axle_t;
-    const double F = laws::load_factor(q, set_.reference_stress_pa, cal_.load_exponent);
+    const double F = condition_factor(q, m.speed_kmh);
     for (std::size_t b = 0; b < 3; ++b) seg.settlement_mm[b] = harden(cal_.settlement[b], seg.settlement_mm[b], F, n);
     seg.breakage_cycles += n * F;
     cycles += n;

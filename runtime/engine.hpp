@@ -49,6 +49,9 @@ struct Calibration {
   bool has_factors = false;
 };
 
+// Cap of the condition factor beyond a stress-ratio law's failure line (Engine::condition_factor).
+inline constexpr double kMaxConditionFactor = 1000.0;
+
 struct Settings {
   double cycles_per_axle = 1.0;
   double reference_axle_t = 30.0;        // tonnes, maps to reference_stress_pa
@@ -58,6 +61,9 @@ struct Settings {
   double rate_time_constant_s = 86400.0;  // traffic-rate moving average
   double horizon_s = 50.0 * 365.25 * 86400.0;  // time-to-limit beyond this is -1
   double stale_after_s = 600.0;           // wall-clock silence before a source is stale
+  // Track length per load cycle for the speed -> frequency map f = v / L of a calibration with a
+  // frequency factor (laws/factors.hpp: about 2 m, one cycle per axle of a bogie).
+  double cycle_length_m = 2.0;
   // A utime further ahead than this of both the newest applied message and the receipt time
   // is absurd.
   std::int64_t max_future_us = 86400LL * 1000000LL;
@@ -272,6 +278,7 @@ class Engine {
   bool valid(const LoadCount& m) const;
   Outcome check_order(const LoadCount& m, const Cursor* cur, std::array<std::int64_t, kMaxBins>& base,
                       std::int64_t& total) const;
+  double condition_factor(double q_pa, float speed_kmh) const;
   void advance_model(Segment& seg, const LoadCount& m, const std::array<std::int64_t, kMaxBins>& base,
                      double& cycles, double& factor_cycles) const;
   void advance_rate(Segment& seg, std::int64_t utime, double cycles, double factor_cycles) const;

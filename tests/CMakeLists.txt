@@ -46,7 +46,7 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
 endif()
 
 # The runtime's tests build in the embedded configuration too.
-add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp)
+add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp runtime/test_condition_factor.cpp)
 target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
 catch_discover_tests(test_runtime TEST_PREFIX "runtime:")
 add_test(NAME runtime:e2e_udpm

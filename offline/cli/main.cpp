@@ -20,18 +20,22 @@
 namespace {
 
 // OpenMP threads that spin while they wait make a run 4-10x slower when the cores are shared
-// (two runs, or a run beside a build). The OpenMP runtime reads OMP_WAIT_POLICY once, when it is
-// loaded, so the program restarts itself once with PASSIVE unless the user chose a policy.
-void default_passive_wait(char** argv) {
-  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
-  ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+// (two runs, or a run beside a build); threads that sleep at once cost a futex wake-up at every
+// step's barrier. A short spin (GOMP_SPINCOUNT = 1000, a few microseconds) keeps most of both:
+// measured on this 2-core VM, 7,360 discs on 2 threads, alone 5.1e7 disc-steps/s (sleeping at
+// once 4.2e7) and two such runs at once 3.7 s (sleeping 3.0 s, spinning 7-11 s). The OpenMP
+// runtime reads its settings once, when it is loaded, so the program restarts itself once with
+// the setting unless the user chose a policy (OMP_WAIT_POLICY or GOMP_SPINCOUNT).
+void default_wait_policy(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr || std::getenv("GOMP_SPINCOUNT") != nullptr) return;
+  ::setenv("GOMP_SPINCOUNT", "1000", 1);
   ::execv("/proc/self/exe", argv);  // returns only on failure: then go on as we are
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  default_passive_wait(argv);
+  default_wait_policy(argv);
   CLI::App app{"tracksettle-offline: DEM and FE simulation and calibration of railway ballast (tracksettle)"};
   app.require_subcommand(1);
   std::vector<ts::cli::Runner> runners;

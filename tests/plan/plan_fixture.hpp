@@ -42,7 +42,7 @@ inline std::string fresh_db(const std::string& name, const std::vector<SegmentSp
     std::ostringstream r;
     r.precision(17);
     r << "INSERT INTO segment_state VALUES('" << s.id << "',1,1000," << n_of(s.s50, 2, 2) << "," << s.s10 << "," << s.s50
-      << "," << s.s90 << ",0," << s.rate << "," << s.factor << ",1," << kT0 << ",0,0)";
+      << "," << s.s90 << ",0," << s.rate << "," << s.factor << ",1," << kT0 << ",0,0,0,-1)";  // + schema v3: last_maintenance_kind, last_heard_unix_s
     st.exec(r.str());
   }
   return db;

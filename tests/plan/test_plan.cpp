@@ -50,7 +50,7 @@ void put_bins(const std::string& db, const std::string& seg, std::vector<float> 
   sqlite3* h = nullptr;
   REQUIRE(sqlite3_open(db.c_str(), &h) == SQLITE_OK);
   sqlite3_stmt* st = nullptr;
-  REQUIRE(sqlite3_prepare_v2(h, "INSERT INTO source_cursor VALUES('src', ?1, 1, 1, ?2, ?3, ?4)", -1, &st, nullptr) == SQLITE_OK);
+  REQUIRE(sqlite3_prepare_v2(h, "INSERT INTO source_cursor VALUES('src', ?1, 1, 1, ?2, ?3, ?4, -1)", -1, &st, nullptr) == SQLITE_OK);
   sqlite3_bind_text(st, 1, seg.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_int(st, 2, static_cast<int>(loads.size()));
   sqlite3_bind_blob(st, 3, loads.data(), static_cast<int>(4 * loads.size()), SQLITE_TRANSIENT);

@@ -32,11 +32,11 @@ for k in range(n):
     segs.append((sid, line, pos, pos + 100.0, 20.0, 25.0))
     s50 = 14.0 + 10.8 * ((k * 7919) % 1000) / 1000.0
     rate = (600 + (k * 104729) % 6000) / 86400.0
-    state.append((sid, 1, 100000, 0.0, 0.9 * s50, s50, 1.1 * s50, 0.0, rate, 1.0, 1.0, t0, 0.0, 0))
-    cur.append(("src-%06d" % k, sid, 1, 10, 2, struct.pack("<2f", 5.0, 30.0), struct.pack("<2q", 50000, 50000)))
+    state.append((sid, 1, 100000, 0.0, 0.9 * s50, s50, 1.1 * s50, 0.0, rate, 1.0, 1.0, t0, 0.0, 0, 0, -1.0))
+    cur.append(("src-%06d" % k, sid, 1, 10, 2, struct.pack("<2f", 5.0, 30.0), struct.pack("<2q", 50000, 50000), -1.0))
 c.executemany("INSERT INTO segments VALUES(?,?,?,?,?,?)", segs)
-c.executemany("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)", state)
-c.executemany("INSERT INTO source_cursor VALUES(?,?,?,?,?,?,?)", cur)
+c.executemany("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", state)
+c.executemany("INSERT INTO source_cursor VALUES(?,?,?,?,?,?,?,?)", cur)
 c.commit()
 PY
 now=2027-01-01T00:00:00Z
