@@ -45,6 +45,11 @@ struct TimeFunction {
 // Errors name the key (io::InputError). Does not call finish() on the table.
 TimeFunction read_time_function(const Table& t, const char* fallback_type = "constant");
 
+// A table history from `points_key = [t0, f0, t1, f1, ...]` or `file_key = "x.csv"` (relative
+// to the TOML file), exactly one of them; errors name the key.
+void read_table(const Table& t, const char* points_key, const char* file_key, std::vector<double>& times,
+                std::vector<double>& values);
+
 // Piecewise-linear interpolation through (t_k, f_k), held constant outside; 0 when empty.
 double interpolate(const std::vector<double>& t, const std::vector<double>& f, double x);
 

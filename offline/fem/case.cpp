@@ -104,21 +104,7 @@ Case load_case(const std::string& file) {
       if (!(d.pulse_duration > 0.0)) l.fail("pulse_duration", "must be > 0 (s)");
     } else if (d.time == Load::Time::Table) {
       // The factor history: history = [t0, f0, t1, f1, ...] or history_file = "x.csv" (t,f).
-      if (l.has("history") == l.has("history_file"))
-        l.fail("history", "a table load takes history = [t0, f0, ...] or history_file = \"x.csv\"");
-      if (l.has("history")) {
-        const std::vector<double> flat = l.numbers("history");
-        if (flat.size() < 2 || flat.size() % 2 != 0) l.fail("history", "expected a flat list [t0, f0, t1, f1, ...]");
-        for (std::size_t k = 0; k < flat.size(); k += 2) {
-          if (k > 0 && !(flat[k] > flat[k - 2])) l.fail("history", "times must increase");
-          d.table_t.push_back(flat[k]);
-          d.table_f.push_back(flat[k + 1]);
-        }
-      } else {
-        std::filesystem::path p = l.string("history_file");
-        if (p.is_relative()) p = std::filesystem::path(l.file()).parent_path() / p;
-        io::read_history_csv(p.string(), d.table_t, d.table_f);
-      }
+      io::read_table(l, "history", "history_file", d.table_t, d.table_f);
     }
     l.finish();
     c.loads.push_back(d);

@@ -49,6 +49,21 @@ sed 's/value = 100e3/value = 90e3/' oedo.toml > other.toml
 "$exe" fem --case other.toml --out split --quiet --resume > out.txt 2> err.txt; rc=$?
 [ $rc -eq 2 ] && grep -q "different input file" err.txt || fail "a checkpoint of another case was not refused (exit $rc)"
 echo "fem: stopped twice and resumed, identical to the uninterrupted run; a foreign checkpoint is refused"
+# Time functions from the shared library: a sin^2 pulse (the absorption checks' load) and a
+# tabulated history from a CSV; the applied pressure column must be value x f(t) at every row.
+sed 's/^ramp_time = 0.05$/time_function = "pulse"\npulse_duration = 0.1/' oedo.toml > pulse.toml
+"$exe" fem --case pulse.toml --out pulse --quiet > /dev/null || fail "pulse case exit code $?"
+awk -F, 'NR > 1 { t = $1; f = (t <= 0.1) ? sin(3.141592653589793 * t / 0.1)^2 : 0; d = $3 - 100e3 * f; if (d < 0) d = -d; if (d > 1e-6 * 100e3) bad++; n++ }
+  END { exit !(n > 3 && bad == 0) }' pulse/load_displacement.csv || fail "pulse pressure is not 100e3 sin^2(pi t / 0.1)"
+printf 't,f\n0,0\n0.1,1\n0.2,0.25\n' > hist.csv
+sed 's/^ramp_time = 0.05$/time_function = "table"\nhistory_file = "hist.csv"/' oedo.toml > table.toml
+"$exe" fem --case table.toml --out table --quiet > /dev/null || fail "table case exit code $?"
+awk -F, 'NR > 1 { t = $1; f = (t <= 0.1) ? t / 0.1 : (t <= 0.2 ? 1 - 7.5 * (t - 0.1) : 0.25); d = $3 - 100e3 * f; if (d < 0) d = -d; if (d > 1e-6 * 100e3) bad++; n++ }
+  END { exit !(n > 3 && bad == 0) }' table/load_displacement.csv || fail "table pressure is not 100e3 f(t) from hist.csv"
+sed 's/^ramp_time = 0.05$/time_function = "table"\nhistory = [0.0, 1.0, 0.0, 2.0]/' oedo.toml > bad_table.toml
+"$exe" fem --case bad_table.toml --out bt --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 2 ] && grep -q "load\[0\].history" err.txt && grep -q "increase" err.txt || fail "a table with falling times was not refused naming load[0].history (exit $rc)"
+echo "fem: pulse and table load histories applied as value x f(t); a bad table refused"
 expect2() {
   local want=$1; shift
   "$@" > out.txt 2> err.txt; local rc=$?
