@@ -43,6 +43,9 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dem_kill_test.sh $<TARGET_FILE:tracksettle-offline>
             ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/dem_kill_out)
   set_tests_properties(cli:dem_kill PROPERTIES TIMEOUT 300)
+  add_test(NAME cli:fem_kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_kill_out)
+  set_tests_properties(cli:fem_kill PROPERTIES TIMEOUT 300)
 endif()
 
 # The runtime's tests build in the embedded configuration too.

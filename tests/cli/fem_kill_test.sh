@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Crash test of the FE run's persistence (as dem_kill_test.sh for the DEM): an FE case with
+# frequent checkpoints is SIGKILLed at random moments, resumed each time, and must end with every
+# file bit for bit equal to an uninterrupted run's, with no torn CSV row after any kill.
+set -euo pipefail
+exe=$1; out=$2
+rm -rf "$out"; mkdir -p "$out"; cd "$out"
+cat > case.toml <<'TOML'
+[mesh]
+width = 0.5
+height = 1.0
+nx = 8
+ny = 40
+[material]
+model = "mohr_coulomb"
+[boundary]
+left = "roller"
+right = "roller"
+bottom = "viscous"
+[[load]]
+type = "pressure"
+x0 = 0.0
+x1 = 0.5
+value = 100e3
+time_function = "haversine"
+frequency_hz = 15.0
+[solver]
+time = 4.0
+gravity = [0.0, -9.81]
+output_every = 200
+TOML
+"$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500 > /dev/null
+seed=${KILL_SEED:-$RANDOM}
+echo "kill seed $seed"
+RANDOM=$seed
+kills=0
+fail=0
+for round in $(seq 1 8); do
+  "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null 2>&1 &
+  pid=$!
+  sleep "0.$(printf '%03d' $((RANDOM % 400 + 20)))"
+  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
+  set +e; wait "$pid" 2> /dev/null; set -e
+  for f in killed/*.csv; do
+    [ -f "$f" ] || continue
+    bad=$(awk -F, 'NR == 1 { n = NF } NR > 1 && NF != n { c++ } END { print c + 0 }' "$f")
+    last=$(tail -c 1 "$f" | od -An -c | tr -d ' ')
+    if [ "$bad" -gt 1 ] || { [ "$bad" -eq 1 ] && [ "$last" = '\n' ]; }; then
+      echo "FAIL round $round: $f has $bad torn rows"; fail=1
+    fi
+  done
+done
+"$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null
+for f in nodes.csv elements.csv load_displacement.csv; do
+  cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
+done
+[ "$kills" -ge 3 ] || { echo "FAIL only $kills of 8 runs were still alive to be killed: the test did not test"; fail=1; }
+[ $fail -eq 0 ] && echo "PASS $kills SIGKILLs at random points of an FE run, resumed: every file equals the uninterrupted run's"
+exit $fail
