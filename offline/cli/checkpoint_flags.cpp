@@ -20,10 +20,10 @@ void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* u
       ->check(CLI::NonNegativeNumber);
 }
 
-void arm_checkpoint(io::CheckpointOptions& c, const std::string& input_file) {
+void arm_checkpoint(io::CheckpointOptions& c, const std::vector<std::string>& input_files) {
   // The input file and the build: a checkpoint's raw state is only read back by the code that
   // wrote it.
-  c.fingerprint = io::file_fingerprint(input_file) + "@" + TRACKSETTLE_VERSION;
+  c.fingerprint = io::files_fingerprint(input_files) + "@" + TRACKSETTLE_VERSION;
   c.stop = &g_stop;
   std::signal(SIGINT, on_stop_signal);  // a batch scheduler's notice: checkpoint and stop
   std::signal(SIGTERM, on_stop_signal);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -13,7 +14,9 @@ namespace ts::cli {
 // `unit` names the steps in the help ("steps", "loading steps").
 void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit);
 // Before the run: the input's fingerprint, and the signal handlers that ask for a stop.
-void arm_checkpoint(io::CheckpointOptions& c, const std::string& input_file);
+// The fingerprint covers every input file (the scene or case and the history files it reads)
+// and the build.
+void arm_checkpoint(io::CheckpointOptions& c, const std::vector<std::string>& input_files);
 // After a run that stopped early: says how to go on; 130 after a signal, else 0.
 int stopped_early(const char* command, const std::string& out_dir);
 

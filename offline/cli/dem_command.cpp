@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cli/checkpoint_flags.hpp"
 #include "cli/commands.hpp"
@@ -32,7 +33,12 @@ Runner add_dem_command(CLI::App& app) {
     opts.vtk = !o->no_vtk;
     opts.progress = !o->quiet;
     opts.checkpoint = o->checkpoint;
-    arm_checkpoint(opts.checkpoint, o->scene);
+    std::vector<std::string> inputs{o->scene};
+    for (const dem::BodyLoad& l : scene.world.loads)
+      if (!l.history.file.empty()) inputs.push_back(l.history.file);
+    for (const dem::VelocityDrive& d : scene.world.drives)
+      if (!d.history.file.empty()) inputs.push_back(d.history.file);
+    arm_checkpoint(opts.checkpoint, inputs);
     const dem::RunSummary s = dem::run_scene(scene, opts);
     std::printf("dem: %lld steps, dt %.4g s, %.3f s wall, %.4g disc-steps/s, %zu contacts, "
                 "%zu wall contacts, %lld rebuilds, energy balance %.3g (relative)\n",

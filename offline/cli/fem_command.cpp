@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cli/checkpoint_flags.hpp"
 #include "cli/commands.hpp"
@@ -29,7 +30,10 @@ Runner add_fem_command(CLI::App& app) {
     fem::RunOptions ro;
     ro.quiet = o->quiet;
     ro.checkpoint = o->checkpoint;
-    arm_checkpoint(ro.checkpoint, o->file);
+    std::vector<std::string> inputs{o->file};
+    for (const fem::Load& l : c.loads)
+      if (!l.history_file.empty()) inputs.push_back(l.history_file);
+    arm_checkpoint(ro.checkpoint, inputs);
     fem::RunReport r;
     try {
       r = fem::run_case(c, o->out, ro);

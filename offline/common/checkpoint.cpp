@@ -59,8 +59,8 @@ bool read_checkpoint(const std::string& dir, const char (&magic)[9], const std::
   std::string fp(n, '\0');
   f.read(fp.data(), static_cast<std::streamsize>(n));
   if (fp != fingerprint)
-    throw InputError(path + ": written for a different input file (fingerprint " + fp + ", this one " + fingerprint +
-                     "); use another --out or drop --resume");
+    throw InputError(path + ": written for a different input file, history file or build (fingerprint " + fp +
+                     ", this one " + fingerprint + "); use another --out or drop --resume");
   try {
     body(f);
   } catch (const std::runtime_error& e) {

@@ -251,6 +251,20 @@ std::string format_number(double v) {
   return b;
 }
 
+std::string files_fingerprint(const std::vector<std::string>& paths) {
+  if (paths.size() == 1) return file_fingerprint(paths[0]);
+  std::string all;
+  for (const std::string& p : paths) all += file_fingerprint(p);
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : all) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char b[32];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
 std::string file_fingerprint(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   std::uint64_t h = 1469598103934665603ULL;

@@ -81,6 +81,9 @@ std::string format_number(double v);
 // 64-bit FNV-1a of a file's bytes, as 16 hex digits: identifies the scene or case a checkpoint
 // was written for.
 std::string file_fingerprint(const std::string& path);
+// The same hash of several files together (a run's inputs: its scene or case and the history
+// files it reads), 16 hex digits.
+std::string files_fingerprint(const std::vector<std::string>& paths);
 
 // Parses a TOML file; syntax errors become InputError with file, line and column.
 toml::table parse_toml_file(const std::string& file);

@@ -118,7 +118,7 @@ void read_history_csv(const std::string& path, std::vector<double>& t, std::vect
 }
 
 void read_table(const Table& t, const char* points_key, const char* file_key, std::vector<double>& times,
-                std::vector<double>& values) {
+                std::vector<double>& values, std::string* file_read) {
   if (t.has(points_key) == t.has(file_key))
     t.fail(points_key, std::string("a table takes ") + points_key + " = [t0, f0, ...] or " + file_key + " = \"x.csv\"");
   if (t.has(points_key)) {
@@ -134,6 +134,7 @@ void read_table(const Table& t, const char* points_key, const char* file_key, st
   std::filesystem::path p = t.string(file_key);
   if (p.is_relative()) p = std::filesystem::path(t.file()).parent_path() / p;
   read_history_csv(p.string(), times, values);
+  if (file_read) *file_read = p.string();
 }
 
 TimeFunction read_time_function(const Table& t, const char* fallback_type) {
@@ -156,7 +157,7 @@ TimeFunction read_time_function(const Table& t, const char* fallback_type) {
     f.cycles = t.number_or("cycles", 0.0);
     if (!(f.cycles >= 0.0)) t.fail("cycles", "must be >= 0 (0 = forever)");
   }
-  if (f.kind == K::Table) read_table(t, "points", "file", f.table_t, f.table_f);
+  if (f.kind == K::Table) read_table(t, "points", "file", f.table_t, f.table_f, &f.file);
   return f;
 }
 

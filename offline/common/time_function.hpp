@@ -25,6 +25,7 @@ struct TimeFunction {
   double frequency = 0.0;   // Hz (haversine)
   double cycles = 0.0;      // haversine cycles; 0 = forever
   std::vector<double> table_t, table_f;  // table: increasing times (s) and factors
+  std::string file;                      // table read from this CSV (an input of the run), or empty
 
   double at(double t) const;
   // One line for logs and run summaries, e.g. "haversine 15 Hz, 10 cycles from 0 s".
@@ -48,7 +49,7 @@ TimeFunction read_time_function(const Table& t, const char* fallback_type = "con
 // A table history from `points_key = [t0, f0, t1, f1, ...]` or `file_key = "x.csv"` (relative
 // to the TOML file), exactly one of them; errors name the key.
 void read_table(const Table& t, const char* points_key, const char* file_key, std::vector<double>& times,
-                std::vector<double>& values);
+                std::vector<double>& values, std::string* file_read = nullptr);
 
 // Piecewise-linear interpolation through (t_k, f_k), held constant outside; 0 when empty.
 double interpolate(const std::vector<double>& t, const std::vector<double>& f, double x);

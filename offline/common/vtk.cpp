@@ -1,5 +1,7 @@
 #include "common/vtk.hpp"
 
+#include "common/checkpoint.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -76,15 +78,19 @@ void PvdSeries::restore(double max_time) {
 
 void PvdSeries::add(double time, const std::string& relative_file) {
   entries_.emplace_back(time, relative_file);
-  std::FILE* f = std::fopen(path_.c_str(), "w");
-  if (!f) throw std::runtime_error(path_ + ": cannot open for writing");
+  // Written beside the series and renamed over it: a kill mid-write (found by the DEM SIGKILL
+  // test) must leave the previous series, which a resume then restores, not a truncated one.
+  const std::string tmp = path_ + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) throw std::runtime_error(tmp + ": cannot open for writing");
   std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
                "  <Collection>\n");
   for (auto& [t, file] : entries_) {
     std::fprintf(f, "    <DataSet timestep=\"%.9g\" part=\"0\" file=\"%s\"/>\n", t, file.c_str());
   }
   std::fprintf(f, "  </Collection>\n</VTKFile>\n");
-  std::fclose(f);
+  if (std::fclose(f) != 0) throw std::runtime_error(tmp + ": cannot write");
+  durable_replace(tmp, path_);
 }
 
 }  // namespace ts::io

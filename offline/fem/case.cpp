@@ -104,7 +104,7 @@ Case load_case(const std::string& file) {
       if (!(d.pulse_duration > 0.0)) l.fail("pulse_duration", "must be > 0 (s)");
     } else if (d.time == Load::Time::Table) {
       // The factor history: history = [t0, f0, t1, f1, ...] or history_file = "x.csv" (t,f).
-      io::read_table(l, "history", "history_file", d.table_t, d.table_f);
+      io::read_table(l, "history", "history_file", d.table_t, d.table_f, &d.history_file);
     }
     l.finish();
     c.loads.push_back(d);

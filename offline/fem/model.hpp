@@ -52,6 +52,7 @@ struct Load {
   double cycles = 0.0;                    // Haversine cycles (0 = forever)
   double pulse_duration = 0.0;            // Pulse: sin^2(pi t / pulse_duration) on [0, pulse_duration]
   std::vector<double> table_t, table_f;   // Table: factor history (s, -)
+  std::string history_file;               // Table read from this CSV, or empty
   io::TimeFunction function() const;
   double factor(double t) const;
   double magnitude(double t) const;

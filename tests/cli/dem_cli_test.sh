@@ -76,6 +76,17 @@ set +e
 set -e
 [ $rc -eq 2 ] && grep -q "different input file" "$out/rs_err.txt" && r=ok || r="a checkpoint of another scene was not refused (exit $rc)"
 check "checkpoint of another scene refused, exit 2" "$r"
+# The checkpoint guards every input: a history CSV the scene reads is part of the fingerprint.
+cp "$scenes/free_fall.toml" "$out/hist_scene.toml"
+printf '\n[[load]]\ndisc = 1\nfy = 1.0\nhistory = { type = "table", file = "push.csv" }\n' >> "$out/hist_scene.toml"
+printf 't,f\n0,0\n0.5,1\n' > "$out/push.csv"
+"$exe" dem --scene "$out/hist_scene.toml" --out "$out/hist" --quiet --stop-after 1000 > /dev/null
+printf 't,f\n0,0\n0.5,2\n' > "$out/push.csv"
+set +e
+"$exe" dem --scene "$out/hist_scene.toml" --out "$out/hist" --quiet --resume > /dev/null 2> "$out/hist_err.txt"; rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q "different input file" "$out/hist_err.txt" && r=ok || r="a changed history file was not refused (exit $rc)"
+check "checkpoint refused after a history file it read changed, exit 2" "$r"
 
 # clumps.csv: the clump's computed mass; resume.toml's clump is two touching discs (r = 12 and
 # 8 mm at 20 mm): the union is both discs, rho pi (r1^2 + r2^2), to the quadtree's 1e-3.
