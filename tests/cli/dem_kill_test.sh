@@ -4,6 +4,7 @@
 # and must end with every file bit for bit equal to an uninterrupted run's; after each kill the
 # checkpoint must be readable (the resume succeeds) and no CSV may hold a torn row.
 set -euo pipefail
+source "$(dirname "$0")/torn_rows.sh"
 exe=$1; scenes=$2; out=$3
 rm -rf "$out"; mkdir -p "$out"
 # The resume scene, long enough to be killed many times (about 2 s of work).
@@ -24,15 +25,8 @@ for round in $(seq 1 8); do
   if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   set +e; wait "$pid" 2> /dev/null; set -e
   # No torn rows: every CSV line has the header's number of fields.
-  for f in "$out"/killed/*.csv; do
-    [ -f "$f" ] || continue
-    bad=$(awk -F, 'NR == 1 { n = NF } NR > 1 && NF != n { c++ } END { print c + 0 }' "$f")
-    # A kill mid-write can leave one unterminated last line; the resume drops it.
-    last=$(tail -c 1 "$f" | od -An -c | tr -d ' ')
-    if [ "$bad" -gt 1 ] || { [ "$bad" -eq 1 ] && [ "$last" = '\n' ]; }; then
-      echo "FAIL round $round: $f has $bad torn rows"; fail=1
-    fi
-  done
+  torn=$(torn_rows "$out"/killed)
+  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
 done
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 > /dev/null
 for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv monitor.csv contacts.csv vtk/discs.pvd; do

@@ -3,6 +3,7 @@
 # frequent checkpoints is SIGKILLed at random moments, resumed each time, and must end with every
 # file bit for bit equal to an uninterrupted run's, with no torn CSV row after any kill.
 set -euo pipefail
+source "$(dirname "$0")/torn_rows.sh"
 exe=$1; out=$2
 rm -rf "$out"; mkdir -p "$out"; cd "$out"
 cat > case.toml <<'TOML'
@@ -41,14 +42,8 @@ for round in $(seq 1 8); do
   sleep "0.$(printf '%03d' $((RANDOM % 400 + 20)))"
   if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   set +e; wait "$pid" 2> /dev/null; set -e
-  for f in killed/*.csv; do
-    [ -f "$f" ] || continue
-    bad=$(awk -F, 'NR == 1 { n = NF } NR > 1 && NF != n { c++ } END { print c + 0 }' "$f")
-    last=$(tail -c 1 "$f" | od -An -c | tr -d ' ')
-    if [ "$bad" -gt 1 ] || { [ "$bad" -eq 1 ] && [ "$last" = '\n' ]; }; then
-      echo "FAIL round $round: $f has $bad torn rows"; fail=1
-    fi
-  done
+  torn=$(torn_rows killed)
+  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
 done
 "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null
 for f in nodes.csv elements.csv load_displacement.csv; do
