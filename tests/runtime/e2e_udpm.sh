@@ -42,7 +42,9 @@ axles_are() { echo "(SELECT COALESCE(SUM(axles_total), 0) FROM segment_state) = 
 
 mkconf live; mkconf live_lcm lcm; mkconf replay; mkconf ref; mkconf crash
 echo "coalesce_us = 300" >> crash.toml  # [timing]: the killed daemon also coalesces its reads
-lcm-logger --lcm-url="$url" -q "$dir/traffic.log" & logger=$!
+# A larger socket buffer for the logger: it is the slowest reader of the stream (see the
+# README's benchmark) and must not drop datagrams while the machine is busy.
+lcm-logger --lcm-url="$url&recv_buf_size=8388608" -q "$dir/traffic.log" & logger=$!
 "$rt" --config live.toml --quiet & live=$!
 "$rt" --config live_lcm.toml --quiet & live_lcm=$!
 sleep 1.5
@@ -50,6 +52,15 @@ sleep 1.5
 wait_for live "$(axles_are 8000)"; wait_for live_lcm "$(axles_are 8000)"
 kill -TERM $live_lcm; wait $live_lcm; rc_lcm=$?
 kill -TERM $live; wait $live; rc=$?
+# lcm-logger writes what it received from a queue, flushed every 100 ms, and drops what is still
+# queued when interrupted (once in ~10 runs here the last 8 messages of the stream were missing
+# from the log): stop it only once its file has stopped growing.
+prev=-1
+for _ in $(seq 50); do
+  size=$(stat -c %s "$dir/traffic.log" 2> /dev/null || echo 0)
+  [ "$size" = "$prev" ] && break
+  prev=$size; sleep 0.3
+done
 kill -INT $logger; wait $logger 2> /dev/null
 [ $rc -eq 0 ] || fail "daemon exit code $rc after SIGTERM"
 n=$(sqlite3 live.sqlite "SELECT COALESCE(SUM(axles_total), 0) FROM segment_state;")
