@@ -189,6 +189,7 @@ class World {
   template <bool Energy, bool First>
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
+  double pair_overlap(std::size_t i, std::size_t pu) const;
   void set_threads(int threads);
   // The checkpointed members, in one list for save and load (checkpoint.cpp).
   template <class Self, class IO>

@@ -57,6 +57,15 @@ void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) c
   wo += 0.5 * dt_ * aw;
 }
 
+// Overlap of listed pair pu (first disc i) at the current positions, the pair's image shift
+// included; negative when apart.
+double World::pair_overlap(std::size_t i, std::size_t pu) const {
+  const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+  const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
+  const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
+  return discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
+}
+
 EnergyLedger World::energy() const {
   EnergyLedger e = ledger_;
   e.kinetic = 0.0;
@@ -83,9 +92,7 @@ EnergyLedger World::energy() const {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
-      const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
-      const double overlap = discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
+      const double overlap = pair_overlap(i, pu);
       if (overlap < 0.0) continue;
       const ContactParams& cp = pair_params(i, j);
       e.strain += 0.5 * cp.kn * overlap * overlap;
@@ -221,9 +228,7 @@ void World::report_blow_up() const {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
-      const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
-      const double ov = discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
+      const double ov = pair_overlap(i, pu);
       const double ratio = ov / std::min(discs.radius[i], discs.radius[j]);
       if (ratio > worst) {
         worst = ratio;
