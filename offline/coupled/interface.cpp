@@ -2,11 +2,26 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
+#include <string>
 
 #include "common/input.hpp"
 
 namespace ts::coupled {
+
+namespace {
+class CouplingFix final : public dem::Fix {
+ public:
+  CouplingFix(Interface& i, std::string name) : i_(i), name_(std::move(name)) {}
+  std::string name() const override { return name_; }
+  void before_step(dem::World&) override { i_.before_dem_step(); }
+
+ private:
+  Interface& i_;
+  std::string name_;
+};
+}  // namespace
 
 Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, double friction)
     : w_(world), m_(fe), nodes_(fe.mesh().top) {
@@ -27,15 +42,32 @@ Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, do
   y_old_.resize(nodes_.size());
   // Contact stiffness the nodes feel, for the FE stable step (two walls share a node).
   for (int nd : nodes_) fe.add_stiffness(nd, 2.0 * std::max(kn, ks));
+  for (std::size_t k : walls_) wall_ids_.push_back(world.walls[k].id);
+  fix_name_ = "fe-interface-" + std::to_string(wall_ids_.empty() ? 0 : wall_ids_.front());
+  world.add_fix(std::make_shared<CouplingFix>(*this, fix_name_));
 }
 
+Interface::~Interface() { w_.remove_fix(fix_name_); }
+
 void Interface::step(double dt, double fe_damping) {
+  set_step(dt, fe_damping);
+  w_.step();
+}
+
+void Interface::before_dem_step() {
   // The walls advance by v dt in the DEM step: with another dt (World lowers an automatic step
   // at rebuilds) they would drift off the FE nodes.
+  const double dt = dt_;
   if (w_.dt() != dt) {
     throw std::logic_error("coupled step: the DEM step " + io::format_number(w_.dt()) + " s differs from the coupled step " +
                            io::format_number(dt) + " s; give the world settings.dt = the coupled step");
   }
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    if (walls_[k] >= w_.walls.size() || w_.walls[walls_[k]].id != wall_ids_[k])
+      throw std::logic_error("coupled step: interface wall " + std::to_string(wall_ids_[k]) +
+                             " moved in the world's wall list (walls are referred to by id)");
+  }
+  const double fe_damping = fe_damping_;
   fy_ = wall_fy_ = 0.0;
   for (std::size_t k = 0; k < walls_.size(); ++k) {
     const dem::Wall& wl = w_.walls[walls_[k]];
@@ -55,7 +87,6 @@ void Interface::step(double dt, double fe_damping) {
                       {m_.vx()[static_cast<std::size_t>(a)], m_.vy()[static_cast<std::size_t>(a)]},
                       {m_.vx()[static_cast<std::size_t>(b)], m_.vy()[static_cast<std::size_t>(b)]});
   }
-  w_.step();
 }
 
 

@@ -80,7 +80,7 @@ void OutputWriter::write_step(const World& w) {
   }
   if (servo_.is_open()) {
     for (const Servo& s : w.servos) {
-      servo_ << step << t << w.walls[s.wall].id << s.target << s.measured << s.velocity
+      servo_ << step << t << s.wall_id << s.target << s.measured << s.velocity
              << s.displacement;
       servo_.end_row();
     }

@@ -10,7 +10,7 @@
 
 #include "common/checkpoint.hpp"
 #include "common/input.hpp"
-#include "common/progress.hpp"
+#include "common/stage_runner.hpp"
 #include "dem/output.hpp"
 
 namespace ts::dem {
@@ -24,9 +24,10 @@ void initialize_scene(Scene& scene) {
 }
 
 namespace {
-// The checkpoint of a DEM scene (common/checkpoint.hpp); layout 3 adds break causes, driven
-// degrees of freedom, clump loads and rolling-resistance history.
-constexpr char kMagic[9] = "TSDEMCK3";
+// The checkpoint of a DEM scene (common/checkpoint.hpp, common/stage_runner.hpp); layout 3 added
+// break causes, driven degrees of freedom, clump loads and rolling-resistance history; layout 4
+// the stage runner's position before the world.
+constexpr char kMagic[9] = "TSDEMCK4";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {
@@ -35,11 +36,21 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
   const RunSettings& rs = scene.run;
   const std::int64_t vtk_every = rs.vtk_every == 0 ? rs.output_every : rs.vtk_every;
   const bool vtk = options.vtk && vtk_every > 0;
-  const bool resumed = options.checkpoint.resume && io::read_checkpoint(options.out_dir, kMagic, options.checkpoint.fingerprint,
-                                                             [&](std::istream& in) { w.load(in); });
-  auto checkpoint = [&] {
-    io::write_checkpoint(options.out_dir, kMagic, options.checkpoint.fingerprint, [&](std::ostream& o) { w.save(o); });
-  };
+  run::Options ro;
+  ro.dir = options.out_dir;
+  ro.magic = kMagic;
+  ro.checkpoint = options.checkpoint;
+  ro.checkpoint_every = options.checkpoint.every > 0 ? options.checkpoint.every : (vtk ? vtk_every : 10 * rs.output_every);
+  ro.save = [&](std::ostream& o) { w.save(o); };
+  ro.load = [&](std::istream& in) { w.load(in); };
+  ro.progress = options.progress ? "steps" : "";
+  ro.progress_total = rs.steps;
+  run::Runner runner(ro);
+  run::Stage one;  // one stage; its step and outputs are set below, once the outputs exist
+  one.name = "run";
+  one.steps = rs.steps;
+  runner.add(std::move(one));
+  const bool resumed = runner.restore();
   const std::int64_t done = resumed ? w.step_index() : 0;
   OutputWriter out(options.out_dir, vtk, w.bonds.size() > 0, !w.servos.empty(), scene.measures,
                    resumed ? done : -1, w.time(), resumed ? w.bond_events.size() : 0, w.clumps.size() > 0);
@@ -72,39 +83,24 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
     out.write_step(w);
     if (vtk) out.write_vtk(w);
   }
-  const std::int64_t ck_every =
-      options.checkpoint.every > 0 ? options.checkpoint.every : (vtk ? vtk_every : 10 * rs.output_every);
-  io::Progress progress("steps", rs.steps);
-  progress.set_enabled(options.progress);
-  const auto start = std::chrono::steady_clock::now();
-  bool finished = true;
-  std::int64_t k = done + 1;
-  for (; k <= rs.steps; ++k) {
-    w.step();
-    const bool last = k == rs.steps;
+  run::Stage& stage = runner.stage(0);
+  stage.step = [&] { w.step(); };
+  stage.observe = [&](std::int64_t k, bool last) {
     out.write_monitors(w);
     if (k % rs.output_every == 0 || last) out.write_step(w);
     if (vtk && (k % vtk_every == 0 || last)) out.write_vtk(w);
-    if (k % ck_every == 0 && !last) {
-      out.write_events(w);  // the checkpoint takes every event so far as written
-      out.flush();
-      checkpoint();
-    }
-    progress.update(k);
-    if (options.checkpoint.stop_now(k - done) && !last) {
-      finished = false;
-      ++k;
-      break;
-    }
-  }
-  const std::int64_t ran = k - 1 - done;
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  progress.finish(k - 1);
+  };
+  runner.options().before_checkpoint = [&] {
+    out.write_events(w);  // the checkpoint takes every event so far as written
+    out.flush();
+  };
+  const run::Result rr = runner.run();
+  const bool finished = rr.finished;
   if (finished) out.write_contacts(w);
   out.write_events(w);
   out.flush();
-  checkpoint();
+  const double seconds = rr.seconds;
+  const std::int64_t ran = rr.steps;
 
   RunSummary s;
   s.resumed_from = resumed ? done : -1;

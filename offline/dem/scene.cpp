@@ -385,7 +385,7 @@ void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size
     return it->second;
   };
   Servo s;
-  s.wall = wall_index(t.integer("wall"), "wall");
+  s.wall_id = w.walls[wall_index(t.integer("wall"), "wall")].id;
   const std::string mode = t.string_or("mode", "stress");
   auto dir = t.vec2("direction");
   const double len = std::hypot(dir[0], dir[1]);
@@ -426,8 +426,8 @@ void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size
   if (t.has("span")) {
     auto span = t.integers("span");
     if (span.size() != 2) t.fail("span", "expected two wall ids [a, b]");
-    s.span_a = static_cast<std::int64_t>(wall_index(span[0], "span"));
-    s.span_b = static_cast<std::int64_t>(wall_index(span[1], "span"));
+    s.span_a_id = w.walls[wall_index(span[0], "span")].id;
+    s.span_b_id = w.walls[wall_index(span[1], "span")].id;
   }
   t.finish();
   w.servos.push_back(s);

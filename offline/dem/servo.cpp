@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "common/time_function.hpp"
 #include "dem/world.hpp"
@@ -20,10 +22,26 @@ double Servo::target_at(double t) const {
   return 0.0;
 }
 
+void resolve_servo_walls(World& w) {
+  auto index = [&](std::int64_t id, const char* what) {
+    for (std::size_t k = 0; k < w.walls.size(); ++k)
+      if (w.walls[k].id == id) return k;
+    throw std::invalid_argument(std::string("servo: ") + what + " " + std::to_string(id) + ": no wall has this id");
+  };
+  for (Servo& s : w.servos) {
+    s.wall_index = index(s.wall_id, "wall");
+    s.span_a = s.span_b = -1;
+    if (s.span_a_id >= 0 || s.span_b_id >= 0) {
+      s.span_a = static_cast<std::int64_t>(index(s.span_a_id, "span wall"));
+      s.span_b = static_cast<std::int64_t>(index(s.span_b_id, "span wall"));
+    }
+  }
+}
+
 void update_servos(World& w, std::vector<Servo>& servos) {
   const double dt = w.dt();
   for (Servo& s : servos) {
-    Wall& wall = w.walls[s.wall];
+    Wall& wall = w.walls[s.wall_index];
     double length = norm(wall.p2 - wall.p1);
     if (s.span_a >= 0 && s.span_b >= 0) {
       const Wall& a = w.walls[static_cast<std::size_t>(s.span_a)];
@@ -49,7 +67,7 @@ void update_servos(World& w, std::vector<Servo>& servos) {
     s.velocity = v;
     s.displacement += v * dt;
     const Vec2 vel = v * s.direction;
-    w.set_wall_nodes(s.wall, wall.p1, wall.p2, vel, vel);
+    w.set_wall_nodes(s.wall_index, wall.p1, wall.p2, vel, vel);
   }
 }
 

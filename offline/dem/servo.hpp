@@ -25,7 +25,9 @@ class World;
 
 struct Servo {
   enum class Mode { Stress, Haversine, Force };
-  std::size_t wall = 0;           // index into World::walls
+  // The wall, by its id (World::walls[k].id): an index would attach the servo to another wall
+  // once walls are added or replaced (an FE interface). Resolved to wall_index at set-up.
+  std::int64_t wall_id = -1;
   Mode mode = Mode::Stress;
   Vec2 direction{0.0, -1.0};      // unit vector into the sample
   double stress = 0.0;            // Pa, constant target (Stress)
@@ -36,7 +38,10 @@ struct Servo {
   double mass = 0.0;              // kg/m (Force)
   std::vector<double> history_t, history_f;  // s, N/m (Force)
   // Loaded length for the stress: the wall's length, or, when set, the current distance
-  // between two other walls (e.g. the side walls of a box whose top is servo-controlled).
+  // between two other walls, by id (e.g. the side walls of a box whose top is servo-controlled).
+  std::int64_t span_a_id = -1, span_b_id = -1;
+  // Indices of those walls, derived by World's set-up (initialize, reconfigure).
+  std::size_t wall_index = 0;
   std::int64_t span_a = -1, span_b = -1;
   // State and outputs.
   double velocity = 0.0;          // along direction (m/s)
@@ -48,8 +53,10 @@ struct Servo {
 };
 
 // Measures every servo's wall stress from the last force evaluation and sets the wall's
-// end-point velocities for the next step. Called by World::step before integration.
+// end-point velocities for the next step. The World's second built-in fix (dem/fix.hpp).
 void update_servos(World& w, std::vector<Servo>& servos);
+// Resolves the servos' wall ids to indices; throws std::invalid_argument for an unknown id.
+void resolve_servo_walls(World& w);
 
 // Average stress tensor (Love-Weber) of the discs whose centres lie in a rectangle:
 // sigma_ij = -(1/A) sum_p sum_c (x_c - x_p)_i F_j, with F the contact force on disc p at

@@ -170,6 +170,7 @@ void World::setup() {
   }
   setup_clumps();
   setup_drives(*this);
+  resolve_servo_walls(*this);
   derive_parameters();
   setup_discs_ = discs.size();
   setup_clumps_ = clumps.size();
@@ -281,8 +282,7 @@ void World::estimate_dt(bool first) {
 // One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
 // force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
 void World::step() {
-  if (!loads.empty() || !drives.empty()) apply_loads(*this);
-  if (!servos.empty()) update_servos(*this, servos);
+  for (const FixPtr& f : fixes_) f->before_step(*this);
   bool finite = true;
 #pragma omp parallel num_threads(threads_)
   {
@@ -299,6 +299,43 @@ void World::step() {
   }
   if (!finite) report_blow_up();
   finish_forces();
+  for (std::size_t k = kBuiltinFixes; k < fixes_.size(); ++k) fixes_[k]->after_forces(*this);
+}
+
+namespace {
+// The built-in fixes, first at every step in this order: loads and drives, then servos.
+class LoadsFix final : public Fix {
+ public:
+  std::string name() const override { return "loads"; }
+  void before_step(World& w) override {
+    if (!w.loads.empty() || !w.drives.empty()) apply_loads(w);
+  }
+};
+class ServosFix final : public Fix {
+ public:
+  std::string name() const override { return "servos"; }
+  void before_step(World& w) override {
+    if (!w.servos.empty()) update_servos(w, w.servos);
+  }
+};
+}  // namespace
+
+std::vector<FixPtr> World::builtin_fixes() { return {std::make_shared<LoadsFix>(), std::make_shared<ServosFix>()}; }
+
+void World::add_fix(FixPtr f) {
+  if (!f) throw std::invalid_argument("add_fix: null fix");
+  for (std::size_t k = 0; k < fixes_.size(); ++k)
+    if (fixes_[k]->name() == f->name()) throw std::invalid_argument("add_fix: a fix named \"" + f->name() + "\" exists");
+  fixes_.push_back(std::move(f));
+}
+
+bool World::remove_fix(const std::string& name) {
+  for (std::size_t k = kBuiltinFixes; k < fixes_.size(); ++k) {
+    if (fixes_[k]->name() != name) continue;
+    fixes_.erase(fixes_.begin() + static_cast<std::ptrdiff_t>(k));
+    return true;
+  }
+  return false;
 }
 
 void World::set_wall_nodes(std::size_t w, Vec2 p1, Vec2 p2, Vec2 v1, Vec2 v2) {

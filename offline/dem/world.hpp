@@ -19,6 +19,7 @@
 #include "dem/bonds.hpp"
 #include "dem/clumps.hpp"
 #include "dem/discs.hpp"
+#include "dem/fix.hpp"
 #include "dem/loads.hpp"
 #include "dem/material.hpp"
 #include "dem/neighbor.hpp"
@@ -30,6 +31,7 @@
 namespace ts::dem {
 
 inline constexpr std::size_t kAutoThreadsMinDiscs = 2000;
+inline constexpr std::size_t kBuiltinFixes = 2;  // loads, servos (World::fixes())
 
 struct SolverSettings {
   double dt = 0.0;           // s; 0 = automatic (critical-step estimate times dt_safety)
@@ -98,6 +100,12 @@ class World {
   std::vector<Servo> servos;  // wall controllers, updated at the start of every step
   std::vector<BodyLoad> loads;        // external loads from time functions (before every step)
   std::vector<VelocityDrive> drives;  // prescribed velocities per degree of freedom
+  // Fixes called at the step's hooks (dem/fix.hpp); the first two are the built-in loads and
+  // servos, then user fixes in the order added.
+  void add_fix(FixPtr f);
+  // Removes the user fix of that name; false when there is none.
+  bool remove_fix(const std::string& name);
+  const std::vector<FixPtr>& fixes() const { return fixes_; }
   SolverSettings settings;
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
@@ -248,6 +256,8 @@ class World {
   std::int64_t step_base_ = 0;
   std::int64_t step_ = 0, rebuilds_ = 0;
   bool first_kick_ = true;
+  std::vector<FixPtr> fixes_ = builtin_fixes();
+  static std::vector<FixPtr> builtin_fixes();
   bool initialized_ = false;
   bool any_dashpot_ = false;
   bool any_rolling_ = false;  // some contact has rolling resistance

@@ -5,12 +5,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "common/checkpoint.hpp"
 #include "common/csv.hpp"
 #include "common/input.hpp"
-#include "common/progress.hpp"
+#include "common/stage_runner.hpp"
 #include "common/vtk.hpp"
 
 namespace ts::fem {
@@ -169,7 +170,7 @@ void write_vtu(const std::string& path, const Model& m) {
 }
 
 namespace {
-constexpr char kMagic[9] = "TSFEMCK2";  // the checkpoint of an FE case (common/checkpoint.hpp)
+constexpr char kMagic[9] = "TSFEMCK3";  // the checkpoint of an FE case (common/stage_runner.hpp); 3: stages
 }  // namespace
 
 RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt) {
@@ -200,99 +201,132 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   };
   const std::int64_t every_frame = c.output_every * 10;
   const std::int64_t steps = c.steps > 0 ? c.steps : static_cast<std::int64_t>(std::ceil(c.time / r.dt));
-  // Resuming: the loads are part of the model the checkpoint was written for. Otherwise they are
-  // added after the geostatic stage (which is gravity alone).
-  std::int64_t done = -1;
-  auto checkpoint = [&](std::int64_t at) {
-    io::write_checkpoint(out, kMagic, opt.checkpoint.fingerprint, [&](std::ostream& o) {
-      o.write(reinterpret_cast<const char*>(&at), sizeof at);
-      m.save(o);
-    });
+  const bool geostatic = c.gravity[0] != 0.0 || c.gravity[1] != 0.0;
+  // Stages: geostatic equilibrium under gravity (when there is gravity), then loading. The loads
+  // are part of the model from the loading stage on (a checkpoint inside it holds their state).
+  run::Options ro;
+  ro.dir = out;
+  ro.magic = kMagic;
+  ro.checkpoint = opt.checkpoint;
+  ro.checkpoint_every = opt.checkpoint.every > 0 ? opt.checkpoint.every : every_frame;
+  ro.progress = quiet ? "" : "fem";
+  ro.progress_total = steps;
+  run::Runner runner(ro);
+  const std::size_t loading = geostatic ? 1 : 0;
+  bool loads_added = false;
+  auto add_loads = [&] {
+    if (loads_added) return;
+    for (const Load& l : c.loads) m.add_load(l);
+    loads_added = true;
   };
-  if (opt.checkpoint.resume && std::filesystem::exists(out + "/checkpoint.bin")) {
-    for (const Load& l : c.loads) m.add_load(l);
-    io::read_checkpoint(out, kMagic, opt.checkpoint.fingerprint, [&](std::istream& in) {
-      in.read(reinterpret_cast<char*>(&done), sizeof done);
-      m.load(in);
-    });
-  }
-  if (done >= 0) {
-    r.resumed_from = done;
-    if (!quiet) std::fprintf(stderr, "fem: resuming at loading step %lld of %lld (t = %.6g s)\n", static_cast<long long>(done),
-                             static_cast<long long>(steps), m.time());
-    io::CsvWriter::truncate_after(out + "/load_displacement.csv", m.time());
-    if (c.vtk) pvd.restore(m.time());
-  } else if (c.gravity[0] != 0.0 || c.gravity[1] != 0.0) {
-    // Geostatic stage: K0 = nu / (1 - nu) initial stresses would start closer; gravity is
-    // simply switched on and the mesh relaxed with local damping to the stated ratio.
-    r.static_steps = m.solve_static(c.static_damping, c.static_ratio, c.static_max_steps, r.dt);
-    r.static_ratio = m.static_ratio();
-    r.static_converged = m.static_ratio() < c.static_ratio;
-    if (!r.static_converged) {
-      std::fprintf(stderr,
-                   "fem: warning: geostatic stage stopped at solver.static_max_steps = %lld with unbalanced-force "
-                   "ratio %.3g > solver.static_ratio = %g; the loading stage starts out of equilibrium\n",
-                   static_cast<long long>(c.static_max_steps), m.static_ratio(), c.static_ratio);
-    } else if (!quiet) {
-      std::fprintf(stderr, "fem: geostatic stage: %lld steps to unbalanced-force ratio %.3g (< %g)\n",
-                   static_cast<long long>(r.static_steps), m.static_ratio(), c.static_ratio);
-    }
-    // Displacements from gravity are not settlement: start the loading stage from zero.
-    std::fill(m.ux().begin(), m.ux().end(), 0.0);
-    std::fill(m.uy().begin(), m.uy().end(), 0.0);
-  } else {
-    m.activate_dashpots();
-  }
-  if (done < 0) {
-    for (const Load& l : c.loads) m.add_load(l);
-    m.reset_time();
-    done = 0;
-    vtk(0, 0.0);
-    std::filesystem::remove(out + "/load_displacement.csv");
-  }
+  // The geostatic stage's outcome goes into the checkpoint with the model.
+  auto stage_io = [&](auto& io) {
+    io.pod(r.static_steps);
+    io.pod(r.static_ratio);
+    io.pod(r.static_converged);
+  };
+  runner.options().save = [&](std::ostream& o) {
+    m.save(o);
+    io::BinaryWriter w{o};
+    stage_io(w);
+  };
+  runner.options().load = [&](std::istream& in) {
+    const run::Position& p = runner.position();
+    if (p.stage > static_cast<std::int64_t>(loading) || (p.stage == static_cast<std::int64_t>(loading) && p.begun)) add_loads();
+    m.load(in);
+    io::BinaryReader rd{in};
+    stage_io(rd);
+  };
   std::string header = "time_s";
   for (std::size_t k = 0; k < c.loads.size(); ++k) {
     const std::string p = "load" + std::to_string(k);
     header += "," + p + "_force_N_per_m," + p + "_pressure_pa," + p + "_settlement_m";
   }
-  io::CsvWriter ld(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
+  std::unique_ptr<io::CsvWriter> ld;
   auto row = [&] {
-    ld << m.time();
-    for (std::size_t k = 0; k < m.load_count(); ++k) ld << m.load_force(k) << m.load_pressure(k) << m.load_settlement(k);
-    ld.end_row();
+    *ld << m.time();
+    for (std::size_t k = 0; k < m.load_count(); ++k) *ld << m.load_force(k) << m.load_pressure(k) << m.load_settlement(k);
+    ld->end_row();
   };
-  if (r.resumed_from < 0) row();
-  io::Progress progress("fem", steps);
-  progress.set_enabled(!quiet);
-  const std::int64_t ck_every = opt.checkpoint.every > 0 ? opt.checkpoint.every : every_frame;
-  const auto t1 = std::chrono::steady_clock::now();
-  const std::int64_t first = done + 1;
-  std::int64_t s = first;
-  for (; s <= steps; ++s) {
-    m.step(r.dt, c.damping);
-    if (s % c.output_every == 0 || s == steps) {
-      row();
-      if (s % every_frame == 0 || s == steps) vtk(s, m.time());
-    }
-    if (s % ck_every == 0 && s < steps) {
-      ld.flush();
-      checkpoint(s);
-    }
-    progress.update(s);
-    if (opt.checkpoint.stop_now(s - first + 1) && s < steps) {
-      ++s;
-      r.finished = false;
-      break;
-    }
+  runner.options().before_checkpoint = [&] {
+    if (ld) ld->flush();
+  };
+  if (geostatic) {
+    run::Stage g;
+    g.name = "geostatic";
+    g.steps = c.static_max_steps;
+    bool converged = false;
+    g.step = [&, converged_ptr = &converged] {
+      *converged_ptr = m.static_step(runner.position().in_stage, c.static_damping, c.static_ratio, r.dt);
+    };
+    g.done = [&converged](std::int64_t) { return converged; };
+    g.end = [&] {
+      m.finish_static();
+      r.static_steps = runner.position().in_stage;
+      r.static_ratio = m.static_ratio();
+      r.static_converged = m.static_ratio() < c.static_ratio;
+      if (!r.static_converged) {
+        std::fprintf(stderr,
+                     "fem: warning: geostatic stage stopped at solver.static_max_steps = %lld with unbalanced-force "
+                     "ratio %.3g > solver.static_ratio = %g; the loading stage starts out of equilibrium\n",
+                     static_cast<long long>(c.static_max_steps), m.static_ratio(), c.static_ratio);
+      } else if (!quiet) {
+        std::fprintf(stderr, "fem: geostatic stage: %lld steps to unbalanced-force ratio %.3g (< %g)\n",
+                     static_cast<long long>(r.static_steps), m.static_ratio(), c.static_ratio);
+      }
+      // Displacements from gravity are not settlement: start the loading stage from zero.
+      std::fill(m.ux().begin(), m.ux().end(), 0.0);
+      std::fill(m.uy().begin(), m.uy().end(), 0.0);
+    };
+    runner.add(std::move(g));
+    // converged lives in the stage's closure; a resume inside the stage re-derives it at the next
+    // check (every 32 steps), as the uninterrupted run does.
   }
-  const std::int64_t last = s - 1;
-  progress.finish(last);
-  const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  r.steps = last - first + 1;
-  r.total_steps = last;
-  r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(r.steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
-  ld.flush();
-  checkpoint(last);
+  {
+    run::Stage L;
+    L.name = "loading";
+    L.steps = steps;
+    L.begin = [&] {
+      if (!geostatic) m.activate_dashpots();
+      add_loads();
+      m.reset_time();
+      vtk(0, 0.0);
+      std::filesystem::remove(out + "/load_displacement.csv");
+      ld = std::make_unique<io::CsvWriter>(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
+      row();
+    };
+    L.resume = [&] {
+      r.resumed_from = runner.position().in_stage;
+      if (!quiet) std::fprintf(stderr, "fem: resuming at loading step %lld of %lld (t = %.6g s)\n",
+                               static_cast<long long>(r.resumed_from), static_cast<long long>(steps), m.time());
+      io::CsvWriter::truncate_after(out + "/load_displacement.csv", m.time());
+      if (c.vtk) pvd.restore(m.time());
+      ld = std::make_unique<io::CsvWriter>(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
+    };
+    L.step = [&] { m.step(r.dt, c.damping); };
+    L.observe = [&](std::int64_t s, bool last) {
+      if (s % c.output_every == 0 || last) {
+        row();
+        if (s % every_frame == 0 || last) vtk(s, m.time());
+      }
+    };
+    runner.add(std::move(L));
+  }
+  if (runner.restore() && runner.position().stage < static_cast<std::int64_t>(loading + 1) &&
+      !(runner.position().stage == static_cast<std::int64_t>(loading) && runner.position().begun)) {
+    r.resumed_from = 0;  // resumed before the loading stage began
+    if (!quiet) std::fprintf(stderr, "fem: resuming in stage %s\n", runner.stage_name().c_str());
+  }
+  const std::int64_t loading_done_before = runner.position().stage == static_cast<std::int64_t>(loading) ? runner.position().in_stage : 0;
+  const run::Result rr = runner.run();
+  r.finished = rr.finished;
+  const std::int64_t loading_done = rr.at.stage > static_cast<std::int64_t>(loading) ? steps
+                                    : rr.at.stage == static_cast<std::int64_t>(loading) ? rr.at.in_stage : 0;
+  r.steps = loading_done - loading_done_before;
+  r.total_steps = loading_done;
+  const double loop_s = rr.seconds;
+  r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(rr.steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
+  if (ld) ld->flush();
   {
     io::CsvWriter w(out + "/nodes.csv", "id,x,y,ux,uy,vx,vy");
     for (std::size_t i = 0; i < m.nodes(); ++i) {

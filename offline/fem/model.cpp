@@ -373,34 +373,38 @@ void Model::step(double dt, double alpha) {
   ++steps_;
 }
 
-std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_steps, double dt) {
-  std::int64_t k = 0;
-  for (; k < max_steps; ++k) {
-    step(dt, alpha);
-    if ((k & 31) != 31) continue;
-    // Unbalanced force of each free node component: soil + gravity + held reaction + pressure.
-    double ext = 0.0;
-    for (std::size_t l = 0; l < loads_.size(); ++l)
-      for (int nd : load_nodes_[l]) ext += std::hypot(px_[nd], py_[nd]);
-    double unbal = 0.0, scale = 0.0;
-    for (std::size_t i = 0; i < nodes(); ++i) {
-      const double gx = mass_[i] * gravity_[0], gy = mass_[i] * gravity_[1];
-      double fx = fx_[i] + gx + rx_[i] + px_[i], fy = fy_[i] + gy + ry_[i] + py_[i];
-      if (fix_[i] & 1u) fx = 0.0;
-      if (fix_[i] & 2u) fy = 0.0;
-      unbal = std::max(unbal, std::hypot(fx, fy));
-      scale += std::hypot(gx, gy) + std::hypot(fx_[i], fy_[i]);
-    }
-    scale = (scale + ext) / static_cast<double>(nodes());
-    static_ratio_ = scale > 0.0 ? unbal / scale : 0.0;
-    if (scale > 0.0 && unbal / scale < ratio) {
-      ++k;
-      break;
-    }
+bool Model::static_step(std::int64_t k, double alpha, double ratio, double dt) {
+  step(dt, alpha);
+  if ((k & 31) != 31) return false;
+  // Unbalanced force of each free node component: soil + gravity + held reaction + pressure.
+  double ext = 0.0;
+  for (std::size_t l = 0; l < loads_.size(); ++l)
+    for (int nd : load_nodes_[l]) ext += std::hypot(px_[nd], py_[nd]);
+  double unbal = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < nodes(); ++i) {
+    const double gx = mass_[i] * gravity_[0], gy = mass_[i] * gravity_[1];
+    double fx = fx_[i] + gx + rx_[i] + px_[i], fy = fy_[i] + gy + ry_[i] + py_[i];
+    if (fix_[i] & 1u) fx = 0.0;
+    if (fix_[i] & 2u) fy = 0.0;
+    unbal = std::max(unbal, std::hypot(fx, fy));
+    scale += std::hypot(gx, gy) + std::hypot(fx_[i], fy_[i]);
   }
+  scale = (scale + ext) / static_cast<double>(nodes());
+  static_ratio_ = scale > 0.0 ? unbal / scale : 0.0;
+  return scale > 0.0 && unbal / scale < ratio;
+}
+
+void Model::finish_static() {
   std::fill(vx_.begin(), vx_.end(), 0.0);
   std::fill(vy_.begin(), vy_.end(), 0.0);
   activate_dashpots();
+}
+
+std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_steps, double dt) {
+  std::int64_t k = 0;
+  while (k < max_steps)
+    if (static_step(k++, alpha, ratio, dt)) break;
+  finish_static();
   return k;
 }
 

@@ -76,6 +76,11 @@ class Model {
   // gravity force, or / mean internal force when weightless) is below `ratio`; returns steps.
   // Afterwards the reactions on Viscous edges are kept and those edges become dashpots.
   std::int64_t solve_static(double alpha, double ratio, std::int64_t max_steps, double dt);
+  // The static stage one step at a time (for a stage runner): step k (0-based) of the stage;
+  // true when the ratio, checked every 32 steps, is below `ratio`. finish_static() ends the
+  // stage as solve_static does (velocities zeroed, dashpots on).
+  bool static_step(std::int64_t k, double alpha, double ratio, double dt);
+  void finish_static();
   // The unbalanced-force ratio at the end of the last static stage (compare with its target).
   double static_ratio() const { return static_ratio_; }
   // Switches Viscous edges to dashpots with the current reactions held (done by solve_static;

@@ -33,13 +33,13 @@ dem::World servo_box(double stress) {
   }
   for (std::size_t wall : {std::size_t{2}, std::size_t{3}}) {
     dem::Servo s;
-    s.wall = wall;
+    s.wall_id = w.walls[wall].id;
     s.mode = dem::Servo::Mode::Stress;
     s.direction = wall == 2 ? dem::Vec2{-1.0, 0.0} : dem::Vec2{0.0, -1.0};
     s.stress = stress;
     s.max_speed = 0.2;
-    s.span_a = wall == 2 ? 1 : 0;  // right wall: distance bottom..top; top: left..right
-    s.span_b = wall == 2 ? 3 : 2;
+    s.span_a_id = w.walls[wall == 2 ? 1 : 0].id;  // right wall: distance bottom..top; top: left..right
+    s.span_b_id = w.walls[wall == 2 ? 3 : 2].id;
     w.servos.push_back(s);
   }
   w.settings.local_damping = 0.7;
@@ -56,7 +56,7 @@ TEST_CASE("servo walls hold 10 kPa on a confined packing", "[dem][servo]") {
   w.run(40000);
   REQUIRE(w.active_contacts() > 200);  // a packed sample (coordination > 1.8)
   for (const dem::Servo& s : w.servos) {
-    INFO("servo on wall " << s.wall << ": " << s.measured << " Pa");
+    INFO("servo on wall " << s.wall_id << ": " << s.measured << " Pa");
     CHECK(s.measured == Approx(target).epsilon(1e-2));
   }
   SECTION("Love-Weber stress of the whole packing equals the wall stress within 2 %") {
@@ -118,7 +118,7 @@ TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
   add_disc(w, 0.0, -1.0, 0.01, mat, 0.0, 0.0, true);  // far away
   add_wall(w, {-0.1, 0.0}, {0.1, 0.0}, 1e7, 1e7, 0.5);
   dem::Servo s;
-  s.wall = 0;
+  s.wall_id = w.walls[0].id;
   s.mode = dem::Servo::Mode::Force;
   s.direction = {0.0, -1.0};
   s.mass = 5.0;
