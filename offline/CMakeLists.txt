@@ -1,4 +1,5 @@
 add_subdirectory(common)
+add_subdirectory(results)
 add_subdirectory(dem)
 add_subdirectory(track)
 add_subdirectory(calibrate)

@@ -1,6 +1,6 @@
 #include "calibrate/data.hpp"
 
-#include <sqlite3.h>
+#include "results/results_db.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -168,75 +168,41 @@ std::vector<Series> read_csv(const std::string& path, const ReadOptions& opt) {
 }
 
 std::vector<Series> read_results_db(const std::string& path, const std::vector<std::string>& runs) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    const std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
-    sqlite3_close(db);
-    throw DataError(path + ": cannot open results database (" + msg + ")");
+  std::vector<results::StoredRun> stored;
+  try {
+    stored = results::ResultsDb::open_read(path).read_runs(runs);
+  } catch (const std::runtime_error& e) {
+    throw DataError(std::string(e.what()) + "; expected tables runs(run_id, deviator_kpa, confining_kpa, "
+                    "frequency_hz) and cycles(run_id, cycle, settlement_mm, broken_bond_fraction)");
   }
   std::vector<Series> out;
-  auto fail = [&](const std::string& what) {
-    const std::string msg = sqlite3_errmsg(db);
-    sqlite3_close(db);
-    throw DataError(path + ": " + what + " (" + msg + "); expected tables runs(run_id, deviator_kpa, confining_kpa, "
-                    "frequency_hz) and cycles(run_id, cycle, settlement_mm, broken_bond_fraction)");
-  };
-  sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v2(db, "SELECT run_id, deviator_kpa, confining_kpa, frequency_hz FROM runs ORDER BY run_id", -1, &st,
-                         nullptr) != SQLITE_OK)
-    fail("reading table runs");
-  struct Run {
-    std::string id;
-    double q, s3, f;
-  };
-  std::vector<Run> rs;
-  while (sqlite3_step(st) == SQLITE_ROW) {
-    const unsigned char* t = sqlite3_column_text(st, 0);
-    Run r{t ? reinterpret_cast<const char*>(t) : "", sqlite3_column_double(st, 1), sqlite3_column_double(st, 2),
-          sqlite3_column_double(st, 3)};
-    if (runs.empty() || std::find(runs.begin(), runs.end(), r.id) != runs.end()) rs.push_back(r);
-  }
-  sqlite3_finalize(st);
-  for (const std::string& want : runs) {
-    if (std::none_of(rs.begin(), rs.end(), [&](const Run& r) { return r.id == want; })) {
-      sqlite3_close(db);
-      throw DataError(path + ": --runs: no run \"" + want + "\" in table runs");
-    }
-  }
-  if (sqlite3_prepare_v2(db, "SELECT cycle, settlement_mm, broken_bond_fraction FROM cycles WHERE run_id=? ORDER BY cycle",
-                         -1, &st, nullptr) != SQLITE_OK)
-    fail("reading table cycles");
-  for (const Run& r : rs) {
+  for (const results::StoredRun& r : stored) {
     Series s, b;
     s.origin = b.origin = path;
-    s.source = b.source = r.id;
-    s.deviator_kpa = b.deviator_kpa = r.q;
-    s.confining_kpa = b.confining_kpa = r.s3;
-    s.frequency_hz = b.frequency_hz = r.f;
+    s.source = b.source = r.run.run_id;
+    s.deviator_kpa = b.deviator_kpa = r.run.deviator_kpa;
+    s.confining_kpa = b.confining_kpa = r.run.confining_kpa;
+    s.frequency_hz = b.frequency_hz = r.run.frequency_hz;
     s.quantity = "settlement_mm";
     b.quantity = "broken_bond_fraction";
     b.kind = Kind::Breakage;
-    s.label = "run " + r.id + " settlement_mm";
-    b.label = "run " + r.id + " broken_bond_fraction";
-    sqlite3_bind_text(st, 1, r.id.c_str(), -1, SQLITE_TRANSIENT);
-    while (sqlite3_step(st) == SQLITE_ROW) {
-      const double n = sqlite3_column_double(st, 0);
-      if (n <= 0.0) continue;  // the state before the first cycle is not a point of S(N)
-      if (sqlite3_column_type(st, 1) != SQLITE_NULL) {
+    s.label = "run " + r.run.run_id + " settlement_mm";
+    b.label = "run " + r.run.run_id + " broken_bond_fraction";
+    for (std::size_t k = 0; k < r.cycle.size(); ++k) {
+      const double n = r.cycle[k];
+      if (!(n > 0.0)) continue;  // the state before the first cycle is not a point of S(N)
+      if (!std::isnan(r.settlement_mm[k])) {
         s.n.push_back(n);
-        s.y.push_back(sqlite3_column_double(st, 1));
+        s.y.push_back(r.settlement_mm[k]);
       }
-      if (sqlite3_column_type(st, 2) != SQLITE_NULL) {
+      if (!std::isnan(r.broken_bond_fraction[k])) {
         b.n.push_back(n);
-        b.y.push_back(sqlite3_column_double(st, 2));
+        b.y.push_back(r.broken_bond_fraction[k]);
       }
     }
-    sqlite3_reset(st);
     if (!s.n.empty()) out.push_back(std::move(s));
     if (!b.n.empty()) out.push_back(std::move(b));
   }
-  sqlite3_finalize(st);
-  sqlite3_close(db);
   return out;
 }
 
