@@ -133,6 +133,37 @@ Case load_case(const std::string& file) {
     if (c.output_every < 1) s->fail("output_every", "must be >= 1");
     s->finish();
   }
+  // Monitors last: they check ids against the mesh and default `every` to output_every.
+  const std::int64_t n_nodes = static_cast<std::int64_t>(c.nx + 1) * (c.ny + 1);
+  const std::int64_t n_elements = static_cast<std::int64_t>(c.nx) * c.ny;
+  for (const io::Table& t : top.tables("monitor")) {
+    Monitor mo;
+    mo.name = t.string_or("name", "monitor" + std::to_string(c.monitors.size() + 1));
+    if (t.has("nodes")) mo.nodes = t.integers("nodes");
+    if (t.has("elements")) mo.elements = t.integers("elements");
+    for (std::int64_t id : mo.nodes)
+      if (id < 0 || id >= n_nodes) t.fail("nodes", "node " + std::to_string(id) + " is not in the mesh (0.." + std::to_string(n_nodes - 1) + ")");
+    for (std::int64_t id : mo.elements)
+      if (id < 0 || id >= n_elements)
+        t.fail("elements", "element " + std::to_string(id) + " is not in the mesh (0.." + std::to_string(n_elements - 1) + ")");
+    if (t.has("points")) {
+      // [x0, y0, x1, y1, ...]: the nearest node of the undeformed mesh to each point.
+      const std::vector<double> p = t.numbers("points");
+      if (p.empty() || p.size() % 2 != 0) t.fail("points", "expected a flat list [x0, y0, x1, y1, ...] (m)");
+      const Mesh mesh = rectangle(c.width, c.height, c.nx, c.ny, c.grading, c.x_grading);
+      for (std::size_t k = 0; k < p.size(); k += 2) {
+        std::size_t best = 0;
+        for (std::size_t i = 1; i < mesh.x.size(); ++i)
+          if (std::hypot(mesh.x[i] - p[k], mesh.y[i] - p[k + 1]) < std::hypot(mesh.x[best] - p[k], mesh.y[best] - p[k + 1])) best = i;
+        mo.nodes.push_back(static_cast<std::int64_t>(best));
+      }
+    }
+    mo.every = t.integer_or("every", c.output_every);
+    if (mo.every < 1) t.fail("every", "must be >= 1 (loading steps)");
+    if (mo.nodes.empty() && mo.elements.empty()) t.fail("nodes", "a monitor needs nodes, points or elements");
+    t.finish();
+    c.monitors.push_back(mo);
+  }
   top.finish();
   return c;
 }
@@ -248,8 +279,38 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
     for (std::size_t k = 0; k < m.load_count(); ++k) *ld << m.load_force(k) << m.load_pressure(k) << m.load_settlement(k);
     ld->end_row();
   };
+  // Monitors: rows step,time_s,monitor,kind,id,x,y,ux,uy,vx,vy,sxx,syy,sxy,szz,plastic_strain
+  // (nodes leave the stress fields empty; elements give their centroid and no motion).
+  std::unique_ptr<io::CsvWriter> mon;
+  const char* mon_header = "step,time_s,monitor,kind,id,x,y,ux,uy,vx,vy,sxx,syy,sxy,szz,plastic_strain";
+  auto monitor_rows = [&](std::int64_t s) {
+    if (!mon) return;
+    for (const Monitor& mo : c.monitors) {
+      if (s % mo.every != 0) continue;
+      for (std::int64_t id : mo.nodes) {
+        const std::size_t i = static_cast<std::size_t>(id);
+        *mon << s << m.time() << mo.name << "node" << id << m.x(static_cast<int>(i)) << m.y(static_cast<int>(i)) << m.ux()[i]
+             << m.uy()[i] << m.vx()[i] << m.vy()[i] << "" << "" << "" << "" << "";
+        mon->end_row();
+      }
+      for (std::int64_t id : mo.elements) {
+        const std::size_t e = static_cast<std::size_t>(id);
+        double cx = 0.0, cy = 0.0;
+        for (int nd : m.mesh().elements[e]) {
+          cx += 0.25 * m.x(nd);
+          cy += 0.25 * m.y(nd);
+        }
+        const auto st = m.element_stress(e);
+        *mon << s << m.time() << mo.name << "element" << id << cx << cy << "" << "" << "" << "" << st[0] << st[1] << st[2]
+             << st[3] << m.element_equivalent_plastic_strain(e);
+        mon->end_row();
+      }
+    }
+  };
   runner.options().before_checkpoint = [&] {
     if (ld) ld->flush();
+  if (mon) mon->flush();
+    if (mon) mon->flush();
   };
   if (geostatic) {
     run::Stage g;
@@ -294,6 +355,9 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
       std::filesystem::remove(out + "/load_displacement.csv");
       ld = std::make_unique<io::CsvWriter>(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
       row();
+      std::filesystem::remove(out + "/monitor.csv");
+      if (!c.monitors.empty()) mon = std::make_unique<io::CsvWriter>(out + "/monitor.csv", mon_header);
+      monitor_rows(0);
     };
     L.resume = [&] {
       r.resumed_from = runner.position().in_stage;
@@ -302,9 +366,14 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
       io::CsvWriter::truncate_after(out + "/load_displacement.csv", m.time());
       if (c.vtk) pvd.restore(m.time());
       ld = std::make_unique<io::CsvWriter>(out + "/load_displacement.csv", header, io::CsvWriter::Append{});
+      if (!c.monitors.empty()) {
+        io::CsvWriter::truncate_after(out + "/monitor.csv", static_cast<double>(runner.position().in_stage));
+        mon = std::make_unique<io::CsvWriter>(out + "/monitor.csv", mon_header, io::CsvWriter::Append{});
+      }
     };
     L.step = [&] { m.step(r.dt, c.damping); };
     L.observe = [&](std::int64_t s, bool last) {
+      monitor_rows(s);
       if (s % c.output_every == 0 || last) {
         row();
         if (s % every_frame == 0 || last) vtk(s, m.time());
@@ -327,6 +396,7 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   const double loop_s = rr.seconds;
   r.element_steps_per_s = loop_s > 0.0 ? static_cast<double>(rr.steps) * static_cast<double>(m.elements()) / loop_s : 0.0;
   if (ld) ld->flush();
+  if (mon) mon->flush();
   {
     io::CsvWriter w(out + "/nodes.csv", "id,x,y,ux,uy,vx,vy");
     for (std::size_t i = 0; i < m.nodes(); ++i) {

@@ -1,7 +1,7 @@
 // `tracksettle-offline fem --case CASE.toml --out DIR`: the case file (mesh, material, boundary,
 // loads, solver; offline/fem/README.md), the run (geostatic stage when gravity is on, then the
-// loading stage) and its outputs (nodes.csv, elements.csv, load_displacement.csv, run.json,
-// vtk/fem.pvd).
+// loading stage) and its outputs (nodes.csv, elements.csv, load_displacement.csv, monitor.csv,
+// run.json, vtk/fem.pvd).
 #pragma once
 
 #include <array>
@@ -14,6 +14,14 @@
 #include "fem/model.hpp"
 
 namespace ts::fem {
+
+// [[monitor]]: chosen nodes (ids = indices as in nodes.csv, or the nodes nearest given points)
+// and elements written every `every` loading steps to monitor.csv.
+struct Monitor {
+  std::string name;
+  std::vector<std::int64_t> nodes, elements;
+  std::int64_t every = 0;  // 0: output_every
+};
 
 struct Case {
   double width = 1.0, height = 0.5, grading = 1.0, x_grading = 1.0;
@@ -32,6 +40,7 @@ struct Case {
   double safety = 0.8;
   std::int64_t output_every = 1000;
   bool vtk = true;
+  std::vector<Monitor> monitors;
   std::string file;                // the case file, for messages
 };
 

@@ -204,6 +204,19 @@ void Model::add_load(const Load& l) {
     }
   }
   if (nodes.empty()) throw std::invalid_argument("load: the interval holds no node of its edge");
+  // The width the load acts on. Pressure: x1 - x0. Velocity: the driven nodes' tributary width,
+  // half of each edge segment beside a driven node (a segment between two driven nodes counts
+  // whole), which is x1 - x0 when nodes lie at x0 and x1 and narrower when they do not.
+  double width = l.x1 - l.x0;
+  if (l.type == Load::Type::Velocity) {
+    width = 0.0;
+    for (std::size_t i = 0; i + 1 < edge.size(); ++i) {
+      const bool a = std::find(nodes.begin(), nodes.end(), edge[i]) != nodes.end();
+      const bool b = std::find(nodes.begin(), nodes.end(), edge[i + 1]) != nodes.end();
+      width += 0.5 * ((a ? 1.0 : 0.0) + (b ? 1.0 : 0.0)) * std::fabs(coord[edge[i + 1]] - coord[edge[i]]);
+    }
+  }
+  load_width_.push_back(width);
   loads_.push_back(l);
   load_nodes_.push_back(nodes);
   load_share_.push_back(share);

@@ -128,7 +128,10 @@ class Model {
   // mean displacement of its nodes into the body (settlement, for the top edge).
   std::size_t load_count() const { return loads_.size(); }
   double load_force(std::size_t k) const;
-  double load_pressure(std::size_t k) const { return load_force(k) / (loads_[k].x1 - loads_[k].x0); }
+  // Force over the loaded width: x1 - x0 for a pressure; for a velocity load the tributary width
+  // of the driven nodes (load_width), which is what the nodes inside [x0, x1] carry.
+  double load_pressure(std::size_t k) const { return load_force(k) / load_width_[k]; }
+  double load_width(std::size_t k) const { return load_width_[k]; }
   double load_settlement(std::size_t k) const;
 
   // Recomputes the Gauss-point stresses from the displacements as one elastic/plastic strain
@@ -180,6 +183,7 @@ class Model {
   std::vector<std::vector<int>> load_nodes_;       // nodes of each load's interval
   std::vector<std::vector<double>> load_share_;    // consistent nodal share of a unit pressure
   std::vector<std::array<double, 2>> load_normal_;  // inward unit normal of each load's edge
+  std::vector<double> load_width_;                  // m: the width each load's pressure is over
   std::array<EdgeBc, 4> edge_{EdgeBc::Free, EdgeBc::Free, EdgeBc::Free, EdgeBc::Free};
   std::array<double, 2> gravity_{0.0, 0.0};
   bool dashpots_ = false;

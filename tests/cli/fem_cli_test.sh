@@ -64,6 +64,32 @@ sed 's/^ramp_time = 0.05$/time_function = "table"\nhistory = [0.0, 1.0, 0.0, 2.0
 "$exe" fem --case bad_table.toml --out bt --quiet > /dev/null 2> err.txt; rc=$?
 [ $rc -eq 2 ] && grep -q "load\[0\].history" err.txt && grep -q "increase" err.txt || fail "a table with falling times was not refused naming load[0].history (exit $rc)"
 echo "fem: pulse and table load histories applied as value x f(t); a bad table refused"
+# Monitors: the top-centre node (by its point) and the top element every 50 steps. The node's
+# final uy is the oedometer settlement -p H / M (as above, 0.5 %), the element's syy is -p (the
+# stress equals the applied pressure through the column, elastic, 0.5 %), and a run stopped twice
+# writes the same monitor.csv.
+cat oedo.toml > mon.toml
+cat >> mon.toml <<'TOML'
+[[monitor]]
+name = "top"
+points = [0.25, 1.0]
+elements = [19]
+every = 50
+TOML
+"$exe" fem --case mon.toml --out mon --quiet > /dev/null || fail "monitor case exit code $?"
+[ "$(head -1 mon/monitor.csv)" = "step,time_s,monitor,kind,id,x,y,ux,uy,vx,vy,sxx,syy,sxy,szz,plastic_strain" ] || fail "monitor.csv header"
+awk -F, 'BEGIN { M = 45e6 * (1 - 0.32) / ((1 + 0.32) * (1 - 2 * 0.32)); e = 100e3 / M }
+  NR > 1 && $4 == "node" { uy = $9; n++ } NR > 1 && $4 == "element" { syy = $13; ne++ }
+  END { exit !(n > 10 && ne == n && $5 + 0 == 19 && -uy > 0.995 * e && -uy < 1.005 * e && -syy > 0.995 * 100e3 && -syy < 1.005 * 100e3) }' mon/monitor.csv \
+  || fail "monitor rows: top node settlement or element stress off the closed form"
+"$exe" fem --case mon.toml --out mon_split --quiet --stop-after 333 > /dev/null || fail "monitor split 1"
+"$exe" fem --case mon.toml --out mon_split --quiet --resume --stop-after 200 > /dev/null || fail "monitor split 2"
+"$exe" fem --case mon.toml --out mon_split --quiet --resume > /dev/null || fail "monitor split 3"
+cmp -s mon/monitor.csv mon_split/monitor.csv || fail "monitor.csv of the resumed run differs"
+sed 's/^elements = \[19\]/elements = [20]/' mon.toml > bad_mon.toml
+"$exe" fem --case bad_mon.toml --out bm --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 2 ] && grep -q "monitor\[0\].elements" err.txt || fail "an element outside the mesh was not refused (exit $rc)"
+echo "fem: monitors follow the closed form, survive a split run, and refuse ids outside the mesh"
 expect2() {
   local want=$1; shift
   "$@" > out.txt 2> err.txt; local rc=$?

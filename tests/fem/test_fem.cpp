@@ -302,9 +302,9 @@ namespace {
 // on a weightless layer (half model: symmetry roller at x = 0, far side roller, base fixed,
 // 5 b x 2.5 b, 48 x 30 elements graded toward the footing), quasi-static by local damping 0.8,
 // to a settlement of 0.04 b (the load has levelled off by 0.03 b). Returns the mean footing
-// pressure over the plateau. Measured on this mesh: phi = 14: 175.8 kPa (-0.3 %), phi = 0: 84.6 kPa
-// (-3.2 %); a 60 x 40 mesh on 6 b x 4 b gives 87.6 kPa (+0.3 %): the coarse mesh converges
-// from below.
+// pressure over the plateau, over the driven nodes' tributary width (0.983 b on this mesh: no node
+// lies at x = b). Measured on this mesh: phi = 14: 178.7 kPa (+1.4 %), phi = 0: 86.0 kPa (-1.6 %);
+// over the nominal width b they read 175.8 and 84.6 kPa.
 double prandtl(double c, double phi_deg, double psi_deg, double* settlement = nullptr) {
   Material mat;
   mat.cohesion = c;
