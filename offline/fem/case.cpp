@@ -19,7 +19,8 @@ namespace {
 
 // Words in the order of the enum's values.
 EdgeBc edge_bc(const io::Table& t, const char* key, EdgeBc fallback) {
-  return static_cast<EdgeBc>(t.choice(key, {"free", "roller", "fixed", "viscous"}, static_cast<std::size_t>(fallback)));
+  return static_cast<EdgeBc>(
+      t.choice(key, {"free", "roller", "fixed", "viscous", "roller_viscous"}, static_cast<std::size_t>(fallback)));
 }
 
 }  // namespace
@@ -70,7 +71,7 @@ Case load_case(const std::string& file) {
     b->finish();
   }
   // The enum orders the words of each choice below follow (static_cast from the index).
-  static_assert(static_cast<int>(EdgeBc::Viscous) == 3 && static_cast<int>(Material::Model::MohrCoulomb) == 1 &&
+  static_assert(static_cast<int>(EdgeBc::Viscous) == 3 && static_cast<int>(EdgeBc::RollerViscous) == 4 && static_cast<int>(Material::Model::MohrCoulomb) == 1 &&
                 static_cast<int>(Load::Type::Velocity) == 1 && static_cast<int>(Load::Edge::Right) == 3 &&
                 static_cast<int>(Load::Time::Haversine) == 2 && static_cast<int>(Load::Time::Table) == 4);
   for (const io::Table& l : top.tables("load")) {

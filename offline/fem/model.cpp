@@ -165,6 +165,7 @@ void Model::apply_edges(bool static_stage) {
         case EdgeBc::Roller: f = vertical ? 1 : 2; break;
         case EdgeBc::Fixed: f = 3; break;
         case EdgeBc::Viscous: f = static_stage ? 3 : 0; break;
+        case EdgeBc::RollerViscous: f = vertical ? 1 : 2; break;
       }
       fix_[nd] |= f;
     }
@@ -305,10 +306,19 @@ void Model::activate_dashpots() {
   const std::array<const std::vector<int>*, 4> sets = {&mesh_.left, &mesh_.right, &mesh_.bottom, &mesh_.top};
   std::vector<std::uint8_t> viscous(nodes(), 0);
   for (int k = 0; k < 4; ++k) {
-    if (edge_[static_cast<std::size_t>(k)] != EdgeBc::Viscous) continue;
+    const EdgeBc bc = edge_[static_cast<std::size_t>(k)];
     const auto& s = *sets[static_cast<std::size_t>(k)];
     const bool vertical = k < 2;
     const double rho = mat_.density;
+    if (bc == EdgeBc::RollerViscous) {
+      // Tangential (shear) dashpot only; a roller carries no tangential reaction to hold.
+      for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+        const double L = std::hypot(x0_[s[i + 1]] - x0_[s[i]], y0_[s[i + 1]] - y0_[s[i]]);
+        for (int nd : {s[i], s[i + 1]}) (vertical ? cy_ : cx_)[nd] += rho * mat_.vs() * 0.5 * L;
+      }
+      continue;
+    }
+    if (bc != EdgeBc::Viscous) continue;
     for (std::size_t i = 0; i + 1 < s.size(); ++i) {
       const double L = std::hypot(x0_[s[i + 1]] - x0_[s[i]], y0_[s[i + 1]] - y0_[s[i]]);
       for (int nd : {s[i], s[i + 1]}) {

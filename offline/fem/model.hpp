@@ -34,7 +34,11 @@ Mesh rectangle(double width, double height, int nx, int ny, double grading = 1.0
 
 enum class Fix : std::uint8_t { Free = 0, X = 1, Y = 2, XY = 3 };
 
-enum class EdgeBc { Free, Roller, Fixed, Viscous };
+// Viscous: fixed while static, then Lysmer-Kuhlemeyer dashpots (normal rho Vp, shear rho Vs)
+// holding the static reactions. RollerViscous: a roller (normal fixed, always) whose free
+// tangential direction gets a shear dashpot rho Vs once dashpots are on: a rigid smooth side
+// wall (the TPSA box) that still absorbs the shear motion along it.
+enum class EdgeBc { Free, Roller, Fixed, Viscous, RollerViscous };
 
 // A load on an interval [x0, x1] of an edge (the coordinate along it: x on the top and bottom,
 // y on the left and right). Pressure (Pa, positive pushes into the body) or normal velocity

@@ -406,3 +406,29 @@ TEST_CASE("results do not depend on the thread count", "[fem][threads]") {
   CHECK(a.second == b.second);
   CHECK(a.second > 10);  // the plastic branch is exercised
 }
+
+TEST_CASE("roller_viscous sides: normal held, a rigid vertical motion decays at the shear-dashpot rate 2 Vs / W", "[fem][waves]") {
+  // One column of elements (every node on a side), weightless, free top and base, both sides
+  // roller_viscous: each node has mass rho (W/2) h_trib and tangential dashpot rho Vs h_trib, so the
+  // column moves rigidly and M dv/dt = -C v with C/M = 2 Vs / W (Lysmer-Kuhlemeyer shear dashpot,
+  // numerics.md 5.4). The semi-implicit update gives v_n = v0 ((1 - a)/(1 + a))^n, a = dt Vs / W,
+  // which is exp(-2 Vs t / W) to O(a^2).
+  const double W = 0.2;
+  Model m(rectangle(W, 1.0, 1, 10), elastic());
+  m.set_edges(EdgeBc::RollerViscous, EdgeBc::RollerViscous, EdgeBc::Free, EdgeBc::Free);
+  m.set_gravity(0.0, 0.0);
+  m.activate_dashpots();
+  std::fill(m.vy().begin(), m.vy().end(), -0.01);
+  std::fill(m.vx().begin(), m.vx().end(), 0.003);  // the rollers must stop this at once
+  const double dt = 0.05 * m.stable_dt();  // a = dt Vs / W ~ 0.01: the decay spans many steps
+  const int n = 100;
+  for (int k = 0; k < n; ++k) m.step(dt, 0.0);
+  const double a = dt * m.material().vs() / W;
+  const double expected = -0.01 * std::pow((1 - a) / (1 + a), n);
+  for (std::size_t i = 0; i < m.nodes(); ++i) {
+    CHECK(m.vy()[i] == Approx(expected).epsilon(1e-9));
+    CHECK(m.vx()[i] == 0.0);
+  }
+  CHECK(expected == Approx(-0.01 * std::exp(-2.0 * m.material().vs() * n * dt / W)).epsilon(1e-3));
+  CHECK(expected > -0.01 * 0.5);  // the motion has decayed substantially: the test is not vacuous
+}
