@@ -39,6 +39,12 @@ class Interface {
     dt_ = dt;
     fe_damping_ = fe_damping;
   }
+  // FE subcycling: n FE steps of dt / n per DEM step, each with the DEM forces of the last pass
+  // (constant over the DEM step, so the impulse passes exactly); the walls then move with the
+  // nodes' mean velocity over the DEM step, (x_new - x_old) / dt, and land on the nodes. For an FE
+  // model whose stable step is below the (mass-scaled) DEM step.
+  void set_subcycles(int n);
+  int subcycles() const { return subcycles_; }
   // The coupling half of a step (the fix's before_step): forces to the nodes, FE step, walls
   // onto the nodes. Throws std::logic_error when the DEM step differs from the coupled one.
   void before_dem_step();
@@ -48,6 +54,19 @@ class Interface {
   double node_force_y() const { return fy_; }
   double wall_force_y() const { return wall_fy_; }
   const std::vector<std::size_t>& walls() const { return walls_; }
+  // Power audit (numerics.md 6 (b)), accumulated over the run: the work of the handed-over forces
+  // along the walls' end-point displacements, and the work the FE nodes receive from them
+  // (summed over FE substeps). Equal to round-off when the transfer is consistent.
+  double work_walls() const { return work_walls_; }
+  double work_nodes() const { return work_nodes_; }
+  // The interface's state for a checkpoint (the audit sums), written and read in this order.
+  template <class IO>
+  void state_io(IO& io) {
+    io.pod(work_walls_);
+    io.pod(work_nodes_);
+    io.pod(fy_);
+    io.pod(wall_fy_);
+  }
   const std::vector<int>& nodes() const { return nodes_; }
 
  private:
@@ -57,9 +76,13 @@ class Interface {
   std::vector<std::size_t> walls_;   // DEM wall k spans nodes_[k], nodes_[k + 1]
   std::vector<std::int64_t> wall_ids_;  // their ids: the indices are checked against them
   double dt_ = 0.0, fe_damping_ = 0.0;
+  int subcycles_ = 1;
   std::string fix_name_;
   std::vector<double> x_old_, y_old_;
   double fy_ = 0.0, wall_fy_ = 0.0;
+  double work_walls_ = 0.0, work_nodes_ = 0.0;
+  std::vector<double> fx_node_, fy_node_;  // forces handed to each top node this step
+  std::vector<double> sub_x_, sub_y_;      // node positions at the start of an FE substep
 };
 
 }  // namespace ts::coupled
