@@ -50,6 +50,14 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_test(NAME cli:fem_kill
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_kill_out)
   set_tests_properties(cli:fem_kill PROPERTIES TIMEOUT 300)
+  # The coupled TPSA model, reduced: outputs, trends, resume, bad configs, and the chain
+  # sim -> fit --db -> tracksettle-runtime; and SIGKILLs at random points of a checkpointed run.
+  add_test(NAME sim:cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_cli_test.sh $<TARGET_FILE:tracksettle-offline>
+            $<TARGET_FILE:tracksettle-runtime> $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/sim_cli_out)
+  add_test(NAME sim:kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/sim_kill_out)
+  set_tests_properties(sim:cli sim:kill PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
 
 # The runtime's tests build in the embedded configuration too.

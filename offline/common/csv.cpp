@@ -29,7 +29,7 @@ CsvWriter::CsvWriter(const std::string& path, std::string_view header, Append) :
   }
 }
 
-void CsvWriter::truncate_after(const std::string& path, double last) {
+void CsvWriter::truncate_after(const std::string& path, double last, int column) {
   std::FILE* f = std::fopen(path.c_str(), "r");
   if (!f) return;
   std::string kept, line;
@@ -38,7 +38,12 @@ void CsvWriter::truncate_after(const std::string& path, double last) {
   while ((ch = std::fgetc(f)) != EOF) {
     line += static_cast<char>(ch);
     if (ch != '\n') continue;
-    if (header || std::strtod(line.c_str(), nullptr) <= last) kept += line;
+    std::size_t at = 0;
+    for (int k = 0; k < column && at != std::string::npos; ++k) {
+      at = line.find(',', at);
+      if (at != std::string::npos) ++at;
+    }
+    if (header || (at != std::string::npos && std::strtod(line.c_str() + at, nullptr) <= last)) kept += line;
     header = false;
     line.clear();
   }

@@ -18,9 +18,10 @@ class CsvWriter {
   // Appends to an existing file (a resumed run); writes the header only if the file is empty.
   struct Append {};
   CsvWriter(const std::string& path, std::string_view header, Append);
-  // Keeps the header and the rows whose first field is <= last (a step or time) of an existing
-  // file: what a resumed run rewrites after its checkpoint goes.
-  static void truncate_after(const std::string& path, double last);
+  // Keeps the header and the rows whose field `column` (0: the first) is <= last (a step or
+  // time) of an existing file: what a resumed run rewrites after its checkpoint goes. A torn
+  // last line (no newline) goes too.
+  static void truncate_after(const std::string& path, double last, int column = 0);
   CsvWriter(CsvWriter&& other) noexcept;
   CsvWriter& operator=(CsvWriter&& other) noexcept;
   CsvWriter(const CsvWriter&) = delete;

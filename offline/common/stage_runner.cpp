@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "common/input.hpp"
 #include "common/progress.hpp"
 
 namespace ts::run {
@@ -29,8 +30,8 @@ bool Runner::restore() {
     io::BinaryReader r{in};
     Position p;
     position_io(r, p);
-    if (p.stage < 0 || p.stage > static_cast<std::int64_t>(stages_.size()) || p.in_stage < 0 || p.total < 0 ||
-        (p.begun != 0 && p.begun != 1))
+    // (The stage index is checked against the stage list in run(): stages may be added after.)
+    if (p.stage < 0 || p.stage > 1000000 || p.in_stage < 0 || p.total < 0 || (p.begun != 0 && p.begun != 1))
       throw std::runtime_error("checkpoint: stage position out of range for this run");
     at_ = p;
     o_.load(in);
@@ -59,6 +60,9 @@ void Runner::checkpoint() {
 
 Result Runner::run() {
   restore();
+  if (static_cast<std::size_t>(at_.stage) > stages_.size())
+    throw io::InputError(o_.dir + "/checkpoint.bin: stage " + std::to_string(at_.stage) + " of a run with " +
+                         std::to_string(stages_.size()) + " stages");
   Result r;
   r.resumed_from = resumed_ ? at_.total : -1;
   const std::int64_t first = at_.total;

@@ -10,7 +10,8 @@
 
 namespace ts::dem {
 
-double Servo::target_at(double t) const {
+double Servo::target_at(double time) const {
+  const double t = time - t0;
   switch (mode) {
     case Mode::Stress:
       return stress;

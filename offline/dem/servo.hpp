@@ -33,6 +33,7 @@ struct Servo {
   double stress = 0.0;            // Pa, constant target (Stress)
   double stress_min = 0.0, stress_max = 0.0, frequency = 0.0;  // Haversine
   double cycles = 0.0;            // Haversine cycles (0 = forever; after them the target is stress_min)
+  double t0 = 0.0;                // s: time origin of the target history (a stage that starts it mid-run)
   double gain = 0.5;
   double max_speed = 1.0;         // m/s
   double mass = 0.0;              // kg/m (Force)

@@ -1,0 +1,333 @@
+// `tracksettle-offline sim`: the TPSA model's stages on the shared runner, its per-cycle
+// records (cycles.csv, hysteresis.csv, the results database), snapshots and plots.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/csv.hpp"
+#include "common/input.hpp"
+#include "common/stage_runner.hpp"
+#include "common/svg_plot.hpp"
+#include "common/vtk.hpp"
+#include "dem/output.hpp"
+#include "fem/case.hpp"
+#include "sim/tpsa.hpp"
+
+namespace ts::sim {
+namespace {
+
+// The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
+// audit sums, the cycling reference and the per-cycle accumulators (layout 1).
+constexpr char kMagic[9] = "TSSIMCK1";
+
+// What is accumulated within the cycle in progress (checkpointed with the model).
+struct CycleAccum {
+  double stress_max = -1e300, stress_min = 1e300;
+  std::int64_t cycle = 0;  // cycles completed
+};
+
+std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
+  std::ostringstream j;
+  j.precision(10);
+  j << "{\"steps_per_cycle\": " << c.steps_per_cycle << ", \"dt_s\": " << m.dt() << ", \"mass_scaling\": "
+    << (c.mass_scaling ? "true" : "false") << ", \"mass_scale\": " << m.mass_scale() << ", \"local_damping\": " << c.local_damping
+    << ", \"fe_damping\": " << c.fe_damping << ", \"fe_subcycles\": " << m.fe_subcycles() << ", \"settle_damping\": "
+    << c.settle_damping << ", \"stress_max_pa\": " << c.stress_max << ", \"stress_min_pa\": " << c.stress_min
+    << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "
+    << m.plate_width() << ", \"discs\": " << m.world().discs.size() << ", \"bonds\": " << m.world().bonds.size()
+    << ", \"fe_elements\": " << m.fe().elements() << "}";
+  return j.str();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
+  namespace fs = std::filesystem;
+  TrackConfig c = c_in;
+  if (o.cycles > 0) c.cycles = o.cycles;
+  const auto t_start = std::chrono::steady_clock::now();
+  fs::create_directories(o.out_dir);
+  SimSummary sum;
+  sum.run_id = c.run_id.empty() ? fs::path(o.out_dir).lexically_normal().filename().string() : c.run_id;
+  if (sum.run_id.empty() || sum.run_id == "." || sum.run_id == "..") sum.run_id = "run";
+  sum.db_path = o.db_path.empty() ? o.out_dir + "/results.sqlite" : o.db_path;
+  auto log = [&](const std::string& s) {
+    if (o.progress) std::fprintf(stderr, "sim: %s\n", s.c_str());
+  };
+
+  TpsaModel m(c, o.threads);
+  dem::World& w = m.world();
+  log("stage preparation: sample " + c.sample + " (" + std::to_string(w.discs.size()) + " discs, " +
+      std::to_string(w.bonds.size()) + " bonds, " + std::to_string(w.clumps.size()) + " clumps)");
+  log("stage placement: box " + io::format_number(m.width()) + " m on " + std::to_string(m.fe().elements()) +
+      " FE elements (" + io::format_number(c.subgrade_depth) + " m deep), plate " + io::format_number(m.plate_width()) + " m");
+  log("numerics: dt = " + io::format_number(m.dt()) + " s (" + std::to_string(c.steps_per_cycle) + " steps per cycle at " +
+      io::format_number(c.frequency) + " Hz), DEM mass scale " + io::format_number(m.mass_scale()) + ", FE subcycles " +
+      std::to_string(m.fe_subcycles()) + ", local damping " + io::format_number(c.local_damping) + " (settling " +
+      io::format_number(c.settle_damping) + "), FE damping " + io::format_number(c.fe_damping) + ", " +
+      std::to_string(w.threads()) + " thread(s)");
+
+  // The results database: the run's row first (a finished run of that id is not overwritten).
+  results::ResultsDb db = results::ResultsDb::open(sum.db_path);
+  if (auto prior = db.find_run(sum.run_id); prior && !o.checkpoint.resume && prior->status == "finished")
+    throw io::InputError(sum.db_path + ": run \"" + sum.run_id + "\" is already finished there; give another --out or run_id");
+  results::RunRecord rec;
+  rec.run_id = sum.run_id;
+  rec.deviator_kpa = (c.stress_max - c.confinement) / 1e3;  // the deviator at the peak, q = sigma_1 - sigma_3
+  rec.confining_kpa = c.confinement / 1e3;
+  rec.frequency_hz = c.frequency;
+  rec.min_stress_kpa = c.stress_min / 1e3;
+  rec.cycles_planned = c.cycles;
+  rec.status = "running";
+  rec.config_toml = read_file(c.file);
+  rec.config_fingerprint = o.checkpoint.fingerprint;
+  rec.code_version = TRACKSETTLE_VERSION;
+  rec.ballast_height_m = c.ballast_height;
+  rec.plate_width_m = m.plate_width();
+  rec.box_width_m = m.width();
+  rec.settings_json = settings_json(c, m);
+  rec.started_utc = results::utc_now();
+
+  const std::int64_t spc = c.steps_per_cycle;
+  const std::int64_t cyclic_steps = c.cycles * spc;
+  CycleAccum acc;
+  run::Options ro;
+  ro.dir = o.out_dir;
+  ro.magic = kMagic;
+  ro.checkpoint = o.checkpoint;
+  ro.checkpoint_every = (o.checkpoint_every_cycles > 0 ? o.checkpoint_every_cycles : 100) * spc;
+  ro.save = [&](std::ostream& out) {
+    m.save(out);
+    io::BinaryWriter b{out};
+    b.pod(acc);
+  };
+  ro.load = [&](std::istream& in) {
+    m.load(in);
+    io::BinaryReader b{in};
+    b.pod(acc);
+  };
+  run::Runner runner(ro);
+  const bool resumed = runner.restore();
+  if (resumed) log("resuming in stage " + runner.stage_name() + " at cycle " + std::to_string(acc.cycle));
+  if (!resumed || !db.find_run(sum.run_id)) db.put_run(rec);
+  else db.set_status(sum.run_id, "running", acc.cycle, 0.0);
+
+  // Outputs. A resume drops what was written after the checkpoint's cycle.
+  const std::string cycles_header =
+      "cycle,time_s,settlement_mm,ballast_compression_mm,axial_strain_pct,subgrade_settlement_mm,broken_bonds,"
+      "broken_bond_fraction,peak_contact_force_n,mean_contact_force_n,plate_stress_max_kpa,plate_stress_min_kpa,"
+      "input_work_j,dem_energy_residual_rel";
+  const std::string hyst_header = "cycle,sample,time_s,plate_stress_kpa,axial_strain_pct";
+  if (resumed) {
+    io::CsvWriter::truncate_after(o.out_dir + "/cycles.csv", static_cast<double>(acc.cycle));
+    // Hysteresis rows are written within a cycle: cut at the checkpoint's time (column 2), which
+    // is measured from the start of cycling.
+    io::CsvWriter::truncate_after(o.out_dir + "/hysteresis.csv", w.time() - m.ref.time, 2);
+    db.truncate_after(sum.run_id, acc.cycle);
+  } else {
+    fs::remove(o.out_dir + "/cycles.csv");
+    fs::remove(o.out_dir + "/hysteresis.csv");
+    db.truncate_after(sum.run_id, -1);
+  }
+  io::CsvWriter cyc(o.out_dir + "/cycles.csv", cycles_header, io::CsvWriter::Append{});
+  io::CsvWriter hyst(o.out_dir + "/hysteresis.csv", hyst_header, io::CsvWriter::Append{});
+  dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time());
+  io::PvdSeries fe_pvd(o.out_dir + "/fem/fem.pvd");
+  if (c.vtk) {
+    fs::create_directories(o.out_dir + "/fem");
+    if (resumed) fe_pvd.restore(w.time());
+  }
+  runner.options().before_checkpoint = [&] {
+    cyc.flush();
+    hyst.flush();
+    snap.flush();
+  };
+
+  auto axial_strain = [&] { return m.ref.ballast_height > 0.0 ? (m.plate_settlement() - m.subgrade_settlement()) / m.ref.ballast_height : 0.0; };
+  auto stage_record = [&](std::int64_t index, const std::string& name, std::int64_t steps, const std::string& note) {
+    results::StageRecord s;
+    s.stage = index;
+    s.name = name;
+    s.steps = steps;
+    s.sim_time_s = w.time();
+    s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    s.note = note;
+    db.put_stage(sum.run_id, s);
+  };
+  // Settling: until the discs are at rest and the servos hold their targets.
+  {
+    run::Stage s;
+    s.name = "settle";
+    s.steps = c.settle_max_steps;
+    s.begin = [&] { m.settle_settings(c); };
+    s.resume = s.begin;
+    s.step = [&] { w.step(); };
+    s.done = [&](std::int64_t k) {
+      if (k % 200 != 0 || w.time() < 0.02) return false;
+      bool held = m.rms_speed() < c.settle_speed;
+      for (const dem::Servo& sv : w.servos) held = held && std::fabs(sv.measured - sv.target) < 0.05 * sv.target;
+      return held;
+    };
+    s.end = [&] {
+      const std::int64_t k = runner.position().in_stage;
+      m.fe().activate_dashpots();  // the sides' shear dashpots from here on
+      m.take_reference();
+      acc = CycleAccum{};
+      char note[256];
+      std::snprintf(note, sizeof note, "rms speed %.3g m/s, plate %.4g kPa, sides %.4g / %.4g kPa, ballast height %.4f m%s",
+                    m.rms_speed(), m.plate_stress() / 1e3, w.servos[1].measured / 1e3, w.servos[2].measured / 1e3,
+                    m.ref.ballast_height, k >= c.settle_max_steps ? " (stopped at settle_max_steps: not at rest)" : "");
+      log(std::string("stage settle: ") + std::to_string(k) + " steps, " + note);
+      stage_record(0, "settle", k, note);
+      results::CycleRecord r0;  // cycle 0: the state cycling starts from
+      r0.time_s = w.time();
+      db.put_cycles(sum.run_id, {r0});
+      cyc << std::int64_t{0} << w.time() << 0.0 << 0.0 << 0.0 << 0.0 << std::int64_t{0} << 0.0 << 0.0 << 0.0 << m.plate_stress() / 1e3
+          << m.plate_stress() / 1e3 << 0.0 << 0.0;
+      cyc.end_row();
+    };
+    runner.add(std::move(s));
+  }
+  const auto t_cyclic = std::chrono::steady_clock::now();
+  auto last_print = t_cyclic;
+  std::int64_t cycles_at_start = -1;
+  {
+    run::Stage s;
+    s.name = "cyclic";
+    s.steps = cyclic_steps;
+    s.begin = [&] { m.cyclic_settings(c); };
+    s.resume = s.begin;
+    s.step = [&] { w.step(); };
+    s.observe = [&](std::int64_t k, bool) {
+      if (cycles_at_start < 0) cycles_at_start = acc.cycle;
+      const double sp = m.plate_stress();
+      acc.stress_max = std::max(acc.stress_max, sp);
+      acc.stress_min = std::min(acc.stress_min, sp);
+      const std::int64_t cycle_now = (k - 1) / spc + 1;  // the cycle this step belongs to
+      const std::int64_t in_cycle = (k - 1) % spc + 1;
+      if (std::binary_search(c.hysteresis.begin(), c.hysteresis.end(), cycle_now) &&
+          in_cycle % std::max<std::int64_t>(1, spc / c.hysteresis_samples) == 0) {
+        hyst << cycle_now << in_cycle / std::max<std::int64_t>(1, spc / c.hysteresis_samples) << w.time() - m.ref.time << sp / 1e3
+             << 100.0 * axial_strain();
+        hyst.end_row();
+      }
+      if (k % spc != 0) return;
+      acc.cycle = k / spc;
+      results::CycleRecord r;
+      r.cycle = acc.cycle;
+      r.time_s = w.time();
+      r.settlement_mm = 1e3 * m.plate_settlement();
+      r.subgrade_settlement_mm = 1e3 * m.subgrade_settlement();
+      r.ballast_compression_mm = r.settlement_mm - r.subgrade_settlement_mm;
+      r.axial_strain_pct = 100.0 * axial_strain();
+      r.broken_bonds = m.ref.bonds_intact - static_cast<std::int64_t>(w.bonds.intact());
+      r.broken_bond_fraction = m.ref.bonds_intact > 0 ? static_cast<double>(r.broken_bonds) / static_cast<double>(m.ref.bonds_intact) : 0.0;
+      double peak = 0.0, total = 0.0;
+      std::size_t n = 0;
+      for (const dem::ContactView& cv : w.contacts()) {
+        if (cv.wall) continue;
+        const double f = std::hypot(cv.fx, cv.fy);
+        peak = std::max(peak, f);
+        total += f;
+        ++n;
+      }
+      r.peak_contact_force_n = peak;
+      r.mean_contact_force_n = n ? total / static_cast<double>(n) : 0.0;
+      r.plate_stress_max_kpa = acc.stress_max / 1e3;
+      r.plate_stress_min_kpa = acc.stress_min / 1e3;
+      const dem::EnergyLedger e = w.energy();
+      r.input_work_j = (e.gravity_work - m.ref.gravity_work) + (e.boundary_work - m.ref.boundary_work);
+      r.energy_residual_rel = e.balance() / e.scale();
+      r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      db.put_cycles(sum.run_id, {r});
+      cyc << r.cycle << r.time_s << r.settlement_mm << r.ballast_compression_mm << r.axial_strain_pct << r.subgrade_settlement_mm
+          << r.broken_bonds << r.broken_bond_fraction << r.peak_contact_force_n << r.mean_contact_force_n << r.plate_stress_max_kpa
+          << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel;
+      cyc.end_row();
+      acc.stress_max = -1e300;
+      acc.stress_min = 1e300;
+      sum.cycles_done = acc.cycle;
+      sum.settlement_mm = r.settlement_mm;
+      sum.axial_strain_pct = r.axial_strain_pct;
+      sum.broken_bond_fraction = r.broken_bond_fraction;
+      if (std::binary_search(c.snapshots.begin(), c.snapshots.end(), acc.cycle) || acc.cycle == c.cycles) {
+        snap.write_vtk(w);
+        if (c.vtk) {
+          char name[64];
+          std::snprintf(name, sizeof name, "fem_%07lld.vtu", static_cast<long long>(acc.cycle));
+          fem::write_vtu(o.out_dir + "/fem/" + name, m.fe());
+          fe_pvd.add(w.time(), name);
+          db.put_snapshot(sum.run_id, {acc.cycle, "dem_vtp", "dem/vtk/discs.pvd"});
+          db.put_snapshot(sum.run_id, {acc.cycle, "fem_vtu", std::string("fem/") + name});
+        }
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (o.progress && (std::chrono::duration<double>(now - last_print).count() > 2.0 || acc.cycle == c.cycles)) {
+        last_print = now;
+        const double el = std::chrono::duration<double>(now - t_cyclic).count();
+        const double rate = el > 0 ? static_cast<double>(acc.cycle - cycles_at_start) / el : 0.0;
+        std::fprintf(stderr, "sim: cyclic %lld/%lld cycles, %.3g cycles/s, ETA %.0f s, settlement %.3f mm, axial strain %.3f %%, broken bonds %.3g %%\n",
+                     static_cast<long long>(acc.cycle), static_cast<long long>(c.cycles), rate,
+                     rate > 0 ? static_cast<double>(c.cycles - acc.cycle) / rate : 0.0, r.settlement_mm, r.axial_strain_pct,
+                     100.0 * r.broken_bond_fraction);
+      }
+    };
+    s.end = [&] { stage_record(1, "cyclic", cyclic_steps, std::to_string(c.cycles) + " cycles"); };
+    runner.add(std::move(s));
+  }
+  const run::Result rr = runner.run();
+  cyc.flush();
+  hyst.flush();
+  snap.flush();
+  sum.finished = rr.finished;
+  sum.cycles_done = acc.cycle;
+  sum.dt = m.dt();
+  sum.mass_scale = m.mass_scale();
+  sum.fe_subcycles = m.fe_subcycles();
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  db.set_status(sum.run_id, rr.finished ? "finished" : "stopped", acc.cycle, sum.wall_s);
+
+  // Plots of what is stored: settlement and axial strain vs N (linear and log), broken bonds.
+  const std::vector<results::CycleRecord> rows = db.read_cycles(sum.run_id);
+  std::vector<double> n, s_mm, eps, brk;
+  for (const auto& r : rows) {
+    if (r.cycle < 1) continue;
+    n.push_back(static_cast<double>(r.cycle));
+    s_mm.push_back(r.settlement_mm);
+    eps.push_back(r.axial_strain_pct);
+    brk.push_back(100.0 * r.broken_bond_fraction);
+  }
+  if (!n.empty()) {
+    for (bool log_x : {false, true}) {
+      io::SvgPlot p("Plate settlement and ballast axial strain (" + sum.run_id + ")", "load cycles N", "settlement (mm) / strain (%)", log_x);
+      p.line(n, s_mm, io::SvgPlot::palette(0), "plate settlement (mm)");
+      p.line(n, eps, io::SvgPlot::palette(1), "ballast axial strain (%)");
+      p.write(o.out_dir + (log_x ? "/settlement_log.svg" : "/settlement.svg"));
+    }
+    io::SvgPlot b("Broken bonds (" + sum.run_id + ")", "load cycles N", "broken bonds (% of initial)", true);
+    b.line(n, brk, io::SvgPlot::palette(2), "broken bonds");
+    b.write(o.out_dir + "/breakage.svg");
+  }
+  std::ofstream j(o.out_dir + "/run.json");
+  j.precision(10);
+  j << "{\n  \"run_id\": \"" << sum.run_id << "\",\n  \"finished\": " << (sum.finished ? "true" : "false")
+    << ",\n  \"cycles\": " << sum.cycles_done << ",\n  \"cycles_planned\": " << c.cycles << ",\n  \"settlement_mm\": " << sum.settlement_mm
+    << ",\n  \"axial_strain_pct\": " << sum.axial_strain_pct << ",\n  \"broken_bond_fraction\": " << sum.broken_bond_fraction
+    << ",\n  \"resumed_from_step\": " << rr.resumed_from << ",\n  \"wall_s\": " << sum.wall_s << ",\n  \"settings\": "
+    << settings_json(c, m) << ",\n  \"interface_work_walls_j\": " << m.interface().work_walls()
+    << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
+  return sum;
+}
+
+}  // namespace ts::sim

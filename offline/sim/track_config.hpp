@@ -1,0 +1,61 @@
+// TRACK.toml: the coupled DEM-FEM model of the TPSA test (`tracksettle-offline sim`). Defaults
+// reproduce Ngo, Indraratna & Rujikiatkamjorn (2018) §2-4; every value is a key (README.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fem/material.hpp"
+
+namespace ts::sim {
+
+struct TrackConfig {
+  std::string file;           // the config, for messages
+  // The ballast: a prepared sample (`tracksettle-offline sample`'s DIR/sample.toml), path
+  // relative to the config file. Its box width is the model's width.
+  std::string sample;
+  double ballast_height = 0.3;  // m: the sample's nominal height (checked against its surface)
+
+  // Sub-ballast/subgrade (FE, plane strain): depth, mesh, Mohr-Coulomb soil (seed paper §3).
+  double subgrade_depth = 0.15;
+  int nx = 0;                 // 0: about 25 mm elements across the width
+  int ny = 6;
+  fem::Material soil;         // E 45 MPa, nu 0.32, c 17 kPa, phi 14, psi 4, 18.5 kN/m^3
+  // The ballast-subgrade interface walls (one per FE top edge): contact stiffness, friction.
+  double interface_kn = 0.0, interface_ks = 0.0;  // 0: the grains' kn, ks (as the plate's)
+  double interface_friction = 0.8;
+
+  // Loading (seed paper §2): a rigid plate (sleeper) centred on top, a haversine stress.
+  double plate_width = 0.0;   // m; 0: the box width less 10 mm each side
+  double stress_max = 420e3;  // Pa
+  double stress_min = 10e3;   // Pa: the plate stays seated (README: why)
+  double frequency = 15.0;    // Hz
+  std::int64_t cycles = 10000;
+  double confinement = 10e3;  // Pa, lateral servo walls on the ballast
+
+  // Numerics (README: the tractability decisions; all printed at start, stored in the results).
+  std::int64_t steps_per_cycle = 2000;  // sets dt = 1 / (f steps_per_cycle)
+  bool mass_scaling = true;   // raise DEM inertial masses when dt exceeds the DEM's stable step
+  double local_damping = 0.1; // DEM local damping while cycling (0.7 = PFC default, very heavy)
+  double fe_damping = 0.0;    // FE local damping while cycling (0: dynamic, dashpots absorb)
+  int fe_subcycles = 0;       // 0: as many as the FE stable step needs
+  double settle_damping = 0.7;      // both sides, while the ballast settles onto the subgrade
+  double settle_speed = 0.002;      // m/s rms disc speed that ends the settling stage
+  double settle_ratio = 1e-3;       // FE unbalanced-force ratio that ends it too
+  std::int64_t settle_max_steps = 200000;
+  double servo_gain = 0.5;
+  int threads = 0;
+
+  // Outputs.
+  std::vector<std::int64_t> snapshots = {10, 100, 500, 1000, 2000, 5000, 10000};
+  std::vector<std::int64_t> hysteresis = {1, 10, 100, 1000, 5000, 10000};
+  int hysteresis_samples = 64;       // per recorded cycle
+  bool vtk = true;
+  std::string run_id;                // default: the output directory's name
+};
+
+// Throws io::InputError "FILE: key = value: problem" (exit 2).
+TrackConfig load_track_config(const std::string& file);
+
+}  // namespace ts::sim

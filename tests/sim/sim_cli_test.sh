@@ -1,0 +1,118 @@
+#!/usr/bin/env bash
+# tracksettle-offline sim, reduced: a 300 mm box of 15 bonded grains on a 50 mm Mohr-Coulomb
+# subgrade, a few 15 Hz cycles. Checks: outputs present and consistent (CSV = database), the plate
+# settles, bonds only ever break, a run stopped twice and resumed equals the uninterrupted one, a
+# 30 kPa confinement settles less than 10 kPa (the trend of Sun et al. 2016 in calibration_data/),
+# bad configs exit 2 naming the key, and the chain sim -> fit --db -> tracksettle-runtime works
+# with no lab data.
+set -uo pipefail
+exe=$1; runtime=$2; traffic=$3; dir=$4
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
+fail() { echo "FAIL: $*"; exit 1; }
+export OMP_NUM_THREADS=1
+cat > sample.toml <<'TOML'
+[sample]
+width = 0.3
+height = 0.1
+seed = 3
+TOML
+"$exe" sample --config sample.toml --out sample --quiet --no-vtk > /dev/null || fail "sample exit $?"
+cat > track.toml <<'TOML'
+sample = "sample/sample.toml"
+[ballast]
+height = 0.1
+[subgrade]
+depth = 0.05
+nx = 12
+ny = 2
+interface_kn = 3.58e8
+interface_ks = 3.58e8
+[load]
+cycles = 8
+[numerics]
+steps_per_cycle = 3000
+settle_max_steps = 30000
+[output]
+snapshots = [2, 8]
+hysteresis = [1, 8]
+hysteresis_samples = 16
+TOML
+"$exe" sim --config track.toml --out a --quiet > a.txt || fail "sim exit $?"
+for f in cycles.csv hysteresis.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg fem/fem.pvd dem/vtk/discs.pvd; do
+  [ -s "a/$f" ] || fail "a/$f missing"
+done
+[ "$(wc -l < a/cycles.csv)" = 10 ] || fail "cycles.csv: expected a header and cycles 0..8"
+[ "$(grep -c '^1,' a/hysteresis.csv)" = 16 ] || fail "hysteresis.csv: expected 16 samples of cycle 1"
+# The plate settles (cycle 8 below cycle 1), broken bonds never decrease, stress peaks reach 420 kPa
+# within 5 % after the first cycle (the servo follows the haversine).
+awk -F, 'NR > 2 { if ($7 < prev) bad = "broken bonds fell at cycle " $1; prev = $7 }
+  NR == 3 { s1 = $3 } NR > 3 && ($11 < 399 || $11 > 441) { bad = "peak plate stress " $11 " kPa at cycle " $1 }
+  END { if (!($3 > s1 && s1 > 0)) bad = bad " settlement " s1 " -> " $3; if (bad != "") { print bad; exit 1 } }' a/cycles.csv \
+  || fail "cycles.csv trends"
+# The database holds the same cycles as the CSV, and the run row is finished with its config.
+[ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM cycles WHERE run_id = 'a'")" = 9 ] || fail "results.sqlite: 9 cycle rows"
+[ "$(sqlite3 a/results.sqlite "SELECT status || ',' || cycles_done FROM runs WHERE run_id = 'a'")" = "finished,8" ] || fail "runs row"
+sqlite3 a/results.sqlite "SELECT config_toml FROM runs" | grep -q "steps_per_cycle = 3000" || fail "runs.config_toml"
+[ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM stages WHERE run_id = 'a'")" = 2 ] || fail "stages rows"
+s8=$(sqlite3 a/results.sqlite "SELECT settlement_mm FROM cycles WHERE run_id = 'a' AND cycle = 8")
+awk -F, -v s="$s8" 'END { d = $3 - s; if (d < 0) d = -d; exit !(d < 1e-9) }' a/cycles.csv || fail "database and CSV differ at cycle 8"
+echo "sim: reduced model ran: $(tail -1 a.txt | cut -c1-120)"
+
+# Stopped twice (SIGTERM-like stops via --stop-after) and resumed: the same files.
+"$exe" sim --config track.toml --out b --quiet --checkpoint-every 1 --stop-after 3 > /dev/null || fail "split 1"
+[ "$(sqlite3 b/results.sqlite "SELECT status FROM runs")" = stopped ] || fail "a stopped run is not marked stopped"
+"$exe" sim --config track.toml --out b --quiet --checkpoint-every 1 --resume --stop-after 2 > /dev/null || fail "split 2"
+"$exe" sim --config track.toml --out b --quiet --checkpoint-every 1 --resume > /dev/null || fail "split 3"
+cmp -s a/cycles.csv b/cycles.csv || fail "resumed cycles.csv differs from the uninterrupted run"
+cmp -s a/hysteresis.csv b/hysteresis.csv || fail "resumed hysteresis.csv differs"
+q="SELECT cycle, settlement_mm, broken_bonds, axial_strain_pct FROM cycles ORDER BY cycle"
+[ "$(sqlite3 a/results.sqlite "$q")" = "$(sqlite3 b/results.sqlite "$q")" ] || fail "resumed database cycles differ"
+echo "sim: stopped twice and resumed, bit for bit the uninterrupted run (CSV and database)"
+
+# 30 kPa confinement settles less than 10 kPa; both runs into one database for the chain.
+sed 's/^cycles = 8/cycles = 8\nconfinement = 30e3/' track.toml > track30.toml
+"$exe" sim --config track.toml --out c10 --db chain.sqlite --quiet > /dev/null || fail "sim 10 kPa"
+"$exe" sim --config track30.toml --out c30 --db chain.sqlite --quiet > /dev/null || fail "sim 30 kPa"
+s10=$(sqlite3 chain.sqlite "SELECT settlement_mm FROM cycles WHERE run_id = 'c10' AND cycle = 8")
+s30=$(sqlite3 chain.sqlite "SELECT settlement_mm FROM cycles WHERE run_id = 'c30' AND cycle = 8")
+awk -v a="$s10" -v b="$s30" 'BEGIN { exit !(b < a) }' || fail "30 kPa settled $s30 mm, not less than 10 kPa's $s10 mm"
+echo "sim: confinement 30 kPa settles $s30 mm < 10 kPa's $s10 mm"
+
+# Bad configs exit 2 naming the key; nothing is written for them.
+expect2() {
+  local want=$1 file=$2
+  "$exe" sim --config "$file" --out bad --quiet > /dev/null 2> err.txt; local rc=$?
+  [ $rc -eq 2 ] || fail "exit $rc (expected 2) for $file"
+  grep -q -- "$want" err.txt || { cat err.txt; fail "message lacks \"$want\""; }
+}
+sed 's/^cycles = 8/cycles = 8\nplate_width = 0.5/' track.toml > wide.toml
+sed 's/^height = 0.1/height = 0.3/' track.toml > tall.toml
+sed 's/^steps_per_cycle = 3000/steps_per_cycle = 200/' track.toml > coarse.toml
+sed 's/^ny = 2/ny = 2\nsoil = 3/' track.toml > typo.toml
+sed 's|^sample = .*|sample = "nothere/sample.toml"|' track.toml > nosample.toml
+expect2 "load.plate_width" wide.toml
+expect2 "ballast.height" tall.toml
+expect2 "numerics.steps_per_cycle" coarse.toml
+expect2 "soil" typo.toml
+expect2 "no such file" nosample.toml
+"$exe" sim --config track.toml --out a --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 2 ] && grep -q "already finished" err.txt || fail "rerunning a finished run into its database was not refused (exit $rc)"
+echo "sim: bad configs refused with exit 2 naming the key"
+
+# The chain: fit --db on the two model runs (no lab data), stored for the runtime, which then
+# predicts from a replayed traffic log with that calibration.
+"$exe" fit --db chain.sqlite --out fit --store rt.sqlite --bootstrap 0 --no-jackknife --allow-extrapolation --quiet > fit.txt \
+  || { cat fit.txt; fail "fit --db exit $?"; }
+src=$(sqlite3 rt.sqlite "SELECT count(*) FROM calibration")
+[ "$src" -ge 1 ] || fail "no calibration row stored"
+cat > rt.toml <<EOC
+database = "$PWD/rt.sqlite"
+lcm_url = "udpm://239.255.76.67:7699?ttl=0"
+EOC
+"$runtime" --config rt.toml --init > /dev/null || fail "runtime --init"
+sqlite3 rt.sqlite "INSERT INTO segments(segment_id, line, chainage_from_m, chainage_to_m, warning_mm, limit_mm) VALUES ('seg-0', 'L', 0, 100, 20, 30), ('seg-1', 'L', 100, 200, 20, 30);"
+"$traffic" --url "file://$PWD/traffic.log?mode=w" --segments 2 --messages 40 --axles 4 --bins 2 > /dev/null 2>&1 || fail "traffic to a log file"
+"$runtime" --config rt.toml --replay traffic.log --quiet > /dev/null 2>&1 || fail "runtime --replay"
+n=$(sqlite3 rt.sqlite "SELECT count(*) FROM segment_state WHERE axles_total > 0 AND settlement_mm > 0")
+[ "$n" = 2 ] || fail "the runtime predicted no settlement from the model's calibration ($n segments)"
+echo "sim: chain sim -> fit --db -> tracksettle-runtime: 2 segments predicted from the model's calibration"

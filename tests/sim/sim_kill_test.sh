@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Crash test of the sim run's persistence (checkpoint, CSVs, results database): a reduced run with
+# a checkpoint every cycle is SIGKILLed at random moments, resumed each time, and must end with
+# cycles.csv, hysteresis.csv and the database's cycles equal to an uninterrupted run's; after
+# each kill no CSV holds a torn row and the database opens.
+set -euo pipefail
+source "$(dirname "$0")/../cli/torn_rows.sh"
+exe=$1; out=$2
+rm -rf "$out"; mkdir -p "$out"; cd "$out"
+export OMP_NUM_THREADS=1
+printf '[sample]\nwidth = 0.3\nheight = 0.1\nseed = 3\n' > sample.toml
+"$exe" sample --config sample.toml --out sample --quiet --no-vtk > /dev/null
+cat > track.toml <<'TOML'
+sample = "sample/sample.toml"
+[ballast]
+height = 0.1
+[subgrade]
+depth = 0.05
+nx = 12
+ny = 2
+interface_kn = 3.58e8
+interface_ks = 3.58e8
+[load]
+cycles = 24
+[numerics]
+steps_per_cycle = 3000
+settle_max_steps = 30000
+[output]
+snapshots = [12, 24]
+hysteresis = [1, 12, 24]
+hysteresis_samples = 16
+TOML
+"$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null
+seed=${KILL_SEED:-$RANDOM}
+echo "kill seed $seed"
+RANDOM=$seed
+kills=0
+fail=0
+for round in $(seq 1 8); do
+  "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null 2> "err_$round.txt" &
+  pid=$!
+  sleep "$((RANDOM % 2)).$(printf '%03d' $((RANDOM % 1000)))"
+  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
+  set +e; wait "$pid" 2> /dev/null; set -e
+  torn=$(torn_rows killed)
+  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
+  [ ! -f killed/results.sqlite ] || sqlite3 killed/results.sqlite "SELECT count(*) FROM cycles" > /dev/null \
+    || { echo "FAIL round $round: the database does not open"; fail=1; }
+done
+"$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null
+for f in cycles.csv hysteresis.csv; do
+  cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
+done
+q="SELECT cycle, settlement_mm, broken_bonds, axial_strain_pct, peak_contact_force_n FROM cycles ORDER BY cycle"
+[ "$(sqlite3 full/results.sqlite "$q")" = "$(sqlite3 killed/results.sqlite "$q")" ] \
+  || { echo "FAIL the database's cycles differ after $kills kills (seed $seed)"; fail=1; }
+[ "$(sqlite3 killed/results.sqlite "SELECT status FROM runs")" = finished ] || { echo "FAIL run not finished"; fail=1; }
+[ "$kills" -ge 3 ] || { echo "FAIL only $kills of 8 runs were still alive to be killed: the test did not test"; fail=1; }
+[ $fail -eq 0 ] && echo "PASS $kills SIGKILLs at random points, resumed: CSVs and database equal the uninterrupted run's"
+exit $fail
