@@ -58,6 +58,11 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_test(NAME sim:kill
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/sim_kill_out)
   set_tests_properties(sim:cli sim:kill PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # The demo's reduced variant, end to end (no deps or build step: ctest runs on a built tree).
+  add_test(NAME demo:quick COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh --quick ${CMAKE_CURRENT_BINARY_DIR}/demo_quick)
+  set_tests_properties(demo:quick PROPERTIES TIMEOUT 600
+    ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;TRACKSETTLE_DEMO_NO_BUILD=1;TRACKSETTLE_BUILD_DIR=${PROJECT_BINARY_DIR}"
+    PASS_REGULAR_EXPRESSION "demo: done")
 endif()
 
 # The runtime's tests build in the embedded configuration too.

@@ -1,34 +1,65 @@
 #!/usr/bin/env bash
-# The main job end to end, on the embedded defaults (a SQLite file, LCM on loopback). The coupled
-# DEM-FEM TPSA model is not built yet, so the chain runs from lab data: it says so below.
-#   1. DEM: ballast-sized discs deposited into a box; a small bonded ballast sample compacted
-#      lift by lift to 15.3 kN/m^3 (ParaView output).
-#   2. Calibration: the settlement laws fitted to the Sun et al. (2016) cyclic triaxial curves,
-#      stored in the runtime's SQLite database.
-#   3. Runtime: tracksettle-runtime on udpm loopback, 20 track segments, synthetic wayside
-#      counts from tracksettle-traffic, predictions tapped with tracksettle-listen.
+# The main job end to end, on the embedded defaults (a SQLite file, LCM on loopback):
+#   1. the coupled DEM-FEM TPSA model, reduced (a small bonded sample on an FE subgrade), at two
+#      cyclic stress levels, into one results database;
+#   2. the settlement and breakage laws fitted to those runs (`fit --db`, no lab data), stored as
+#      the runtime's calibration in var/tracksettle.sqlite with a demo line of 20 segments;
+#   3. the runtime on udpm loopback, fed two years of heavy-haul traffic at an accelerated clock;
+#   4. the planner's questions (`plan due`, `plan schedule`) and the line report (HTML);
+#   5. the runtime stopped cleanly.
+# Usage: tools/demo.sh [--quick] [OUT_DIR]   (default out/demo; safe to re-run: it starts afresh)
+#   --quick  fewer cycles and six months of traffic, replayed from a log instead of multicast
+#            (what `ctest -R demo` runs; set TRACKSETTLE_DEMO_NO_BUILD=1 to skip deps and build).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+quick=0
+if [ "${1:-}" = "--quick" ]; then quick=1; shift; fi
+case "${1:-}" in -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; -*) echo "demo: unknown option $1" >&2; exit 2 ;; esac
 out=${1:-$root/out/demo}
-"$root/tools/deps.sh"
-"$root/tools/build.sh" > /dev/null
+if [ -z "${TRACKSETTLE_DEMO_NO_BUILD:-}" ]; then
+  "$root/tools/deps.sh"
+  "$root/tools/build.sh" > /dev/null
+fi
 b="${TRACKSETTLE_BUILD_DIR:-$root/build}"
 exe=$b/offline/cli/tracksettle-offline
-mkdir -p "$out"
-echo "demo: the coupled TPSA model (DEM ballast on an FE subgrade) is not built yet; the"
-echo "demo: calibration below uses lab curves, and the DEM part runs on its own."
+rm -rf "$out"; mkdir -p "$out/var"
+cycles=$([ $quick = 1 ] && echo 6 || echo 30)
+duration=$([ $quick = 1 ] && echo 26w || echo 2y)
+
+echo "== 1. Coupled DEM-FEM model (reduced): a bonded ballast sample on a Mohr-Coulomb subgrade"
+"$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet --no-vtk | sed -n 1p
+for level in 420 300; do
+  cat > "$out/track_$level.toml" <<EOT
+# The reduced TPSA model of the demo: the small sample, a 50 mm subgrade, $level kPa at 15 Hz.
+sample = "sample/sample.toml"
+run_id = "demo-${level}kpa"
+[ballast]
+height = 0.1
+[subgrade]
+depth = 0.05
+nx = 12
+ny = 2
+interface_kn = 3.58e8
+interface_ks = 3.58e8
+[load]
+stress_max = ${level}e3
+cycles = $cycles
+[numerics]
+steps_per_cycle = 3000
+settle_max_steps = 30000
+[output]
+snapshots = [$cycles]
+hysteresis = [1, $cycles]
+EOT
+  "$exe" sim --config "$out/track_$level.toml" --out "$out/sim_$level" --db "$out/results.sqlite" --quiet | sed 's/; results in.*//'
+done
 echo
-echo "== 1. DEM: deposition and a small bonded ballast sample"
-"$exe" dem --scene "$root/offline/examples/deposition.toml" --out "$out/deposition" --quiet
-"$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet
+echo "== 2. Calibration from the model's runs (fit --db; no lab data), stored for the runtime"
+db=$out/var/tracksettle.sqlite
+"$exe" fit --db "$out/results.sqlite" --out "$out/fit" --store "$db" --allow-extrapolation --bootstrap 0 --quiet \
+  --law hyperbolic | sed -n "1p;/<- chosen/p;/^stored/p"
 echo
-echo "== 2. Calibration: laws fitted to Sun et al. (2016), stored for the runtime"
-db=$out/runtime.sqlite
-rm -f "$db" "$db-wal" "$db-shm"
-"$exe" fit --data "$root/calibration_data/sun_indraratna_nimbalkar_2016_cyclic_triaxial.csv" \
-  --out "$out/fit" --store "$db" --quiet | sed -n '1,7p;/^stored/p'
-echo
-echo "== 3. Runtime: 20 segments, synthetic traffic over LCM loopback"
+echo "== 3. Runtime: a demo line of 20 segments, $duration of heavy-haul traffic"
 port=$((7600 + RANDOM % 100))
 url="udpm://239.255.76.67:$port?ttl=0"
 cat > "$out/runtime.toml" <<EOC
@@ -41,31 +72,51 @@ EOC
 "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --init > /dev/null
 sqlite3 "$db" "WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i + 1 < 20)
   INSERT INTO segments(segment_id, line, chainage_from_m, chainage_to_m, warning_mm, limit_mm)
-  SELECT 'seg-' || i, 'Demo line', 100.0 * i, 100.0 * (i + 1), 20, 30 FROM k;"
-"$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" & rt=$!
-"$b/tools/tracksettle-listen" --url "$url" --summary > "$out/listen.txt" & tap=$!
-sleep 1
-# 20 segments x 100 reports of 4 axles each, 10 minutes apart in message time.
-"$b/tools/tracksettle-traffic" --url "$url" --segments 20 --messages 2000 --axles 4 --bins 3 --rate 2000
-sleep 1.5
-kill -INT $tap; wait $tap || true
-kill -TERM $rt; wait $rt || true
+  SELECT 'seg-' || i, 'Demo line', 200.0 * i, 200.0 * (i + 1), 20, 30 FROM k;"
+# Segments differ only in their traffic position here: the runtime has no per-segment subgrade
+# quality yet (runtime/README.md), so "mixed subgrade quality" is not shown.
+start=$(( ($(date +%s) - 2 * 365 * 86400) * 1000000 ))
+if [ $quick = 1 ]; then
+  # No multicast needed: the traffic goes to an LCM log that the runtime replays.
+  "$b/tools/tracksettle-traffic" --heavy-haul --duration "$duration" --speedup 0 --start-utime "$start" \
+    --url "file://$out/traffic.log?mode=w" > /dev/null
+  "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --replay "$out/traffic.log" --quiet
+else
+  "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --quiet & rt=$!
+  "$b/tools/tracksettle-listen" --url "$url" --summary > "$out/listen.txt" & tap=$!
+  sleep 1
+  echo "demo: publishing $duration of trains as fast as the runtime takes them (progress below)"
+  "$b/tools/tracksettle-traffic" --heavy-haul --duration "$duration" --speedup 0 --start-utime "$start" --url "$url" \
+    --rate 20000 2>&1 | tail -2
+  sleep 1.5
+  kill -INT $tap; wait $tap || true
+  kill -TERM $rt; wait $rt && echo "demo: runtime stopped cleanly (exit 0)"
+fi
 got=$(sqlite3 "$db" "SELECT COALESCE(SUM(axles_total), 0) FROM segment_state;")
 if [ "$got" = 0 ]; then
   echo "demo: the runtime received nothing over $url: multicast on loopback is unavailable here"
-  echo "demo: (see runtime/README.md: route 239.0.0.0/8 via lo, or use --replay with a log)."
-else
-  echo "stored state (segment, axles, settlement P10/P50/P90 mm). The laws are fitted to triaxial"
-  echo "strains at 10-60 kPa confinement times a 300 mm layer: they show the chain working, they"
-  echo "over-predict track settlement and are not a track forecast."
-  sqlite3 -column "$db" "SELECT segment_id, axles_total, printf('%.2f', settlement_p10_mm) AS p10,
-    printf('%.2f', settlement_mm) AS p50, printf('%.2f', settlement_p90_mm) AS p90 FROM segment_state
-    ORDER BY settlement_mm DESC LIMIT 5;"
-  sed -n 's/^predictions=/predictions published and tapped: /p' "$out/listen.txt"
+  echo "demo: (see runtime/README.md: route 239.0.0.0/8 via lo), or run tools/demo.sh --quick (log replay)."
+  exit 1
 fi
+echo "stored state: $(sqlite3 "$db" "SELECT count(*) || ' segments, ' || SUM(axles_total) || ' axles; settlement P50 ' ||
+  printf('%.1f', MIN(settlement_mm)) || '-' || printf('%.1f', MAX(settlement_mm)) || ' mm (P10 ' || printf('%.1f', MIN(settlement_p10_mm)) ||
+  ', P90 ' || printf('%.1f', MAX(settlement_p90_mm)) || ' mm); warning 20 mm, limit 30 mm' FROM segment_state")"
+echo
+echo "== 4. The planner's questions"
+echo "-- plan due --within 2y"
+"$b/tools/tracksettle-plan" --config "$out/runtime.toml" due --within 2y | sed -n 1,12p
+echo "-- plan schedule --crews 1 --per-week 2"
+"$b/tools/tracksettle-plan" --config "$out/runtime.toml" schedule --crews 1 --per-week 2 | sed -n 1,12p
+"$b/tools/tracksettle-report" --config "$out/runtime.toml" --out "$out/report.html" > /dev/null
+echo
+echo "demo: what these numbers are. The laws come from a reduced coupled model (15 grains in a 300 x"
+echo "demo: 100 mm box, $cycles cycles, a loose sample): they show the chain sim -> fit --db -> runtime"
+echo "demo: -> planner working end to end, in millimetres; they are not a field forecast."
 echo
 echo "demo: done. Outputs in $out:"
-echo "  deposition/  discs.csv walls.csv energy.csv run.json, vtk/*.pvd (ParaView; glyph discs by 'radius')"
-echo "  sample/      sample.toml (a scene), sample.json, layers.csv, psd.csv, grains.csv, vtk/*.pvd"
-echo "  fit/         report.html (open in a browser) record.json summary.txt fit.svg conditions.svg fits.csv bands.csv"
-echo "  runtime.sqlite (calibration, segments, segment_state), runtime.toml, listen.txt"
+echo "  sample/        the prepared ballast sample (sample.toml, sample.json, layers.csv)"
+echo "  sim_420/ sim_300/  cycles.csv hysteresis.csv run.json settlement*.svg breakage.svg fem/ dem/ (ParaView)"
+echo "  results.sqlite the model's results database (tables runs, cycles, stages, hysteresis, snapshots)"
+echo "  fit/           report.html (open in a browser) record.json summary.txt fit.svg"
+echo "  var/tracksettle.sqlite  the runtime's database (calibration, segments, segment_state)"
+echo "  report.html    the line report (open in a browser)"
