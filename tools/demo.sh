@@ -56,7 +56,7 @@ done
 echo
 echo "== 2. Calibration from the model's runs (fit --db; no lab data), stored for the runtime"
 db=$out/var/tracksettle.sqlite
-"$exe" fit --db "$out/results.sqlite" --out "$out/fit" --store "$db" --allow-extrapolation --bootstrap 0 --quiet \
+"$exe" fit --db "$out/results.sqlite" --out "$out/fit" --store "$db" --allow-extrapolation --bootstrap 200 --quiet \
   --law hyperbolic | sed -n "1p;/<- chosen/p;/^stored/p"
 echo
 echo "== 3. Runtime: a demo line of 20 segments, $duration of heavy-haul traffic"
