@@ -353,9 +353,14 @@ void ResultsDb::put_snapshot(const std::string& run_id, const SnapshotRecord& s)
   st.run();
 }
 
-void ResultsDb::truncate_after(const std::string& run_id, std::int64_t cycle) {
+void ResultsDb::truncate_after(const std::string& run_id, std::int64_t cycle, double hysteresis_time_s) {
   Transaction tx(db_, path_);
-  for (const char* table : {"cycles", "hysteresis", "snapshots"}) {
+  {
+    Stmt st(db_, "DELETE FROM hysteresis WHERE run_id = ? AND cycle > ? AND time_s > ?", path_);
+    st.add(run_id).add(cycle).add(hysteresis_time_s);
+    st.run();
+  }
+  for (const char* table : {"cycles", "snapshots"}) {
     Stmt st(db_, std::string("DELETE FROM ") + table + " WHERE run_id = ? AND cycle > ?", path_);
     st.bind(1, run_id).bind(2, cycle);
     st.run();

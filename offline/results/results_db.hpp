@@ -112,8 +112,10 @@ class ResultsDb {
   void put_stage(const std::string& run_id, const StageRecord& s);
   void put_snapshot(const std::string& run_id, const SnapshotRecord& s);
   // Removes what a run wrote after `cycle` (cycles, hysteresis, snapshots): a resume from a
-  // checkpoint at that cycle writes them again.
-  void truncate_after(const std::string& run_id, std::int64_t cycle);
+  // checkpoint at that cycle writes them again. Hysteresis samples are written within a cycle:
+  // with `hysteresis_time_s`, those of later cycles are removed only after that time (a
+  // checkpoint inside cycle + 1 keeps the samples taken before it).
+  void truncate_after(const std::string& run_id, std::int64_t cycle, double hysteresis_time_s = -1e300);
 
   // Runs (all, or those named) with their curves, ordered by run_id; an unknown name throws.
   std::vector<StoredRun> read_runs(const std::vector<std::string>& only = {}) const;

@@ -134,7 +134,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     // Hysteresis rows are written within a cycle: cut at the checkpoint's time (column 2), which
     // is measured from the start of cycling.
     io::CsvWriter::truncate_after(o.out_dir + "/hysteresis.csv", w.time() - m.ref.time, 2);
-    db.truncate_after(sum.run_id, acc.cycle);
+    db.truncate_after(sum.run_id, acc.cycle, w.time() - m.ref.time);
   } else {
     fs::remove(o.out_dir + "/cycles.csv");
     fs::remove(o.out_dir + "/hysteresis.csv");
@@ -218,9 +218,15 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       const std::int64_t in_cycle = (k - 1) % spc + 1;
       if (std::binary_search(c.hysteresis.begin(), c.hysteresis.end(), cycle_now) &&
           in_cycle % std::max<std::int64_t>(1, spc / c.hysteresis_samples) == 0) {
-        hyst << cycle_now << in_cycle / std::max<std::int64_t>(1, spc / c.hysteresis_samples) << w.time() - m.ref.time << sp / 1e3
-             << 100.0 * axial_strain();
+        results::HysteresisSample h;
+        h.cycle = cycle_now;
+        h.sample = in_cycle / std::max<std::int64_t>(1, spc / c.hysteresis_samples);
+        h.time_s = w.time() - m.ref.time;
+        h.plate_stress_kpa = sp / 1e3;
+        h.axial_strain_pct = 100.0 * axial_strain();
+        hyst << h.cycle << h.sample << h.time_s << h.plate_stress_kpa << h.axial_strain_pct;
         hyst.end_row();
+        db.put_hysteresis(sum.run_id, {h});
       }
       if (k % spc != 0) return;
       acc.cycle = k / spc;

@@ -54,6 +54,7 @@ awk -F, 'NR > 2 { if ($7 < prev) bad = "broken bonds fell at cycle " $1; prev = 
 [ "$(sqlite3 a/results.sqlite "SELECT status || ',' || cycles_done FROM runs WHERE run_id = 'a'")" = "finished,8" ] || fail "runs row"
 sqlite3 a/results.sqlite "SELECT config_toml FROM runs" | grep -q "steps_per_cycle = 3000" || fail "runs.config_toml"
 [ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM stages WHERE run_id = 'a'")" = 2 ] || fail "stages rows"
+[ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM hysteresis WHERE run_id = 'a'")" = 32 ] || fail "hysteresis rows (2 cycles x 16)"
 s8=$(sqlite3 a/results.sqlite "SELECT settlement_mm FROM cycles WHERE run_id = 'a' AND cycle = 8")
 awk -F, -v s="$s8" 'END { d = $3 - s; if (d < 0) d = -d; exit !(d < 1e-9) }' a/cycles.csv || fail "database and CSV differ at cycle 8"
 echo "sim: reduced model ran: $(tail -1 a.txt | cut -c1-120)"
@@ -67,6 +68,8 @@ cmp -s a/cycles.csv b/cycles.csv || fail "resumed cycles.csv differs from the un
 cmp -s a/hysteresis.csv b/hysteresis.csv || fail "resumed hysteresis.csv differs"
 q="SELECT cycle, settlement_mm, broken_bonds, axial_strain_pct FROM cycles ORDER BY cycle"
 [ "$(sqlite3 a/results.sqlite "$q")" = "$(sqlite3 b/results.sqlite "$q")" ] || fail "resumed database cycles differ"
+q="SELECT cycle, sample, time_s, plate_stress_kpa FROM hysteresis ORDER BY cycle, sample"
+[ "$(sqlite3 a/results.sqlite "$q")" = "$(sqlite3 b/results.sqlite "$q")" ] || fail "resumed database hysteresis differs"
 echo "sim: stopped twice and resumed, bit for bit the uninterrupted run (CSV and database)"
 
 # 30 kPa confinement settles less than 10 kPa; both runs into one database for the chain.

@@ -54,6 +54,9 @@ done
 q="SELECT cycle, settlement_mm, broken_bonds, axial_strain_pct, peak_contact_force_n FROM cycles ORDER BY cycle"
 [ "$(sqlite3 full/results.sqlite "$q")" = "$(sqlite3 killed/results.sqlite "$q")" ] \
   || { echo "FAIL the database's cycles differ after $kills kills (seed $seed)"; fail=1; }
+q="SELECT cycle, sample, time_s, plate_stress_kpa FROM hysteresis ORDER BY cycle, sample"
+[ "$(sqlite3 full/results.sqlite "$q")" = "$(sqlite3 killed/results.sqlite "$q")" ] \
+  || { echo "FAIL the database's hysteresis differs after $kills kills (seed $seed)"; fail=1; }
 [ "$(sqlite3 killed/results.sqlite "SELECT status FROM runs")" = finished ] || { echo "FAIL run not finished"; fail=1; }
 [ "$kills" -ge 3 ] || { echo "FAIL only $kills of 8 runs were still alive to be killed: the test did not test"; fail=1; }
 [ $fail -eq 0 ] && echo "PASS $kills SIGKILLs at random points, resumed: CSVs and database equal the uninterrupted run's"
