@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "common/csv.hpp"
@@ -324,6 +325,29 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     io::SvgPlot b("Broken bonds (" + sum.run_id + ")", "load cycles N", "broken bonds (% of initial)", true);
     b.line(n, brk, io::SvgPlot::palette(2), "broken bonds");
     b.write(o.out_dir + "/breakage.svg");
+  }
+  // Hysteresis loops (the paper's Fig. 3): plate stress against ballast axial strain through the
+  // recorded cycles, from hysteresis.csv.
+  {
+    std::ifstream in(o.out_dir + "/hysteresis.csv");
+    std::string line;
+    std::getline(in, line);
+    std::map<std::int64_t, std::pair<std::vector<double>, std::vector<double>>> loops;
+    while (std::getline(in, line)) {
+      std::istringstream f(line);
+      std::string cell;
+      std::vector<double> v;
+      while (std::getline(f, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+      if (v.size() != 5) continue;
+      loops[static_cast<std::int64_t>(v[0])].first.push_back(v[4]);
+      loops[static_cast<std::int64_t>(v[0])].second.push_back(v[3]);
+    }
+    if (!loops.empty()) {
+      io::SvgPlot p("Plate stress vs ballast axial strain (" + sum.run_id + ")", "axial strain (%)", "plate stress (kPa)", false);
+      std::size_t k = 0;
+      for (const auto& [cycle, xy] : loops) p.line(xy.first, xy.second, io::SvgPlot::palette(k++), "N = " + std::to_string(cycle));
+      p.write(o.out_dir + "/hysteresis.svg");
+    }
   }
   std::ofstream j(o.out_dir + "/run.json");
   j.precision(10);
