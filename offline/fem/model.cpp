@@ -94,6 +94,7 @@ void Model::build() {
   fix_.assign(n, 0);
   geom_.resize(mesh_.elements.size());
   gp_.assign(4 * mesh_.elements.size(), StressPoint{});
+  plastic_work_.assign(mesh_.elements.size(), 0.0);
   std::vector<double> lmin(n, std::numeric_limits<double>::infinity());
   for (std::size_t e = 0; e < mesh_.elements.size(); ++e) {
     const auto& nd = mesh_.elements[e];
@@ -274,7 +275,12 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
           gxy += g.by[q][a] * ux[a] + g.bx[q][a] * uy[a];
         }
         const double corr = 0.5 * (evbar - (ex + ey));  // mean dilatation over the element
-        update_stress(k_, p, ex + corr, ey + corr, gxy);
+        const std::array<double, 4> ep0 = p.ep;
+        if (update_stress(k_, p, ex + corr, ey + corr, gxy)) {
+          // Plastic work of the return: sigma_new : d(eps_p) (ep holds the xy tensor component).
+          plastic_work_[e] += g.w[q] * (p.s[0] * (p.ep[0] - ep0[0]) + p.s[1] * (p.ep[1] - ep0[1]) +
+                                        2.0 * p.s[2] * (p.ep[2] - ep0[2]) + p.s[3] * (p.ep[3] - ep0[3]));
+        }
       }
       const double sxx = p.s[0], syy = p.s[1], sxy = p.s[2], w = g.w[q];
       for (int a = 0; a < 4; ++a) {
@@ -367,14 +373,28 @@ void Model::step(double dt, double alpha) {
                    fy_[i] + fy_ext_[i] + py_[i] + ry_[i] + mass_[i] * gravity_[1]};
     double* v[2] = {&vx_[i], &vy_[i]};
     const double c[2] = {cx_[i], cy_[i]};
+    const double ext[2] = {fx_ext_[i] + px_[i], fy_ext_[i] + py_[i]}, react[2] = {rx_[i], ry_[i]};
     for (int d = 0; d < 2; ++d) {
       if (fix_[i] & (1u << d)) {
         *v[d] = 0.0;
         continue;
       }
-      if (alpha > 0.0 && *v[d] != 0.0) f[d] -= alpha * std::fabs(f[d]) * (*v[d] > 0.0 ? 1.0 : -1.0);
+      const double v_old = *v[d];
+      double damp = 0.0;
+      if (alpha > 0.0 && *v[d] != 0.0) {
+        damp = -alpha * std::fabs(f[d]) * (*v[d] > 0.0 ? 1.0 : -1.0);
+        f[d] += damp;
+      }
       const double m = mass_[i];
       *v[d] = ((m - 0.5 * dt * c[d]) * *v[d] + dt * f[d]) / (m + 0.5 * dt * c[d]);
+      // Works over the step, F^n . dt v_mid (EnergyLedger); the soil's is not booked: the strain
+      // and plastic terms stand for it.
+      const double du = dt * 0.5 * (v_old + *v[d]);
+      ledger_.gravity_work += mass_[i] * gravity_[static_cast<std::size_t>(d)] * du;
+      ledger_.external_work += ext[d] * du;
+      ledger_.reaction_work += react[d] * du;
+      ledger_.local_damping -= damp * du;
+      ledger_.dashpot += c[d] * 0.5 * (v_old + *v[d]) * du;
     }
     fx_ext_[i] = fy_ext_[i] = 0.0;
   }
@@ -431,6 +451,32 @@ std::int64_t Model::solve_static(double alpha, double ratio, std::int64_t max_st
   return k;
 }
 
+EnergyLedger Model::energy() const {
+  EnergyLedger e = ledger_;
+  e.kinetic = 0.0;
+  for (std::size_t i = 0; i < nodes(); ++i) e.kinetic += 0.5 * mass_[i] * (vx_[i] * vx_[i] + vy_[i] * vy_[i]);
+  // Elastic strain energy density, plane strain with sigma_zz: 1/(2E) [sxx^2 + syy^2 + szz^2 -
+  // 2 nu (sxx syy + syy szz + szz sxx)] + sxy^2 / (2G).
+  const double E = mat_.E, nu = mat_.nu, G = mat_.shear();
+  e.strain = 0.0;
+  for (std::size_t k = 0; k < gp_.size(); ++k) {
+    const auto& s = gp_[k].s;
+    const double w = geom_[k / 4].w[k % 4];
+    e.strain += w * ((s[0] * s[0] + s[1] * s[1] + s[3] * s[3] - 2.0 * nu * (s[0] * s[1] + s[1] * s[3] + s[3] * s[0])) / (2.0 * E) +
+                     s[2] * s[2] / (2.0 * G));
+  }
+  e.plastic = 0.0;
+  for (double w : plastic_work_) e.plastic += w;
+  return e;
+}
+
+void Model::reset_energy() {
+  ledger_ = EnergyLedger{};
+  std::fill(plastic_work_.begin(), plastic_work_.end(), 0.0);
+  const EnergyLedger now = energy();
+  ledger_.initial = now.kinetic + now.strain;
+}
+
 std::array<double, 4> Model::element_stress(std::size_t e) const {
   std::array<double, 4> s{};
   for (int q = 0; q < 4; ++q)
@@ -473,6 +519,8 @@ void Model::state_io(Self& m, IO& io) {
   io.pod(m.time_);
   io.pod(m.steps_);
   io.pod(m.dashpots_);
+  io.pod(m.ledger_);
+  io.same(m.plastic_work_, "element");
 }
 
 void Model::save(std::ostream& o) const {

@@ -62,6 +62,27 @@ struct Load {
   double magnitude(double t) const;
 };
 
+// Energy ledger of the FE model (J per metre of thickness), accumulated since reset_energy().
+// Works and dissipations are booked per step as F^n . dt v_mid, v_mid = (v^{n-1/2} + v^{n+1/2})/2,
+// for which the leapfrog's kinetic energy at half steps changes by exactly the total force's
+// work; the plastic work is booked independently at the Gauss points, sigma : d(eps_p), and the
+// elastic strain energy is evaluated from the stresses, so balance() measures the discretisation
+// (and any inconsistency) rather than closing by construction. Velocity loads are not booked.
+struct EnergyLedger {
+  double kinetic = 0.0;        // 1/2 m v^2 at the last half step
+  double strain = 0.0;         // elastic: 1/2 sigma : C^-1 sigma over the Gauss points
+  double plastic = 0.0;        // sigma : d(eps_p), accumulated
+  double dashpot = 0.0;        // viscous boundaries, accumulated
+  double local_damping = 0.0;  // accumulated
+  double gravity_work = 0.0;   // accumulated
+  double external_work = 0.0;  // pressure loads and add_force (the DEM interface), accumulated
+  double reaction_work = 0.0;  // reactions held on viscous edges, accumulated
+  double initial = 0.0;        // kinetic + strain at reset_energy()
+  double balance() const {
+    return kinetic + strain + plastic + dashpot + local_damping - gravity_work - external_work - reaction_work - initial;
+  }
+};
+
 class Model {
  public:
   Model(Mesh mesh, Material material);
@@ -101,6 +122,10 @@ class Model {
     fy_ext_[node] += fy;
   }
   void add_stiffness(int node, double k) { k_extra_[node] += k; }  // for stable_dt
+  // The energy ledger now (kinetic and strain evaluated, the rest accumulated); reset_energy()
+  // zeroes the accumulators and takes the present kinetic + strain energy as the initial.
+  EnergyLedger energy() const;
+  void reset_energy();
 
   // State.
   std::size_t nodes() const { return x0_.size(); }
@@ -195,6 +220,8 @@ class Model {
   double time_ = 0.0;
   std::int64_t steps_ = 0;
   std::vector<double> dux_, duy_;
+  EnergyLedger ledger_;             // accumulated terms (kinetic, strain: evaluated in energy())
+  std::vector<double> plastic_work_;  // per element, accumulated (no race in the colour loop)
   std::vector<double> reaction_;  // per load (velocity): vertical reaction force
 };
 

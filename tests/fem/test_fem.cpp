@@ -432,3 +432,80 @@ TEST_CASE("roller_viscous sides: normal held, a rigid vertical motion decays at 
   CHECK(expected == Approx(-0.01 * std::exp(-2.0 * m.material().vs() * n * dt / W)).epsilon(1e-3));
   CHECK(expected > -0.01 * 0.5);  // the motion has decayed substantially: the test is not vacuous
 }
+
+TEST_CASE("energy ledger: a P pulse's work leaves through the dashpot base, the balance closes, no plastic work", "[fem][energy]") {
+  // Elastic column, pressure pulse on top, viscous base. While the wave travels, work = kinetic +
+  // strain; once it has left, the dashpot has taken it: dashpot / work -> 1 (R ~ 0, numerics.md
+  // 5.4). The balance (kinetic + strain + dissipations - works): at rest it closes to round-off
+  // (measured 2e-7 of the work); while the pulse (37 steps long) passes, the half-step timing of the
+  // terms (kinetic at n + 1/2, strain at n + 1, works over v_mid) leaves O(dt / T): measured 1.9 %.
+  Model m(rectangle(0.1, 4.0, 1, 160), elastic());
+  m.set_edges(EdgeBc::Roller, EdgeBc::Roller, EdgeBc::Viscous);
+  m.set_gravity(0.0, 0.0);
+  m.activate_dashpots();
+  Load l;
+  l.x0 = 0.0;
+  l.x1 = 0.1;
+  l.value = 50e3;
+  l.time = Load::Time::Pulse;
+  l.pulse_duration = 0.004;
+  m.add_load(l);
+  m.reset_energy();
+  const double dt = m.stable_dt();
+  const double t_end = 0.004 + 2.5 * 4.0 / m.material().vp();
+  double worst = 0.0, work_mid = 0.0, stored_mid = 0.0;
+  while (m.time() < t_end) {
+    m.step(dt, 0.0);
+    const EnergyLedger e = m.energy();
+    worst = std::max(worst, std::fabs(e.balance()));
+    if (m.time() < 0.004 + 1.0 / m.material().vp()) {  // the pulse is inside the column
+      work_mid = e.external_work;
+      stored_mid = e.kinetic + e.strain + e.dashpot;
+    }
+  }
+  const EnergyLedger e = m.energy();
+  INFO("work " << e.external_work << " J/m, dashpot " << e.dashpot << ", kinetic " << e.kinetic << ", strain " << e.strain
+               << ", worst balance " << worst << ", final " << e.balance());
+  REQUIRE(e.external_work > 0.0);
+  CHECK(e.plastic == 0.0);
+  CHECK(std::fabs(e.balance()) < 1e-5 * e.external_work);
+  CHECK(worst < 0.03 * e.external_work);
+  CHECK(e.dashpot == Approx(e.external_work).epsilon(0.02));  // R < 5 % in amplitude: < 0.25 % in energy, plus what is left
+  CHECK(stored_mid == Approx(work_mid).epsilon(0.01));  // mid-pulse: work = kinetic + strain + dashpot
+}
+
+TEST_CASE("energy ledger: a Mohr-Coulomb layer under a strip load books plastic work and closes", "[fem][energy][plasticity]") {
+  // Half of a strip load (symmetry roller at x = 0) ramped to 0.85 of Prandtl's c N_c on a
+  // weightless layer with local damping: the soil yields at the strip's edge but holds (bounded
+  // plastic work > 0), and at rest work = strain + plastic + local damping + kinetic to 1e-4 of
+  // the work (measured 8e-5); during the ramp the half-step timing leaves 1.0e-3 (measured).
+  Material mat;
+  mat.cohesion = 17e3;
+  mat.friction_deg = 14.0;
+  mat.dilation_deg = 4.0;
+  Model m(rectangle(3.0, 1.5, 30, 15), mat);
+  m.set_edges(EdgeBc::Roller, EdgeBc::Roller, EdgeBc::Fixed);
+  m.set_gravity(0.0, 0.0);
+  m.activate_dashpots();
+  Load l;
+  l.x0 = 0.0;
+  l.x1 = 0.5;
+  l.value = 0.85 * 17e3 * 10.37;
+  l.time = Load::Time::Ramp;
+  l.ramp_time = 0.5;
+  m.add_load(l);
+  m.reset_energy();
+  const double dt = m.stable_dt();
+  double worst = 0.0;
+  while (m.time() < 0.8) {
+    m.step(dt, 0.8);
+    worst = std::max(worst, std::fabs(m.energy().balance()));
+  }
+  const EnergyLedger e = m.energy();
+  INFO("work " << e.external_work << " J/m, strain " << e.strain << ", plastic " << e.plastic << ", local damping "
+               << e.local_damping << ", kinetic " << e.kinetic << ", worst balance " << worst << ", final " << e.balance());
+  REQUIRE(e.external_work > 0.0);
+  CHECK(e.plastic > 1e-3 * e.external_work);
+  CHECK(std::fabs(e.balance()) < 2e-4 * e.external_work);
+  CHECK(worst < 3e-3 * e.external_work);
+}
