@@ -75,6 +75,7 @@ void Interface::before_dem_step() {
                              " moved in the world's wall list (walls are referred to by id)");
   }
   const double fe_damping = fe_damping_;
+  for (std::size_t k : walls_) work_on_discs_ += dt * w_.walls[k].power;
   fy_ = wall_fy_ = 0.0;
   std::fill(fx_node_.begin(), fx_node_.end(), 0.0);
   std::fill(fy_node_.begin(), fy_node_.end(), 0.0);

@@ -31,6 +31,7 @@ struct Wall {
   Vec2 force, force_p1, force_p2;
   double moment = 0.0;
   std::int32_t contacts = 0;
+  double power = 0.0;  // W/m: power the wall delivered to its discs at that evaluation (the ledger books dt x this)
 
   // Position at the last neighbour-list build (displacement criterion).
   Vec2 p1_build, p2_build;

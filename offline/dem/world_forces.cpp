@@ -515,6 +515,7 @@ void World::finish_forces() {
       W.force_p2 = {};
       W.moment = 0.0;
       W.contacts = 0;
+      W.power = 0.0;
     }
     for (std::size_t e = 0; e < nw; ++e) {
       if (!wactive_[e]) continue;
@@ -527,6 +528,7 @@ void World::finish_forces() {
       W.force_p2 = W.force_p2 + t * f;
       W.moment += cross(Vec2{wcx_[e], wcy_[e]} - mid, f);
       ++W.contacts;
+      W.power += wpow_[e];
       wall_power_ += wpow_[e];
     }
   }

@@ -29,7 +29,7 @@ const std::vector<Column> kCycleColumns = {
     {"ballast_compression_mm", "REAL"}, {"axial_strain_pct", "REAL"}, {"subgrade_settlement_mm", "REAL"},
     {"broken_bonds", "INTEGER"}, {"peak_contact_force_n", "REAL"}, {"mean_contact_force_n", "REAL"},
     {"plate_stress_max_kpa", "REAL"}, {"plate_stress_min_kpa", "REAL"}, {"input_work_j", "REAL"},
-    {"energy_residual_rel", "REAL"}, {"time_s", "REAL"}, {"wall_s", "REAL"}};
+    {"energy_residual_rel", "REAL"}, {"time_s", "REAL"}, {"wall_s", "REAL"}, {"coupled_energy_residual_rel", "REAL"}};
 
 class Stmt {
  public:
@@ -322,7 +322,7 @@ void ResultsDb::put_cycles(const std::string& run_id, const std::vector<CycleRec
     st.add(r.ballast_compression_mm).add(r.axial_strain_pct).add(r.subgrade_settlement_mm);
     st.add(r.broken_bonds).add(r.peak_contact_force_n).add(r.mean_contact_force_n);
     st.add(r.plate_stress_max_kpa).add(r.plate_stress_min_kpa).add(r.input_work_j);
-    st.add(r.energy_residual_rel).add(r.time_s).add(r.wall_s);
+    st.add(r.energy_residual_rel).add(r.time_s).add(r.wall_s).add(r.coupled_energy_residual_rel);
     st.run();
   }
   tx.commit();
@@ -428,6 +428,7 @@ std::vector<CycleRecord> ResultsDb::read_cycles(const std::string& run_id) const
     r.energy_residual_rel = st.real(c++);
     r.time_s = st.real(c++);
     r.wall_s = st.real(c++);
+    r.coupled_energy_residual_rel = st.real(c++);
     out.push_back(r);
   }
   return out;

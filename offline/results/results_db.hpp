@@ -54,7 +54,8 @@ struct CycleRecord {
   double peak_contact_force_n = 0.0, mean_contact_force_n = 0.0;  // per metre of thickness
   double plate_stress_max_kpa = 0.0, plate_stress_min_kpa = 0.0;
   double input_work_j = 0.0;           // per metre: plate + gravity + boundary work since cycling began
-  double energy_residual_rel = 0.0;    // coupled ledger residual / input work
+  double energy_residual_rel = 0.0;    // the DEM ledger's residual / its scale
+  double coupled_energy_residual_rel = 0.0;  // coupled ledger's change since cycling began / input work
   double time_s = 0.0, wall_s = 0.0;
 };
 

@@ -55,12 +55,22 @@ class TpsaModel {
   double subgrade_settlement() const;  // mean of the FE surface nodes under the plate
   double plate_stress() const;         // Pa, measured on the plate
   double rms_speed() const;            // m/s, DEM discs
+  // The coupled energy ledger (J/m): DEM and FE ledgers with the interface internal, i.e. the DEM
+  // ledger's balance plus the interface walls' share of its boundary work, plus the FE ledger's
+  // balance plus its external (interface) work. `input` is the work that enters the coupled
+  // system: gravity on both sides, the plate and side walls, the FE's held reactions.
+  struct CoupledEnergy {
+    double balance = 0.0, input = 0.0;
+  };
+  CoupledEnergy coupled_energy() const;
 
   // What cycling is measured from (taken when the settling stage ends; checkpointed).
   struct Reference {
     double time = 0.0, plate_displacement = 0.0, ballast_height = 0.0;
     std::int64_t bonds_intact = 0;
-    double gravity_work = 0.0, boundary_work = 0.0;
+    double gravity_work = 0.0, boundary_work = 0.0;  // DEM ledger
+    double interface_work = 0.0;   // the interface walls' work on the discs (DEM booking)
+    double coupled_balance = 0.0;  // the coupled ledger's balance
   };
   Reference ref;
   std::vector<double> surface_uy0;  // FE surface nodes' uy at the reference

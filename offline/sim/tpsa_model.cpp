@@ -203,6 +203,20 @@ void TpsaModel::take_reference() {
   const dem::EnergyLedger e = w_->energy();
   ref.gravity_work = e.gravity_work;
   ref.boundary_work = e.boundary_work;
+  ref.interface_work = iface_->work_on_discs();
+  fe_->reset_energy();  // the FE ledger counts from here
+  ref.coupled_balance = coupled_energy().balance;
+}
+
+TpsaModel::CoupledEnergy TpsaModel::coupled_energy() const {
+  const dem::EnergyLedger e = w_->energy();
+  const fem::EnergyLedger f = fe_->energy();
+  const double wi = iface_->work_on_discs();
+  CoupledEnergy c;
+  c.balance = e.balance() + wi + f.balance() + f.external_work;
+  c.input = (e.gravity_work - ref.gravity_work) + (e.boundary_work - wi - (ref.boundary_work - ref.interface_work)) +
+            f.gravity_work + f.reaction_work;
+  return c;
 }
 
 void TpsaModel::settle_settings(const TrackConfig& c) {
@@ -234,6 +248,8 @@ void ref_io(IO& io, Ref& r) {
   io.pod(r.bonds_intact);
   io.pod(r.gravity_work);
   io.pod(r.boundary_work);
+  io.pod(r.interface_work);
+  io.pod(r.coupled_balance);
 }
 }  // namespace
 

@@ -128,7 +128,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   const std::string cycles_header =
       "cycle,time_s,settlement_mm,ballast_compression_mm,axial_strain_pct,subgrade_settlement_mm,broken_bonds,"
       "broken_bond_fraction,peak_contact_force_n,mean_contact_force_n,plate_stress_max_kpa,plate_stress_min_kpa,"
-      "input_work_j,dem_energy_residual_rel";
+      "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel";
   const std::string hyst_header = "cycle,sample,time_s,plate_stress_kpa,axial_strain_pct";
   if (resumed) {
     io::CsvWriter::truncate_after(o.out_dir + "/cycles.csv", static_cast<double>(acc.cycle));
@@ -195,7 +195,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       r0.time_s = w.time();
       db.put_cycles(sum.run_id, {r0});
       cyc << std::int64_t{0} << w.time() << 0.0 << 0.0 << 0.0 << 0.0 << std::int64_t{0} << 0.0 << 0.0 << 0.0 << m.plate_stress() / 1e3
-          << m.plate_stress() / 1e3 << 0.0 << 0.0;
+          << m.plate_stress() / 1e3 << 0.0 << 0.0 << 0.0;
       cyc.end_row();
     };
     runner.add(std::move(s));
@@ -254,13 +254,15 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       r.plate_stress_max_kpa = acc.stress_max / 1e3;
       r.plate_stress_min_kpa = acc.stress_min / 1e3;
       const dem::EnergyLedger e = w.energy();
-      r.input_work_j = (e.gravity_work - m.ref.gravity_work) + (e.boundary_work - m.ref.boundary_work);
+      const TpsaModel::CoupledEnergy ce = m.coupled_energy();
+      r.input_work_j = ce.input;
       r.energy_residual_rel = e.balance() / e.scale();
+      r.coupled_energy_residual_rel = std::fabs(ce.input) > 0.0 ? (ce.balance - m.ref.coupled_balance) / std::fabs(ce.input) : 0.0;
       r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       db.put_cycles(sum.run_id, {r});
       cyc << r.cycle << r.time_s << r.settlement_mm << r.ballast_compression_mm << r.axial_strain_pct << r.subgrade_settlement_mm
           << r.broken_bonds << r.broken_bond_fraction << r.peak_contact_force_n << r.mean_contact_force_n << r.plate_stress_max_kpa
-          << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel;
+          << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel;
       cyc.end_row();
       acc.stress_max = -1e300;
       acc.stress_min = 1e300;
