@@ -63,6 +63,8 @@ class Interface {
   // power at the force pass before each step): its part of EnergyLedger::boundary_work, so a
   // coupled ledger can treat the interface as internal (coupled::Interface + DEM + FE ledgers).
   double work_on_discs() const { return work_on_discs_; }
+  // Wall time spent in the coupling half of the steps (FE steps included), for profiles.
+  double seconds() const { return seconds_; }
   // The interface's state for a checkpoint (the audit sums), written and read in this order.
   template <class IO>
   void state_io(IO& io) {
@@ -86,6 +88,7 @@ class Interface {
   std::vector<double> x_old_, y_old_;
   double fy_ = 0.0, wall_fy_ = 0.0;
   double work_walls_ = 0.0, work_nodes_ = 0.0, work_on_discs_ = 0.0;
+  double seconds_ = 0.0;  // not checkpointed: the time of this process
   std::vector<double> fx_node_, fy_node_;  // forces handed to each top node this step
   std::vector<double> sub_x_, sub_y_;      // node positions at the start of an FE substep
 };

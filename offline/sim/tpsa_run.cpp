@@ -201,6 +201,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     runner.add(std::move(s));
   }
   const auto t_cyclic = std::chrono::steady_clock::now();
+  double output_s = 0.0;  // per-cycle records, snapshots, progress (this process)
   auto last_print = t_cyclic;
   std::int64_t cycles_at_start = -1;
   {
@@ -230,6 +231,12 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
         db.put_hysteresis(sum.run_id, {h});
       }
       if (k % spc != 0) return;
+      const auto t_out = std::chrono::steady_clock::now();
+      struct Clock {
+        std::chrono::steady_clock::time_point t0;
+        double& total;
+        ~Clock() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+      } clock{t_out, output_s};
       acc.cycle = k / spc;
       results::CycleRecord r;
       r.cycle = acc.cycle;
@@ -358,7 +365,12 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     << ",\n  \"axial_strain_pct\": " << sum.axial_strain_pct << ",\n  \"broken_bond_fraction\": " << sum.broken_bond_fraction
     << ",\n  \"resumed_from_step\": " << rr.resumed_from << ",\n  \"wall_s\": " << sum.wall_s << ",\n  \"settings\": "
     << settings_json(c, m) << ",\n  \"interface_work_walls_j\": " << m.interface().work_walls()
-    << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
+    << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
+    << ", \"fe_and_coupling\": " << m.interface().seconds() << ", \"cycle_records_and_snapshots\": " << output_s
+    << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << "}" << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
+  if (o.progress)
+    std::fprintf(stderr, "sim: profile of this run: %.3g s stepping = DEM %.3g s + FE and coupling %.3g s + cycle records %.3g s\n", rr.seconds,
+                 rr.seconds - m.interface().seconds() - output_s, m.interface().seconds(), output_s);
   return sum;
 }
 
