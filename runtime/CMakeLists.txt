@@ -6,7 +6,7 @@ add_library(ts_laws STATIC laws/laws.cpp laws/factors.cpp)
 target_include_directories(ts_laws PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ts_laws PRIVATE ts_warnings)
 
-add_library(ts_runtime STATIC engine.cpp decode.cpp store.cpp config.cpp udpm.cpp calibration_factors.cpp)
+add_library(ts_runtime STATIC engine.cpp posterior.cpp decode.cpp store.cpp config.cpp udpm.cpp calibration_factors.cpp)
 target_include_directories(ts_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ts_runtime PUBLIC ts_laws ts_msgs SQLite::SQLite3 tomlplusplus::tomlplusplus PRIVATE ts_warnings)
 

@@ -77,6 +77,7 @@ RuntimeConfig load_runtime_config(const std::string& file) {
       t.str("load", c.load_channel);
       t.str("prediction", c.prediction_channel);
       t.str("maintenance", c.maintenance_channel);
+      t.str("measurement", c.measurement_channel);
       t.str("status", c.status_channel);
     } else if (key == "model") {
       t.num("cycles_per_axle", c.model.cycles_per_axle, 1e-6, 1e3);

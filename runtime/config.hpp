@@ -19,6 +19,7 @@ struct RuntimeConfig {
   std::string load_channel = "TRACK_LOAD";
   std::string prediction_channel = "TRACK_SETTLEMENT";
   std::string maintenance_channel = "TRACK_MAINTENANCE";
+  std::string measurement_channel = "TRACK_MEASUREMENT";
   std::string status_channel = "TRACKSETTLE_STATUS";
   // udpm:// input: "direct" reads the datagrams itself (udpm.hpp), "lcm" through LCM's provider.
   std::string receiver = "direct";

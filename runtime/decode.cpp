@@ -5,6 +5,7 @@
 
 #include "tracksettle/load_count_t.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 
 namespace ts::runtime {
 namespace {
@@ -27,6 +28,12 @@ class Reader {
     std::make_unsigned_t<S> u;
     if (!be(u)) return false;
     v = static_cast<S>(u);
+    return true;
+  }
+  bool f64(double& v) {
+    std::uint64_t u;
+    if (!be(u)) return false;
+    std::memcpy(&v, &u, 8);
     return true;
   }
   bool f32(float& v) {
@@ -57,6 +64,7 @@ class Reader {
 
 std::int64_t load_count_hash() { return tracksettle::load_count_t::getHash(); }
 std::int64_t maintenance_hash() { return tracksettle::maintenance_event_t::getHash(); }
+std::int64_t measurement_hash() { return tracksettle::settlement_measurement_t::getHash(); }
 
 bool decode_load_count(const void* data, std::size_t size, LoadCount& m) {
   if (!data) return false;
@@ -83,6 +91,19 @@ bool decode_maintenance(const void* data, std::size_t size, MaintenanceEvent& e)
   std::int64_t hash;
   if (!r.sint(hash) || hash != maintenance_hash()) return false;
   return r.sint(e.utime) && r.str(e.segment_id) && r.str(e.kind) && r.done();
+}
+
+}  // namespace ts::runtime
+
+namespace ts::runtime {
+
+bool decode_measurement(const void* data, std::size_t size, Measurement& m) {
+  if (!data) return false;
+  Reader r(data, size);
+  std::int64_t hash;
+  if (!r.sint(hash) || hash != measurement_hash()) return false;
+  return r.sint(m.utime) && r.str(m.segment_id) && r.f64(m.settlement_mm) && r.f64(m.sigma_mm) &&
+         r.str(m.source_id) && r.str(m.kind) && r.done();
 }
 
 }  // namespace ts::runtime

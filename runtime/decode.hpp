@@ -20,8 +20,12 @@ struct MaintenanceEvent {
 };
 bool decode_maintenance(const void* data, std::size_t size, MaintenanceEvent& out);
 
+// settlement_measurement_t into a Measurement (strings as views into the buffer).
+bool decode_measurement(const void* data, std::size_t size, Measurement& out);
+
 // Fingerprints of the types (the generated getHash()), checked by the decoders.
 std::int64_t load_count_hash();
 std::int64_t maintenance_hash();
+std::int64_t measurement_hash();
 
 }  // namespace ts::runtime

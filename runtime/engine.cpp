@@ -31,9 +31,28 @@ const char* maintenance_kind_name(MaintenanceKind k) {
   return "none";
 }
 
-Engine::Engine(Calibration calibration, Settings settings) : cal_(calibration), set_(settings) {
+MeasurementKind parse_measurement_kind(std::string_view kind) {
+  if (kind == "geometry_car") return MeasurementKind::GeometryCar;
+  if (kind == "levelling") return MeasurementKind::Levelling;
+  if (kind == "sensor") return MeasurementKind::Sensor;
+  return MeasurementKind::None;
+}
+
+const char* measurement_kind_name(MeasurementKind k) {
+  switch (k) {
+    case MeasurementKind::GeometryCar: return "geometry_car";
+    case MeasurementKind::Levelling: return "levelling";
+    case MeasurementKind::Sensor: return "sensor";
+    case MeasurementKind::None: break;
+  }
+  return "none";
+}
+
+Engine::Engine(Calibration calibration, Settings settings)
+    : cal_(calibration), set_(settings), sigma0_(ts::runtime::prior_sigma_ln(calibration.settlement)) {
   key_.reserve(2 * kMaxIdLength + 24);
   maint_log_.reserve(256);  // the daemon commits after each applied event; this never fills
+  meas_log_.reserve(256);   // likewise for measurements
 }
 
 Segment& Engine::add_segment(const Segment& s) {
@@ -44,8 +63,12 @@ Segment& Engine::add_segment(const Segment& s) {
   if (changed_.capacity() < segments_.size()) changed_.reserve(2 * segments_.size());
   // The future-time check goes on from the stored state: the newest applied message is the
   // newest count or maintenance event of some segment.
-  newest_utime_ = std::max({newest_utime_, s.last_utime, s.last_maintenance_utime});
-  return segments_.back();
+  newest_utime_ = std::max({newest_utime_, s.last_utime, s.last_maintenance_utime, s.last_measurement_utime});
+  // The quantiles follow from the stored sums and this calibration's prior.
+  Segment& added = segments_.back();
+  if (added.posterior.measured())
+    added.posterior.theta = theta_quantiles(sigma0_, added.posterior.info_a, added.posterior.info_b);
+  return added;
 }
 
 void Engine::reserve_segments(std::size_t n) {
@@ -332,13 +355,80 @@ Outcome Engine::maintenance(std::string_view segment_id, std::string_view kind_n
   if (key < last || utime < s->last_utime) return done(Outcome::OutOfOrder);
   if (hook_ && s->pending) hook_->before_change(*s, nullptr);
   s->settlement_mm = {0.0, 0.0, 0.0};
-  if (kind == MaintenanceKind::Renewal) s->breakage_cycles = 0.0;
+  // Tamping rearranges the same ballast: what was learnt about the segment (its posterior over
+  // theta) is kept. Renewal replaces the ballast the calibration's spread describes: back to the
+  // prior.
+  if (kind == MaintenanceKind::Renewal) {
+    s->breakage_cycles = 0.0;
+    s->posterior = Posterior{};
+  }
   s->last_maintenance_utime = utime;
   s->last_maintenance_kind = kind;
   mark_changed(*s);
   newest_utime_ = std::max(newest_utime_, utime);
   maint_log_.push_back(MaintenanceEntry{static_cast<std::uint32_t>(s - segments_.data()), utime, kind});
   return done(Outcome::Applied);
+}
+
+bool Engine::valid(const Measurement& m) const {
+  if (!valid_id(m.segment_id) || !valid_id(m.source_id) || parse_measurement_kind(m.kind) == MeasurementKind::None)
+    return false;
+  if (m.utime <= 0 || !std::isfinite(m.settlement_mm) || !std::isfinite(m.sigma_mm)) return false;
+  return m.settlement_mm >= set_.min_measured_mm && m.settlement_mm <= set_.max_measured_mm &&
+         m.sigma_mm >= set_.min_sigma_mm && m.sigma_mm <= set_.max_sigma_mm;
+}
+
+double Engine::forecast_at(const Segment& s, std::int64_t utime) const {
+  const double S = s.settlement_mm[1];
+  const double F = s.mean_factor;
+  if (utime >= s.last_utime || !(s.rate_cycles_per_s > 0.0) || !(F > 0.0) || !(S > 0.0)) return S;
+  // The cycles counted after utime, at the traffic rate, come off the P50 curve.
+  const laws::Law& law = cal_.settlement[1];
+  const double n = law.inverse(S / F) - s.rate_cycles_per_s * 1e-6 * static_cast<double>(s.last_utime - utime);
+  return n > 0.0 && std::isfinite(n) ? F * law.value(n) : 0.0;
+}
+
+Outcome Engine::measure(const Measurement& m, double now_wall_s) {
+  auto done = [&](Outcome o) {
+    count_in(meas_counters_, o);
+    return count(o);
+  };
+  if (!valid(m)) return done(Outcome::Malformed);
+  Segment* s = find_segment(m.segment_id);
+  if (!s) return done(Outcome::UnknownSegment);
+  if (too_far_ahead(m.utime, now_wall_s)) return done(Outcome::Rejected);
+  if (m.utime == s->last_measurement_utime) return done(Outcome::Duplicate);
+  // Measured before the last applied one, or before the last tamping or renewal (it measured
+  // settlement the maintenance has since removed).
+  if (m.utime < s->last_measurement_utime || m.utime < s->last_maintenance_utime) return done(Outcome::OutOfOrder);
+  if (hook_ && s->pending) hook_->before_change(*s, nullptr);
+  const double forecast = forecast_at(*s, m.utime);
+  assimilate(s->posterior, sigma0_, forecast, m.settlement_mm, m.sigma_mm);
+  s->last_measurement_utime = m.utime;
+  mark_changed(*s);
+  newest_utime_ = std::max(newest_utime_, m.utime);
+  MeasurementEntry e;
+  e.segment = static_cast<std::uint32_t>(s - segments_.data());
+  e.utime = m.utime;
+  e.kind = parse_measurement_kind(m.kind);
+  e.settlement_mm = m.settlement_mm;
+  e.sigma_mm = m.sigma_mm;
+  e.forecast_mm = forecast;
+  e.source_len = static_cast<std::uint8_t>(m.source_id.size());
+  std::copy(m.source_id.begin(), m.source_id.end(), e.source.begin());
+  meas_log_.push_back(e);
+  return done(Outcome::Applied);
+}
+
+std::array<laws::Law, 3> Engine::curves(const Posterior& p) const {
+  if (!p.measured()) return cal_.settlement;
+  const laws::Law& law = cal_.settlement[1];
+  return {law.scaled(p.theta[0]), law.scaled(p.theta[1]), law.scaled(p.theta[2])};
+}
+
+std::array<double, 3> Engine::band(const std::array<double, 3>& state_mm, const Posterior& p) {
+  if (!p.measured()) return state_mm;
+  return {p.theta[0] * state_mm[1], p.theta[1] * state_mm[1], p.theta[2] * state_mm[1]};
 }
 
 int Engine::update_stale(double now_wall_s) {
@@ -361,22 +451,25 @@ Prediction Engine::predict(const Segment& s, double now_wall_s) const {
   Prediction p;
   p.segment = &s;
   p.utime = s.last_utime;
-  p.p10_mm = s.settlement_mm[0];
-  p.settlement_mm = s.settlement_mm[1];
-  p.p90_mm = s.settlement_mm[2];
+  // A measured segment: the P50 curve scaled by the posterior's theta quantiles.
+  const std::array<laws::Law, 3> law = curves(s.posterior);
+  const std::array<double, 3> band_mm = band(s.settlement_mm, s.posterior);
+  p.p10_mm = band_mm[0];
+  p.settlement_mm = band_mm[1];
+  p.p90_mm = band_mm[2];
   p.breakage = cal_.has_breakage ? cal_.breakage.value(s.breakage_cycles) : 0.0;
   // Time to the limit on each curve at the current traffic (rate and mean load factor): the
   // P90 settlement curve gives the earliest (P10) time.
   const std::array<std::int64_t*, 3> out = {&p.limit_p90_utime, &p.limit_p50_utime, &p.limit_p10_utime};
   for (std::size_t b = 0; b < 3; ++b) {
-    const double S = s.settlement_mm[b];
+    const double S = band_mm[b];
     std::int64_t t = -1;
     if (s.limit_mm > 0.0 && S >= s.limit_mm) {
       t = s.last_utime;
     } else if (s.limit_mm > 0.0 && s.rate_cycles_per_s > 0.0) {
       const double F = s.mean_factor;
-      const double n_now = cal_.settlement[b].inverse(S / F);
-      const double n_lim = cal_.settlement[b].inverse(s.limit_mm / F);
+      const double n_now = law[b].inverse(S / F);
+      const double n_lim = law[b].inverse(s.limit_mm / F);
       const double secs = (n_lim - n_now) / s.rate_cycles_per_s;
       // The conversion and the sum are range-checked (a configured horizon could pass int64 µs).
       if (std::isfinite(secs) && secs >= 0.0 && secs <= set_.horizon_s && secs * 1e6 < 9e18 &&

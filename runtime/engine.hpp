@@ -13,6 +13,7 @@
 
 #include "laws/factors.hpp"
 #include "laws/laws.hpp"
+#include "posterior.hpp"
 
 namespace ts::runtime {
 
@@ -36,6 +37,12 @@ enum class MaintenanceKind : std::int8_t { None = 0, Tamping = 1, Renewal = 2 };
 // "tamping" | "renewal"; None for anything else.
 MaintenanceKind parse_maintenance_kind(std::string_view kind);
 const char* maintenance_kind_name(MaintenanceKind k);
+
+// Kinds of settlement measurement (settlement_measurement_t.kind).
+enum class MeasurementKind : std::int8_t { None = 0, GeometryCar = 1, Levelling = 2, Sensor = 3 };
+// "geometry_car" | "levelling" | "sensor"; None for anything else.
+MeasurementKind parse_measurement_kind(std::string_view kind);
+const char* measurement_kind_name(MeasurementKind k);
 
 struct Calibration {
   std::int64_t id = 0;
@@ -67,6 +74,11 @@ struct Settings {
   // A utime further ahead than this of both the newest applied message and the receipt time
   // is absurd.
   std::int64_t max_future_us = 86400LL * 1000000LL;
+  // A measured settlement outside [min_measured_mm, max_measured_mm], or a standard deviation
+  // outside [min_sigma_mm, max_sigma_mm], is absurd (malformed). Slightly negative readings are
+  // noise around zero just after a tamping.
+  double min_measured_mm = -100.0, max_measured_mm = 1000.0;
+  double min_sigma_mm = 0.01, max_sigma_mm = 100.0;
 };
 
 struct Segment {
@@ -85,6 +97,10 @@ struct Segment {
   std::int64_t last_maintenance_utime = 0;  // identity of the last applied maintenance event:
   MaintenanceKind last_maintenance_kind = MaintenanceKind::None;  // (segment, utime, kind)
   double last_receipt_wall_s = -1.0;       // wall clock (Unix s) of the last applied count; -1 never
+  // Measured settlement: what was learnt about the segment's scale factor, and the identity of
+  // the last applied measurement (its utime: one measurement per segment and microsecond).
+  Posterior posterior;
+  std::int64_t last_measurement_utime = 0;
   bool stale = false;                      // stale when last evaluated (update_stale / apply)
   bool dirty = false;                      // changed since the last commit began
   bool pending = false;                    // in the commit in flight, row not yet written
@@ -133,6 +149,26 @@ struct MaintenanceEntry {
   std::uint32_t segment = 0;
   std::int64_t utime = 0;
   MaintenanceKind kind = MaintenanceKind::None;
+};
+
+// A decoded measurement (views into the receive buffer).
+struct Measurement {
+  std::int64_t utime = 0;
+  std::string_view segment_id, source_id, kind;
+  double settlement_mm = 0.0, sigma_mm = 0.0;
+};
+
+// One applied measurement, stored in the commit that holds the posterior it produced (fixed
+// size: the source id is copied into the entry, no allocation).
+struct MeasurementEntry {
+  std::uint32_t segment = 0;
+  std::int64_t utime = 0;
+  MeasurementKind kind = MeasurementKind::None;
+  double settlement_mm = 0.0, sigma_mm = 0.0;
+  double forecast_mm = 0.0;  // the calibration's P50 (theta = 1) at utime, what it was compared with
+  std::array<char, kMaxIdLength> source{};
+  std::uint8_t source_len = 0;
+  std::string_view source_id() const { return {source.data(), source_len}; }
 };
 
 // One applied increment, for the optional audit log (fixed size: no allocation per message).
@@ -194,6 +230,26 @@ class Engine {
     count_in(maint_counters_, Outcome::Malformed);
   }
 
+  // One settlement measurement: assimilated into the segment's posterior (runtime/README.md,
+  // "Measured settlement"). Identity (segment, utime): the last applied one's utime again is a
+  // duplicate; an older one, or one from before the segment's last maintenance event, is out of
+  // order; bad ids, an unknown kind, utime <= 0, non-finite or absurd values are malformed;
+  // too far in the future is rejected.
+  Outcome measure(const Measurement& m, double now_wall_s);
+  // Counts a measurement that could not be decoded.
+  void count_malformed_measurement() {
+    count(Outcome::Malformed);
+    count_in(meas_counters_, Outcome::Malformed);
+  }
+  // The P50 settlement of the calibration (theta = 1) at utime: the stored one, or before the
+  // newest count, traced back along the P50 curve at the segment's traffic rate and load factor.
+  double forecast_at(const Segment& s, std::int64_t utime) const;
+  // The curves a segment's predictions use: the calibration's P10/P50/P90 until it is measured,
+  // then the P50 curve scaled by the posterior's theta quantiles; and its settlement on them.
+  std::array<laws::Law, 3> curves(const Posterior& p) const;
+  static std::array<double, 3> band(const std::array<double, 3>& state_mm, const Posterior& p);
+  double prior_sigma_ln() const { return sigma0_; }
+
   Prediction predict(const Segment& s, double now_wall_s) const;
   bool is_stale(const Segment& s, double now_wall_s) const {
     return s.last_receipt_wall_s >= 0.0 && now_wall_s - s.last_receipt_wall_s > set_.stale_after_s;
@@ -211,6 +267,8 @@ class Engine {
   Counters& counters() { return counters_; }
   // Maintenance events only (a part of counters()).
   const Counters& maintenance_counters() const { return maint_counters_; }
+  // Measurements only (a part of counters()).
+  const Counters& measurement_counters() const { return meas_counters_; }
   std::vector<Segment>& segments() { return segments_; }
   const std::vector<Segment>& segments() const { return segments_; }
   std::vector<Cursor>& cursors() { return cursors_; }
@@ -232,6 +290,8 @@ class Engine {
   std::int64_t audit_overflow() const { return audit_overflow_; }
   // Applied maintenance events not yet stored (the store drains them on each commit).
   std::vector<MaintenanceEntry>& maintenance_log() { return maint_log_; }
+  // Applied measurements not yet stored (likewise).
+  std::vector<MeasurementEntry>& measurement_log() { return meas_log_; }
   // Indices of the segments changed since the caller last cleared the list, each once, in the
   // order they changed; the publisher walks this instead of every segment.
   std::vector<std::uint32_t>& changed() { return changed_; }
@@ -253,8 +313,10 @@ class Engine {
   std::unordered_map<std::string, std::size_t, TransparentHash, std::equal_to<>> src_index_;
   std::string key_;
   std::int64_t newest_utime_ = 0;
-  Counters counters_, maint_counters_;
+  Counters counters_, maint_counters_, meas_counters_;
   std::vector<MaintenanceEntry> maint_log_;
+  std::vector<MeasurementEntry> meas_log_;
+  double sigma0_ = 0.01;  // prior of ln theta
   std::vector<std::uint32_t> changed_;
   std::vector<AuditEntry> audit_;
   CommitHook* hook_ = nullptr;
@@ -276,6 +338,7 @@ class Engine {
   // each bin's base count and the total increment); the settlement model; the traffic rate;
   // the cursor's new counts; the audit entry.
   bool valid(const LoadCount& m) const;
+  bool valid(const Measurement& m) const;
   Outcome check_order(const LoadCount& m, const Cursor* cur, std::array<std::int64_t, kMaxBins>& base,
                       std::int64_t& total) const;
   double condition_factor(double q_pa, float speed_kmh) const;

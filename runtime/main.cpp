@@ -74,11 +74,16 @@ struct Daemon {
     last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
     maintenance(rbuf->data, rbuf->data_size, last_recv_s);
   }
+  void on_measurement(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+    last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
+    measurement(rbuf->data, rbuf->data_size, last_recv_s);
+  }
   // The direct udpm reader: one datagram's channel and payload (other channels are ignored,
   // as LCM does for channels nobody subscribed to).
   void on_datagram(std::string_view channel, const void* data, std::size_t size, double now) {
     if (channel == cfg.load_channel) load(data, size, now);
     else if (channel == cfg.maintenance_channel) maintenance(data, size, now);
+    else if (channel == cfg.measurement_channel) measurement(data, size, now);
   }
   void load(const void* data, std::size_t size, double now) {
     if (ts::runtime::decode_load_count(data, size, msg)) {
@@ -96,6 +101,15 @@ struct Daemon {
     // Not cumulative like the counts, so it is made durable at once: the event and the state it
     // reset go into one transaction (after the one in flight, which holds the older state).
     if (engine.maintenance(e.segment_id, e.kind, e.utime, now) == ts::runtime::Outcome::Applied) store.commit(engine);
+  }
+  void measurement(const void* data, std::size_t size, double now) {
+    ts::runtime::Measurement m;
+    if (!ts::runtime::decode_measurement(data, size, m)) {
+      engine.count_malformed_measurement();
+      return;
+    }
+    // Not cumulative either: durable at once, with the posterior it produced.
+    if (engine.measure(m, now) == ts::runtime::Outcome::Applied) store.commit(engine);
   }
   void publish_predictions() {
     const double now = now_s();
@@ -144,24 +158,20 @@ struct Daemon {
     store.checkpoint();
     report(why);
   }
-  void report(const char* why) const {
-    if (quiet) return;
-    const ts::runtime::Counters& c = engine.counters();
+  static void print_counters(const char* what, const ts::runtime::Counters& c) {
     std::fprintf(stderr,
                  "tracksettle-runtime: %s: received %lld, applied %lld, duplicate %lld, out of order %lld, "
                  "malformed %lld, unknown segment %lld, rejected %lld\n",
-                 why, static_cast<long long>(c.received), static_cast<long long>(c.applied),
+                 what, static_cast<long long>(c.received), static_cast<long long>(c.applied),
                  static_cast<long long>(c.duplicate), static_cast<long long>(c.out_of_order),
                  static_cast<long long>(c.malformed), static_cast<long long>(c.unknown_segment),
                  static_cast<long long>(c.rejected));
-    const ts::runtime::Counters& m = engine.maintenance_counters();
-    std::fprintf(stderr,
-                 "tracksettle-runtime: of which maintenance events: received %lld, applied %lld, duplicate %lld, "
-                 "out of order %lld, malformed %lld, unknown segment %lld, rejected %lld\n",
-                 static_cast<long long>(m.received), static_cast<long long>(m.applied),
-                 static_cast<long long>(m.duplicate), static_cast<long long>(m.out_of_order),
-                 static_cast<long long>(m.malformed), static_cast<long long>(m.unknown_segment),
-                 static_cast<long long>(m.rejected));
+  }
+  void report(const char* why) const {
+    if (quiet) return;
+    print_counters(why, engine.counters());
+    print_counters("of which maintenance events", engine.maintenance_counters());
+    print_counters("of which measurements", engine.measurement_counters());
     if (engine.audit_overflow() > 0)
       std::fprintf(stderr, "tracksettle-runtime: %lld audit entries did not fit the buffer (raise audit_buffer)\n",
                    static_cast<long long>(engine.audit_overflow()));
@@ -259,6 +269,7 @@ int main(int argc, char** argv) {
       lcm::Subscription* sub = in.subscribe(cfg.load_channel, &Daemon::on_load, &d);
       sub->setQueueCapacity(100000);
       in.subscribe(cfg.maintenance_channel, &Daemon::on_maintenance, &d)->setQueueCapacity(1000);
+      in.subscribe(cfg.measurement_channel, &Daemon::on_measurement, &d)->setQueueCapacity(100000);
     }
     if (!quiet) {
       std::fprintf(stderr, "tracksettle-runtime: %zu segments, calibration %lld (%s), %s %s\n",

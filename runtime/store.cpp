@@ -89,6 +89,29 @@ UPDATE segment_state SET last_maintenance_kind = COALESCE((
   WHERE m.segment_id = segment_state.segment_id AND m.utime = segment_state.last_maintenance_utime), 0);
 )sql";
 
+// Version 4: measured settlement (runtime/README.md, "Measured settlement"). Per segment the
+// posterior's sums and its quantiles (derived, for readers), the identity of the last applied
+// measurement; every applied measurement in `measurement`, with the forecast it was compared
+// with. Existing rows: never measured (the prior).
+const char* kSchemaV4 = R"sql(
+ALTER TABLE segment_state ADD COLUMN measurements INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE segment_state ADD COLUMN measurement_info_a REAL NOT NULL DEFAULT 0;
+ALTER TABLE segment_state ADD COLUMN measurement_info_b REAL NOT NULL DEFAULT 0;
+ALTER TABLE segment_state ADD COLUMN theta_p10 REAL NOT NULL DEFAULT 1;
+ALTER TABLE segment_state ADD COLUMN theta_p50 REAL NOT NULL DEFAULT 1;
+ALTER TABLE segment_state ADD COLUMN theta_p90 REAL NOT NULL DEFAULT 1;
+ALTER TABLE segment_state ADD COLUMN last_measurement_utime INTEGER NOT NULL DEFAULT 0;
+CREATE TABLE IF NOT EXISTS measurement(
+  segment_id TEXT NOT NULL,
+  utime INTEGER NOT NULL,
+  source_id TEXT NOT NULL,
+  kind TEXT NOT NULL,
+  settlement_mm REAL NOT NULL,
+  sigma_mm REAL NOT NULL,
+  forecast_mm REAL NOT NULL);
+CREATE INDEX IF NOT EXISTS measurement_segment ON measurement(segment_id, utime);
+)sql";
+
 }  // namespace
 
 void Store::fail(const std::string& what) const {
@@ -106,7 +129,7 @@ Store::Store(const std::string& path) : path_(path) {
 }
 
 void Store::close() {
-  for (sqlite3_stmt** st : {&put_state_, &put_cursor_, &put_maint_, &put_audit_}) {
+  for (sqlite3_stmt** st : {&put_state_, &put_cursor_, &put_maint_, &put_audit_, &put_meas_}) {
     sqlite3_finalize(*st);
     *st = nullptr;
   }
@@ -135,33 +158,24 @@ void Store::open() {
                      std::to_string(kSchemaVersion) + "); upgrade tracksettle-runtime");
   }
   // Migrations by user_version, each in its own transaction: 0 -> 1 creates the tables, 1 -> 2
-  // adds the audit log, 2 -> 3 the maintenance kind and last-heard columns. Stored rows are kept.
-  if (version < 1) {
+  // adds the audit log, 2 -> 3 the maintenance kind and last-heard columns, 3 -> 4 measured
+  // settlement. Stored rows are kept.
+  const std::array<const char*, kSchemaVersion> steps = {kSchemaV1, kSchemaV2, kSchemaV3, kSchemaV4};
+  for (int v = version; v < kSchemaVersion; ++v) {
     exec("BEGIN IMMEDIATE");
-    exec(kSchemaV1);
-    exec("PRAGMA user_version=1");
-    exec("COMMIT");
-  }
-  if (version < 2) {
-    exec("BEGIN IMMEDIATE");
-    exec(kSchemaV2);
-    exec("PRAGMA user_version=2");
-    exec("COMMIT");
-  }
-  if (version < 3) {
-    exec("BEGIN IMMEDIATE");
-    exec(kSchemaV3);
-    exec("PRAGMA user_version=3");
+    exec(steps[static_cast<std::size_t>(v)]);
+    exec("PRAGMA user_version=" + std::to_string(v + 1));
     exec("COMMIT");
   }
   auto prep = [&](const char* sql, sqlite3_stmt** out) {
     if (sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT, out, nullptr) != SQLITE_OK) fail("preparing statements");
   };
   // Whole rows: every column is written, so REPLACE is the upsert.
-  prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
+  prep("INSERT OR REPLACE INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", &put_state_);
   prep("INSERT OR REPLACE INTO source_cursor VALUES(?,?,?,?,?,?,?,?)", &put_cursor_);
   prep("INSERT INTO maintenance VALUES(?,?,?)", &put_maint_);
   prep("INSERT INTO audit VALUES(?,?,?,?,?,?,?,?)", &put_audit_);
+  prep("INSERT INTO measurement VALUES(?,?,?,?,?,?,?)", &put_meas_);
 }
 
 Store::~Store() { close(); }
@@ -229,7 +243,8 @@ void Store::load(Engine& engine) {
                          "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
                          "t.axles_total, t.settlement_p10_mm, t.settlement_mm, t.settlement_p90_mm, "
                          "t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.factor_weight, t.last_utime, "
-                         "t.pending_cycles, t.last_maintenance_utime, t.last_maintenance_kind, t.last_heard_unix_s "
+                         "t.pending_cycles, t.last_maintenance_utime, t.last_maintenance_kind, t.last_heard_unix_s, "
+                         "t.measurements, t.measurement_info_a, t.measurement_info_b, t.last_measurement_utime "
                          "FROM segments s LEFT JOIN segment_state t USING(segment_id) ORDER BY s.segment_id",
                          -1, &st, nullptr) != SQLITE_OK) {
     fail("reading segments");
@@ -261,6 +276,10 @@ void Store::load(Engine& engine) {
       const int kind = sqlite3_column_int(st, 17);
       s.last_maintenance_kind = kind == 1 || kind == 2 ? static_cast<MaintenanceKind>(kind) : MaintenanceKind::None;
       s.last_receipt_wall_s = sqlite3_column_double(st, 18);
+      s.posterior.measurements = sqlite3_column_int(st, 19);
+      s.posterior.info_a = sqlite3_column_double(st, 20);
+      s.posterior.info_b = sqlite3_column_double(st, 21);
+      s.last_measurement_utime = sqlite3_column_int64(st, 22);
     }
     engine.add_segment(s);
   }
@@ -323,6 +342,11 @@ void Store::write_segment(const Engine& engine, const Segment& s) {
   sqlite3_bind_int64(st, 14, s.last_maintenance_utime);
   sqlite3_bind_int(st, 15, static_cast<int>(s.last_maintenance_kind));
   sqlite3_bind_double(st, 16, s.last_receipt_wall_s);
+  sqlite3_bind_int(st, 17, s.posterior.measurements);
+  sqlite3_bind_double(st, 18, s.posterior.info_a);
+  sqlite3_bind_double(st, 19, s.posterior.info_b);
+  for (int q = 0; q < 3; ++q) sqlite3_bind_double(st, 20 + q, s.posterior.theta[static_cast<std::size_t>(q)]);
+  sqlite3_bind_int64(st, 23, s.last_measurement_utime);
   step_in_commit(st, "writing segment state");
 }
 
@@ -363,6 +387,7 @@ void Store::begin_commit(Engine& engine) {
   }
   audit_count_ = engine.audit().size();
   maint_count_ = engine.maintenance_log().size();
+  meas_count_ = engine.measurement_log().size();
 }
 
 void Store::before_change(Segment& s, Cursor* c) {
@@ -425,8 +450,26 @@ bool Store::continue_commit(Engine& engine, std::size_t max_rows) {
     sqlite3_bind_text(st, 3, kind, -1, SQLITE_STATIC);
     step_in_commit(st, "writing the maintenance log");
   }
+  // Likewise the measurements, with the posterior they produced.
+  std::vector<MeasurementEntry>& meas = engine.measurement_log();
+  for (std::size_t i = 0; i < meas_count_; ++i) {
+    const MeasurementEntry& m = meas[i];
+    const Segment& s = engine.segments()[m.segment];
+    sqlite3_stmt* st = put_meas_;
+    const std::string_view src = m.source_id();
+    sqlite3_bind_text(st, 1, s.id.data(), static_cast<int>(s.id.size()), SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, m.utime);
+    sqlite3_bind_text(st, 3, src.data(), static_cast<int>(src.size()), SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, measurement_kind_name(m.kind), -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 5, m.settlement_mm);
+    sqlite3_bind_double(st, 6, m.sigma_mm);
+    sqlite3_bind_double(st, 7, m.forecast_mm);
+    step_in_commit(st, "writing the measurement log");
+  }
   exec("COMMIT");
   in_flight_ = false;
+  meas.erase(meas.begin(), meas.begin() + static_cast<std::ptrdiff_t>(meas_count_));
+  meas_count_ = 0;
   // Keep the entries added meanwhile (no allocation: erase within capacity).
   audit.erase(audit.begin(), audit.begin() + static_cast<std::ptrdiff_t>(audit_count_));
   audit_count_ = 0;

@@ -1,5 +1,5 @@
 // SQLite persistence for the runtime (WAL, synchronous NORMAL, prepared statements).
-// Schema version 3 (PRAGMA user_version; migrations 0 -> 1 -> 2 -> 3); see runtime/README.md.
+// Schema version 4 (PRAGMA user_version; migrations 0 -> 1 -> 2 -> 3 -> 4); see runtime/README.md.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +21,7 @@ class StoreError : public std::runtime_error {
 
 class Store : public CommitHook {
  public:
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
   // Opens (creating if missing) and migrates the database.
   explicit Store(const std::string& path);
   ~Store() override;
@@ -59,10 +59,11 @@ class Store : public CommitHook {
   sqlite3_stmt* put_cursor_ = nullptr;
   sqlite3_stmt* put_maint_ = nullptr;
   sqlite3_stmt* put_audit_ = nullptr;
+  sqlite3_stmt* put_meas_ = nullptr;
   Engine* engine_ = nullptr;             // of the commit in flight
   bool in_flight_ = false;
   std::vector<std::uint32_t> todo_seg_, todo_cur_;
-  std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0, maint_count_ = 0;
+  std::size_t seg_pos_ = 0, cur_pos_ = 0, audit_count_ = 0, maint_count_ = 0, meas_count_ = 0;
   void write_segment(const Engine& e, const Segment& s);
   void write_cursor(const Engine& e, const Cursor& c);
   // One row of the open commit; on failure rolls it back and throws StoreError naming `what`.
