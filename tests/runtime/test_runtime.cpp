@@ -20,6 +20,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "fixtures.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 #include "decode.hpp"
 #include "engine.hpp"
 #include "store.hpp"
@@ -58,6 +59,7 @@ TEST_CASE("message fingerprints are pinned", "[runtime][msgs]") {
   CHECK(static_cast<std::uint64_t>(tracksettle::settlement_prediction_t::getHash()) == 0xcc620eb9be6184f9ULL);
   CHECK(static_cast<std::uint64_t>(tracksettle::maintenance_event_t::getHash()) == 0xd19c46835c1c7a87ULL);
   CHECK(static_cast<std::uint64_t>(tracksettle::runtime_status_t::getHash()) == 0x9d524de969ae1b77ULL);
+  CHECK(static_cast<std::uint64_t>(tracksettle::settlement_measurement_t::getHash()) == 0x3555e9469f0c416dULL);
 }
 
 TEST_CASE("the hand decoder agrees with lcm-gen and rejects hostile bytes", "[runtime][decode]") {
@@ -234,6 +236,28 @@ TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
   }
   CHECK(e.audit().size() == 200);
   CHECK(e.changed().size() == 2);
+  // Measurements: decoded in place, assimilated on a stack grid, logged in a preallocated entry.
+  std::vector<std::vector<unsigned char>> mbufs;
+  for (int k = 1; k <= 100; ++k) {
+    tracksettle::settlement_measurement_t m;
+    m.utime = 1767225600000000LL + 200 * 3600000000LL + k;
+    m.segment_id = k % 2 ? "seg-0" : "seg-1";
+    m.settlement_mm = 10.0 + 0.01 * k;
+    m.sigma_mm = 1.5;
+    m.source_id = "car-1";
+    m.kind = "geometry_car";
+    std::vector<unsigned char> b(static_cast<std::size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    mbufs.push_back(std::move(b));
+  }
+  const long long before_m = g_allocs.load();
+  for (std::size_t k = 0; k < mbufs.size(); ++k) {
+    Measurement m;
+    REQUIRE(decode_measurement(mbufs[k].data(), mbufs[k].size(), m));
+    CHECK(e.measure(m, 0.0) == Outcome::Applied);
+    e.measurement_log().clear();  // as each commit does (the daemon commits after each one)
+  }
+  if (kCountingAllocations) CHECK(g_allocs.load() - before_m == 0);
 }
 
 namespace {
