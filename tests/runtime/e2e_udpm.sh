@@ -5,7 +5,9 @@
 # (3) crash test: a daemon killed with SIGKILL at random moments and restarted ends with the
 # state of an uninterrupted daemon that listened to the same stream, (4) maintenance: a daemon
 # killed a few milliseconds after a tamping or renewal keeps the event and the state it reset
-# together (the event re-sent after the restart is a duplicate where it landed).
+# together (the event re-sent after the restart is a duplicate where it landed), (5) the same
+# for settlement measurements: the posterior and the measurement log survive SIGKILLs a few
+# milliseconds after a measurement.
 # Exit 77 (skipped) when multicast is not available here.
 set -uo pipefail
 rt=$1; pub=$2; dir=$3
@@ -27,7 +29,7 @@ EOC
     VALUES(1, '2026-12-13T00:00:00Z', 'log', 'a=1.5 b=1.2', 'a=2 b=1.5', 'a=2.5 b=1.8', 4.0);" || exit 1
   for k in $(seq 0 9); do sqlite3 "$1.sqlite" "INSERT INTO segments(segment_id, line, warning_mm, limit_mm) VALUES('seg-$k', 'L1', 20, 30);"; done
 }
-state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles), printf('%.9e', breakage_cycles), last_maintenance_utime, last_maintenance_kind FROM segment_state ORDER BY segment_id;"; }
+state() { sqlite3 "$1.sqlite" "SELECT segment_id, axles_total, printf('%.9e', settlement_mm), printf('%.9e', equivalent_cycles), printf('%.9e', breakage_cycles), last_maintenance_utime, last_maintenance_kind, measurements, printf('%.9e', measurement_info_a), printf('%.9e', measurement_info_b), printf('%.9e', theta_p50), last_measurement_utime FROM segment_state ORDER BY segment_id;"; }
 fail() { echo "FAIL: $*"; exit 1; }
 # Waits (up to 20 s; the sanitizer build is several times slower) until the committed state of
 # database $1 satisfies the SQL condition $2; returns 1 if it never does.
@@ -119,6 +121,23 @@ for r in 1 2 3 4 5 6; do
   "$pub" --url "$url" --segments 10 --messages 10 --axles 3 --boot 5 --start-seq $((600 + r)) 2> /dev/null
 done
 wait_for crash "$(axles_are 18180)"; wait_for ref "$(axles_are 18180)"
+# Measurements: one on each of four segments (at the last round's time plus r seconds, after
+# their tamping), the daemon killed 0-40 ms later, re-sent until stored.
+for r in 1 2 3 4; do
+  u=$((t0 + 600000000 * 605 + 1000000 * r))
+  seg="seg-$((r + 2))"
+  "$pub" --url "$url" --measurement "$seg:$((8 + r)).25:1.5" --start-utime $u 2> /dev/null
+  sleep 0.0$((RANDOM % 5))
+  kill -KILL $crash; wait $crash 2> /dev/null; kills=$((kills + 1))
+  "$rt" --config crash.toml --quiet & crash=$!
+  stored="(SELECT last_measurement_utime FROM segment_state WHERE segment_id = '$seg') = $u"
+  for _ in $(seq 10); do
+    sleep 0.5
+    "$pub" --url "$url" --measurement "$seg:$((8 + r)).25:1.5" --start-utime $u 2> /dev/null
+    wait_for crash "$stored" && break
+  done
+  wait_for ref "$stored" || fail "reference: measurement of $seg not stored"
+done
 kill -TERM $ref $crash; wait $ref; wait $crash
 [ "$(state ref)" = "$(state crash)" ] || { diff <(state ref) <(state crash); fail "state after $kills SIGKILLs differs from the uninterrupted run"; }
 m=$(sqlite3 crash.sqlite "SELECT SUM(axles_total) FROM segment_state;")
@@ -130,6 +149,11 @@ maint() { sqlite3 "$1.sqlite" "SELECT segment_id, utime, kind FROM maintenance O
 sqlite3 crash.sqlite "SELECT s.segment_id, s.last_maintenance_utime, COALESCE((SELECT MAX(utime) FROM maintenance m WHERE m.segment_id = s.segment_id), 0) FROM segment_state s;" \
   | awk -F'|' '$2 != $3 { bad = 1; print "maintenance log and state disagree: " $0 } END { exit bad }' || fail "a maintenance event without the state it reset"
 [ $kills -gt 0 ] || fail "the crash test never killed the daemon"
+meas() { sqlite3 "$1.sqlite" "SELECT segment_id, utime, source_id, kind, settlement_mm, sigma_mm, printf('%.9e', forecast_mm) FROM measurement ORDER BY 1, 2;"; }
+[ "$(meas ref | wc -l)" = "4" ] || fail "reference: $(meas ref | wc -l) measurement rows, expected 4"
+[ "$(meas ref)" = "$(meas crash)" ] || { diff <(meas ref) <(meas crash); fail "measurement log after the SIGKILLs differs from the uninterrupted run"; }
+[ "$(sqlite3 crash.sqlite "SELECT COUNT(*) FROM segment_state WHERE measurements = 1 AND theta_p50 != 1")" = "4" ] \
+  || fail "crash: the four measured segments do not all hold a posterior"
 # The audit log is written in the same transactions as the state: per segment its increments
 # add up to the stored axle count, however often the daemon was killed.
 audit_sum() { sqlite3 "$1.sqlite" "SELECT s.segment_id, s.axles_total, COALESCE((SELECT SUM(axles) FROM audit a WHERE a.segment_id = s.segment_id), 0) FROM segment_state s ORDER BY 1;"; }
@@ -138,4 +162,4 @@ audit_sum crash | awk -F'|' '$2 != $3 { bad = 1; print "audit mismatch: " $0 } E
 # under load, and the next cumulative count then carries its axles).
 [ "$(sqlite3 live.sqlite 'SELECT SUM(axles) FROM audit')" = "$(sqlite3 replay.sqlite 'SELECT SUM(axles) FROM audit')" ] || fail "audit: replay logs other axles than live"
 echo "audit: per segment the logged increments add up to the stored axles after the crashes; replay logs the same axles as live"
-echo "crash: $kills SIGKILLs (6 right after a tamping or renewal), final state and maintenance log identical to the uninterrupted daemon (18180 axles)"
+echo "crash: $kills SIGKILLs (6 right after a tamping or renewal, 4 after a measurement), final state, maintenance and measurement logs identical to the uninterrupted daemon (18180 axles)"

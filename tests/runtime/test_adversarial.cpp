@@ -1,5 +1,6 @@
 // The engine as an adversary uses it: seeded random interleavings of valid, duplicated,
-// reordered, restarted (boot_id), absurd and crafted load counts and maintenance events from
+// reordered, restarted (boot_id), absurd and crafted load counts, maintenance events and
+// settlement measurements from
 // several sources on several segments, with commits in flight and restarts (engine and SQLite
 // store closed and reopened) at random points. Checked against a reference model of the rules
 // in runtime/README.md written here from the README alone (it calls nothing of the engine's),
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "fixtures.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 
 using namespace ts::runtime;
 using namespace ts::runtime::test;
@@ -55,6 +57,12 @@ struct RefSegment {
   int maint_applied = 0;
   std::array<double, 3> s{};
   double breakage = 0.0;
+  // Traffic rate and load factor, moving averages in message time (README, "Model").
+  double rate = 0.0, pending = 0.0, mean_factor = 1.0, factor_weight = 0.0;
+  // Measured settlement: the posterior's sums (README, "Measured settlement").
+  std::int64_t meas_utime = 0;
+  int meas_n = 0, meas_applied = 0;
+  double info_a = 0.0, info_b = 0.0;
 };
 
 struct RefCursor {
@@ -68,7 +76,7 @@ struct Reference {
   std::map<std::pair<std::string, std::string>, RefCursor> cur;
   std::map<std::string, double> heard;  // source -> wall time of its last applied count
   std::int64_t newest = 0;
-  RefCounts all, maint;
+  RefCounts all, maint, meas;
 
   static bool good_id(const std::string& id) {
     if (id.empty() || id.size() > 63) return false;
@@ -120,18 +128,73 @@ struct Reference {
     for (std::size_t k = 0; k < n; ++k) total += m.axles_cumulative[k] - base[k];
     if (total > 100000) return Outcome::Rejected;  // max_axles_per_message
     // Applied: each bin's cycles at F = axle_t / 30 harden every curve: F s(s^-1(S/F) + n).
+    double cycles = 0.0, factor_cycles = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
       const std::int64_t d = m.axles_cumulative[k] - base[k];
       if (d <= 0) continue;
       const double F = m.axle_load_t[k] / 30.0;
       for (std::size_t b = 0; b < 3; ++b) s.s[b] = F * law(b, law_inverse(b, s.s[b] / F) + static_cast<double>(d));
       s.breakage += static_cast<double>(d) * F;
+      cycles += static_cast<double>(d);
+      factor_cycles += static_cast<double>(d) * F;
     }
     s.axles += static_cast<std::int64_t>(total);
+    traffic(s, m.utime, cycles, factor_cycles);
     s.last_utime = std::max(s.last_utime, m.utime);
     newest = std::max(newest, m.utime);
     cur[key] = RefCursor{m.boot_id, m.seq, m.axle_load_t, m.axles_cumulative};
     heard[m.source_id] = now;
+    return Outcome::Applied;
+  }
+
+  // The cycles of (last_utime, utime] over its length, averaged with a time constant of a day;
+  // cycles at an unchanged utime wait for the next one; the first count starts the clock.
+  static void traffic(RefSegment& s, std::int64_t utime, double cycles, double factor_cycles) {
+    if (s.last_utime > 0 && utime > s.last_utime) {
+      const double dt = 1e-6 * static_cast<double>(utime - s.last_utime), keep = std::exp(-dt / 86400.0);
+      const double inst = (s.pending + cycles) / dt;
+      s.rate = s.rate == 0.0 ? inst : inst + keep * (s.rate - inst);
+      s.pending = 0.0;
+      s.factor_weight *= keep;
+    } else if (s.last_utime > 0) {
+      s.pending += cycles;
+    }
+    if (cycles > 0.0) {
+      s.mean_factor = (s.mean_factor * s.factor_weight + factor_cycles) / (s.factor_weight + cycles);
+      s.factor_weight += cycles;
+    }
+  }
+
+  Outcome measurement(const tracksettle::settlement_measurement_t& m, double now) {
+    const Outcome o = classify_and_apply(m, now);
+    all.add(o);
+    meas.add(o);
+    return o;
+  }
+  Outcome classify_and_apply(const tracksettle::settlement_measurement_t& m, double now) {
+    const bool kind = m.kind == "geometry_car" || m.kind == "levelling" || m.kind == "sensor";
+    if (!good_id(m.segment_id) || !good_id(m.source_id) || !kind || m.utime <= 0) return Outcome::Malformed;
+    if (!(m.settlement_mm >= -100.0 && m.settlement_mm <= 1000.0 && m.sigma_mm >= 0.01 && m.sigma_mm <= 100.0))
+      return Outcome::Malformed;  // also NaN
+    auto sit = seg.find(m.segment_id);
+    if (sit == seg.end() || !sit->second.registered) return Outcome::UnknownSegment;
+    if (future(m.utime, now)) return Outcome::Rejected;
+    RefSegment& s = sit->second;
+    if (m.utime == s.meas_utime) return Outcome::Duplicate;
+    if (m.utime < s.meas_utime || m.utime < s.maint_utime) return Outcome::OutOfOrder;
+    // The forecast (P50, theta = 1) at the measurement's time: before the newest count, the
+    // cycles counted since then at the traffic rate come off the P50 curve.
+    double f = s.s[1];
+    if (m.utime < s.last_utime && s.rate > 0.0 && s.s[1] > 0.0) {
+      const double n = law_inverse(1, s.s[1] / s.mean_factor) - s.rate * 1e-6 * static_cast<double>(s.last_utime - m.utime);
+      f = n > 0.0 ? s.mean_factor * law(1, n) : 0.0;
+    }
+    s.info_a += f * f / (m.sigma_mm * m.sigma_mm);
+    s.info_b += f * m.settlement_mm / (m.sigma_mm * m.sigma_mm);
+    ++s.meas_n;
+    ++s.meas_applied;
+    s.meas_utime = m.utime;
+    newest = std::max(newest, m.utime);
     return Outcome::Applied;
   }
 
@@ -152,7 +215,11 @@ struct Reference {
     if (std::make_pair(e.utime, rank) < std::make_pair(s.maint_utime, s.maint_rank) || e.utime < s.last_utime)
       return Outcome::OutOfOrder;
     s.s = {0.0, 0.0, 0.0};
-    if (rank == 2) s.breakage = 0.0;
+    if (rank == 2) {  // renewal: new ballast, the posterior back to the prior
+      s.breakage = 0.0;
+      s.meas_n = 0;
+      s.info_a = s.info_b = 0.0;
+    }
     s.maint_utime = e.utime;
     s.maint_rank = rank;
     ++s.maint_applied;
@@ -179,6 +246,7 @@ struct Stream {
   std::map<std::pair<int, int>, Counter> counters;
   std::vector<tracksettle::load_count_t> sent;          // for duplicates and reordering
   std::vector<tracksettle::maintenance_event_t> sent_m;
+  std::vector<tracksettle::settlement_measurement_t> sent_g;
 
   explicit Stream(std::uint64_t seed) : rng(seed) {}
   std::int64_t uniform(std::int64_t lo, std::int64_t hi) { return std::uniform_int_distribution<std::int64_t>(lo, hi)(rng); }
@@ -281,6 +349,37 @@ struct Stream {
     sent_m.push_back(e);
     return e;
   }
+
+  // A measurement: mostly genuine (taken up to 2 h before now, so sometimes before counts
+  // already applied), sometimes absurd or crafted.
+  tracksettle::settlement_measurement_t measurement() {
+    tracksettle::settlement_measurement_t m;
+    m.segment_id = "seg-" + std::to_string(uniform(0, kSegments - 1));
+    m.utime = clock - uniform(0, 7200) * kSecondUs;
+    m.settlement_mm = std::uniform_real_distribution<double>(-2.0, 40.0)(rng);
+    m.sigma_mm = std::uniform_real_distribution<double>(0.3, 3.0)(rng);
+    m.source_id = "car-" + std::to_string(uniform(0, 2));
+    m.kind = std::array<const char*, 3>{"geometry_car", "levelling", "sensor"}[static_cast<std::size_t>(uniform(0, 2))];
+    switch (uniform(0, 14)) {
+      case 0: m.settlement_mm = NAN; break;
+      case 1: m.sigma_mm = 0.0; break;
+      case 2: m.settlement_mm = 1e9; break;
+      case 3: m.sigma_mm = INFINITY; break;
+      case 4: m.kind = "drone"; break;
+      case 5: m.source_id += "\n"; break;
+      case 6: m.segment_id = "seg-" + std::to_string(kSegments); break;
+      case 7: m.utime += 3 * kDayUs; break;
+      case 8: m.utime = chance(0.5) ? 0 : -7; break;
+      case 9: m.utime -= 3 * kDayUs; break;  // before a maintenance event, or the last measurement
+      default: break;
+    }
+    sent_g.push_back(m);
+    return m;
+  }
+  tracksettle::settlement_measurement_t recent_measurement() {
+    const std::int64_t n = static_cast<std::int64_t>(sent_g.size());
+    return sent_g[static_cast<std::size_t>(uniform(std::max<std::int64_t>(0, n - 4), n - 1))];
+  }
 };
 
 std::vector<unsigned char> encode_any(const auto& m) {
@@ -319,7 +418,7 @@ bool near(double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(1.0, 
 struct Daemon {
   std::unique_ptr<Store> store;
   std::unique_ptr<Engine> engine;
-  Counters past, past_maint;  // of earlier lifetimes (counters are not stored)
+  Counters past, past_maint, past_meas;  // of earlier lifetimes (counters are not stored)
   explicit Daemon(const std::string& db) { open(db); }
   void open(const std::string& db) {
     store = std::make_unique<Store>(db);
@@ -332,6 +431,7 @@ struct Daemon {
     store->commit(*engine);
     add(past, engine->counters());
     add(past_maint, engine->maintenance_counters());
+    add(past_meas, engine->measurement_counters());
     engine->set_commit_hook(nullptr);
     engine.reset();
     store.reset();
@@ -345,6 +445,11 @@ struct Daemon {
   Counters total_maint() const {
     Counters c = past_maint;
     add(c, engine->maintenance_counters());
+    return c;
+  }
+  Counters total_meas() const {
+    Counters c = past_meas;
+    add(c, engine->measurement_counters());
     return c;
   }
 };
@@ -410,6 +515,19 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
       if (expect == Outcome::Applied) d.store->commit(*d.engine);
       continue;
     }
+    if (action < 0.18 && action >= 0.15) {  // a settlement measurement (or a copy of an earlier one)
+      const tracksettle::settlement_measurement_t g =
+          gen.chance(0.3) && !gen.sent_g.empty() ? gen.recent_measurement() : gen.measurement();
+      const auto buf = encode_any(g);
+      Measurement mg;
+      REQUIRE(decode_measurement(buf.data(), buf.size(), mg));
+      const Outcome expect = ref.measurement(g, now);
+      ++seen[expect];
+      CHECK(d.engine->measure(mg, now) == expect);
+      CHECK(plain.measure(mg, now) == expect);
+      if (expect == Outcome::Applied) d.store->commit(*d.engine);  // as the daemon does
+      continue;
+    }
     if (action < 0.12) {  // restart of engine and store
       d.restart(db);
       ++restarts;
@@ -426,7 +544,7 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
     if (action < 0.25 && !gen.sent.empty()) {
       m = gen.sent[static_cast<std::size_t>(gen.uniform(std::max<std::int64_t>(0, static_cast<std::int64_t>(gen.sent.size()) - 60),
                                                         static_cast<std::int64_t>(gen.sent.size()) - 1))];
-    } else if (action < 0.29) {
+    } else if (action < 0.31) {
       gen.restart_source(src, seg);
       m = gen.next_count(src, seg);
     } else if (action < 0.40) {
@@ -458,12 +576,18 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
   CHECK(ref.maint.by[Outcome::Applied] > 10);
   CHECK(ref.maint.by[Outcome::Duplicate] > 5);
   CHECK(ref.maint.by[Outcome::OutOfOrder] > 5);
+  CHECK(ref.meas.by[Outcome::Applied] > 25);
+  CHECK(ref.meas.by[Outcome::Duplicate] > 5);
+  CHECK(ref.meas.by[Outcome::OutOfOrder] > 5);
+  CHECK(ref.meas.by[Outcome::Malformed] > 20);
   CHECK(restarts > 20);
   CHECK(silences > 5);
   CHECK(in_flight_msgs > 20);
   // Counters: the reference's, summed over the restarted engine's lifetimes, and the plain one's.
   check_counts(d.total(), ref.all);
   check_counts(d.total_maint(), ref.maint);
+  check_counts(d.total_meas(), ref.meas);
+  check_counts(plain.measurement_counters(), ref.meas);
   check_counts(plain.counters(), ref.all);
   CHECK(e.newest_utime() == ref.newest);
   CHECK(plain.newest_utime() == ref.newest);
@@ -483,6 +607,17 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
     CHECK(s.last_utime == r.last_utime);
     CHECK(s.last_maintenance_utime == r.maint_utime);
     CHECK(static_cast<int>(s.last_maintenance_kind) == r.maint_rank);
+    CHECK(near(s.rate_cycles_per_s, r.rate));
+    CHECK(near(s.mean_factor, r.mean_factor));
+    CHECK(s.last_measurement_utime == r.meas_utime);
+    CHECK(s.posterior.measurements == r.meas_n);
+    CHECK(near(s.posterior.info_a, r.info_a));
+    CHECK(near(s.posterior.info_b, r.info_b));
+    CHECK(s.posterior.measurements == p.posterior.measurements);
+    CHECK(s.posterior.info_a == p.posterior.info_a);
+    CHECK(s.posterior.info_b == p.posterior.info_b);
+    CHECK(s.posterior.theta == p.posterior.theta);
+    CHECK(s.last_measurement_utime == p.last_measurement_utime);
     // The restarted engine and the uninterrupted one: the same state, bit for bit.
     CHECK(s.axles_total == p.axles_total);
     CHECK(s.settlement_mm == p.settlement_mm);
@@ -499,6 +634,7 @@ TEST_CASE("adversarial streams with restarts end like the reference model and an
     // maintenance row per applied event.
     CHECK(query(db, "SELECT COALESCE(SUM(axles), 0) FROM audit WHERE segment_id = '" + id + "'") == r.axles);
     CHECK(query(db, "SELECT COUNT(*) FROM maintenance WHERE segment_id = '" + id + "'") == r.maint_applied);
+    CHECK(query(db, "SELECT COUNT(*) FROM measurement WHERE segment_id = '" + id + "'") == r.meas_applied);
   }
   // Cursors: the same counters in all three.
   CHECK(e.cursors().size() == ref.cur.size());

@@ -5,7 +5,10 @@
 //   tracksettle-traffic [--url URL] [--channel TRACK_LOAD] [--segments N] [--messages M]
 //                       [--axles A] [--bins B] [--boot ID] [--start-seq S] [--start-utime US]
 //                       [--interval-s DT] [--rate MSG_PER_S] [--utime-now]
-//                       [--maintenance SEGMENT:KIND]
+//                       [--maintenance SEGMENT:KIND] [--measurement SEGMENT:MM[:SIGMA_MM]]
+// --maintenance and --measurement publish one maintenance_event_t (TRACK_MAINTENANCE) or one
+// settlement_measurement_t (TRACK_MEASUREMENT, kind geometry_car, sigma 1.5 mm unless given,
+// source tracksettle-traffic) at --start-utime, and nothing else.
 // --utime-now stamps each message with the wall clock at sending (instead of the synthetic
 // clock start-utime + round x interval-s), so a listener can measure publish-to-prediction
 // latency (tracksettle-listen).
@@ -31,6 +34,7 @@
 
 #include "tracksettle/load_count_t.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 #include "timefmt.hpp"
 #include "timetable.hpp"
 
@@ -89,7 +93,7 @@ struct Pacer {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url = "udpm://239.255.76.67:7667?ttl=0", channel = "TRACK_LOAD", maint;
+  std::string url = "udpm://239.255.76.67:7667?ttl=0", channel = "TRACK_LOAD", maint, measured;
   std::string timetable, replay, record, duration = "1d";
   bool heavy = false, start_given = false;
   double speedup = 1.0;
@@ -134,12 +138,14 @@ int main(int argc, char** argv) {
                     "  timetable: (--timetable FILE.toml | --heavy-haul) [--seed S] [--duration 2y] [--speedup X]\n"
                     "             [--start-utime US] [--record FILE.csv]\n"
                     "  replay:    --replay-csv FILE.csv [--speedup X]\n"
-                    "  all:       [--url URL] [--channel TRACK_LOAD] [--maintenance SEGMENT:KIND]\n");
+                    "  all:       [--url URL] [--channel TRACK_LOAD] [--maintenance SEGMENT:KIND]\n"
+                    "             [--measurement SEGMENT:MM[:SIGMA_MM]]\n");
         return 0;
       }
       else if (a == "--interval-s") interval_s = std::stod(next());
       else if (a == "--rate") rate = std::stod(next());
       else if (a == "--maintenance") maint = next();
+      else if (a == "--measurement") measured = next();
       else if (a == "--utime-now") utime_now = true;
       else {
         std::fprintf(stderr, "error: unknown argument %s (see the header of tools/traffic/publish.cpp)\n", a.c_str());
@@ -208,6 +214,25 @@ int main(int argc, char** argv) {
     e.segment_id = maint.substr(0, colon);
     e.kind = colon == std::string::npos ? "tamping" : maint.substr(colon + 1);
     lc.publish("TRACK_MAINTENANCE", &e);
+    return 0;
+  }
+  if (!measured.empty()) {
+    tracksettle::settlement_measurement_t g;
+    const auto c1 = measured.find(':');
+    const auto c2 = c1 == std::string::npos ? c1 : measured.find(':', c1 + 1);
+    try {
+      if (c1 == std::string::npos) throw std::invalid_argument("no value");
+      g.settlement_mm = std::stod(measured.substr(c1 + 1, c2 == std::string::npos ? std::string::npos : c2 - c1 - 1));
+      g.sigma_mm = c2 == std::string::npos ? 1.5 : std::stod(measured.substr(c2 + 1));
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "error: --measurement %s: expected SEGMENT:MM or SEGMENT:MM:SIGMA_MM\n", measured.c_str());
+      return 2;
+    }
+    g.utime = start_utime;
+    g.segment_id = measured.substr(0, c1);
+    g.source_id = "tracksettle-traffic";
+    g.kind = "geometry_car";
+    lc.publish("TRACK_MEASUREMENT", &g);
     return 0;
   }
   std::vector<tracksettle::load_count_t> m(static_cast<std::size_t>(segments));
