@@ -71,7 +71,7 @@ python3 -c 'import json,sys; json.load(open(sys.argv[1]))' out.txt 2> /dev/null 
 echo "usage errors: exit 2 naming the argument; the database unchanged byte for byte"
 
 # A writer holds a write transaction for 3 s: the query still answers with the committed state.
-sqlite3 db.sqlite "INSERT INTO segment_state VALUES('seg-0',1,100,0,1,2,3,0,0.01,1,1,1798761600000000,0,0,0,-1);"
+sqlite3 db.sqlite "INSERT INTO segment_state VALUES('seg-0',1,100,0,1,2,3,0,0.01,1,1,1798761600000000,0,0,0,-1,0,0,0,1,1,1,0);"
 { echo "BEGIN IMMEDIATE; UPDATE segment_state SET settlement_mm = 25 WHERE segment_id = 'seg-0';"; sleep 3; echo "COMMIT;"; } \
   | sqlite3 db.sqlite & writer=$!
 sleep 0.5

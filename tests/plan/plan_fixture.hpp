@@ -42,7 +42,9 @@ inline std::string fresh_db(const std::string& name, const std::vector<SegmentSp
     std::ostringstream r;
     r.precision(17);
     r << "INSERT INTO segment_state VALUES('" << s.id << "',1,1000," << n_of(s.s50, 2, 2) << "," << s.s10 << "," << s.s50
-      << "," << s.s90 << ",0," << s.rate << "," << s.factor << ",1," << kT0 << ",0,0,0,-1)";  // + schema v3: last_maintenance_kind, last_heard_unix_s
+      << "," << s.s90 << ",0," << s.rate << "," << s.factor << ",1," << kT0 << ",0,0,0,-1,0,0,0,1,1,1,0)";
+    // + schema v3: last_maintenance_kind, last_heard_unix_s; v4: measurements, their sums,
+    // theta P10/P50/P90, last_measurement_utime (never measured)
     st.exec(r.str());
   }
   return db;

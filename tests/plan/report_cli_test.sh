@@ -17,7 +17,7 @@ c.execute("INSERT INTO calibration(calibration_id, created_utc, law, params_p10,
 for k in range(20000):
     s = 3 + (k * 7919 % 1000) / 100.0
     c.execute("INSERT INTO segments VALUES(?, ?, ?, ?, 10, 15)", ("seg-%05d" % k, "L%d" % (k % 4), k // 4 * 200.0, k // 4 * 200.0 + 200))
-    c.execute("INSERT INTO segment_state VALUES(?,1,1000,0,?,?,?,0,0.03,1,1,1798761600000000,0,0,0,-1)", ("seg-%05d" % k, 0.8 * s, s, 1.2 * s))
+    c.execute("INSERT INTO segment_state VALUES(?,1,1000,0,?,?,?,0,0.03,1,1,1798761600000000,0,0,0,-1,0,0,0,1,1,1,0)", ("seg-%05d" % k, 0.8 * s, s, 1.2 * s))
 c.commit()
 PY
 sum=$(md5sum db.sqlite)

@@ -30,7 +30,7 @@ sqlite3 db.sqlite "INSERT INTO calibration(calibration_id, created_utc, law, par
 for k in $(seq 0 19); do
   s=$(awk -v k=$k 'BEGIN { printf "%.3f", 4 + 9 * (0.5 + 0.5 * sin(k * 0.7)) }')
   sqlite3 db.sqlite "INSERT INTO segments VALUES('seg-$k', 'Demo', $((k * 200)), $((k * 200 + 200)), 10, 15);
-    INSERT INTO segment_state VALUES('seg-$k', 1, 100000, 0, 0.75 * $s, $s, 1.3 * $s, 0, 0.035, 1, 1, 1798761600000000, 0, 0, 0, -1);" \
+    INSERT INTO segment_state VALUES('seg-$k', 1, 100000, 0, 0.75 * $s, $s, 1.3 * $s, 0, 0.035, 1, 1, 1798761600000000, 0, 0, 0, -1, 0, 0, 0, 1, 1, 1, 0);" \
     || fail "segments"
 done
 "$report" --db db.sqlite --out line.html > /dev/null || fail "tracksettle-report exit $?"

@@ -18,6 +18,8 @@
 #include "plan_fixture.hpp"
 #include "schedule.hpp"
 #include "timefmt.hpp"
+#include "decode.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 
 using namespace plan_test;
 using ts::planning::iso_utc;
@@ -451,4 +453,59 @@ TEST_CASE("reads during random commits see one committed state each (snapshot pe
   CHECK(reads > 10);
   CHECK(torn == 0);
   CHECK(backwards == 0);
+}
+
+TEST_CASE("measured settlement: the segment shows its points beside the forecast, dates use the posterior, due order",
+          "[plan][measurement]") {
+  const std::string db = fresh_db("ts_plan_measured.sqlite", {due_in("A", 30), due_in("B", 60), due_in("C", 90)});
+  // The runtime assimilates a measurement of C at its state's time: 11.5 mm +- 0.2 mm where the
+  // calibration's P50 is 10 mm.
+  ts::runtime::Prediction daemon;
+  {
+    ts::runtime::Store st(db);
+    ts::runtime::Engine e(st.load_calibration(0), ts::runtime::Settings{});
+    st.load(e);
+    tracksettle::settlement_measurement_t m;
+    m.utime = kT0;
+    m.segment_id = "C";
+    m.settlement_mm = 11.5;
+    m.sigma_mm = 0.2;
+    m.source_id = "car-7";
+    m.kind = "levelling";
+    std::vector<unsigned char> buf(static_cast<std::size_t>(m.getEncodedSize()));
+    m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+    ts::runtime::Measurement d;
+    REQUIRE(ts::runtime::decode_measurement(buf.data(), buf.size(), d));
+    REQUIRE(e.measure(d, 0.0) == ts::runtime::Outcome::Applied);
+    st.commit(e);
+    daemon = e.predict(*e.find_segment("C"), 0.0);
+  }
+  auto c = ctx(db);
+  std::ostringstream out;
+  ts::plan::run_due(c, {"180d", "", "p50", 0.0}, out);
+  const auto rows = csv(out.str());
+  REQUIRE(rows.size() == 4);
+  // Measured 15 % above its forecast, C (90 days by the calibration) is now due first, on the
+  // date the daemon publishes, with the posterior's P50 settlement.
+  CHECK(rows[1][1] == "C");
+  CHECK(rows[1][8] == iso_utc(daemon.limit_p50_utime));
+  CHECK(std::stod(rows[1][5]) == Approx(daemon.settlement_mm).epsilon(1e-9));
+  CHECK(daemon.settlement_mm > 11.0);
+  CHECK(rows[2][1] == "A");
+  CHECK(rows[3][1] == "B");
+  std::ostringstream seg;
+  ts::plan::run_segment(c, "C", seg);
+  const std::string text = seg.str();
+  const auto measured = csv(text.substr(text.find("utc,kind,source_id")));
+  REQUIRE(measured.size() == 2);
+  CHECK(measured[1][0] == iso_utc(kT0));
+  CHECK(measured[1][1] == "levelling");
+  CHECK(measured[1][2] == "car-7");
+  CHECK(std::stod(measured[1][3]) == 11.5);
+  CHECK(std::stod(measured[1][4]) == 0.2);
+  CHECK(std::stod(measured[1][5]) == Approx(10.0).epsilon(1e-12));  // the calibration's P50 then
+  CHECK(std::stod(measured[1][6]) == Approx(daemon.settlement_mm).epsilon(1e-9));  // theta_p50 x 10 mm
+  // The forecast goes on from the posterior: P50 settlement a month on on the scaled P50 curve.
+  const auto fc = csv(text.substr(text.rfind("months,")));
+  CHECK(std::stod(fc[1][3]) > daemon.settlement_mm);
 }

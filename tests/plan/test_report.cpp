@@ -9,7 +9,10 @@
 #include <sstream>
 
 #include "plan_fixture.hpp"
+#include "decode.hpp"
 #include "report.hpp"
+#include "table.hpp"
+#include "tracksettle/settlement_measurement_t.hpp"
 
 using namespace plan_test;
 
@@ -35,6 +38,7 @@ std::string page(const std::string& db) {
   in.segments = d.segments({});
   in.calibrations = d.calibrations();
   in.maintenance = d.maintenance("", 20);
+  in.measurements = d.measurements("");
   in.now = d.newest_utime();
   ts::planning::Forecaster f(in.calibrations, {});
   std::ostringstream o;
@@ -107,4 +111,40 @@ TEST_CASE("report: structure, drawn settlements, due order and rounding against 
   CHECK(html.find("2.0000000000000004") == std::string::npos);
   CHECK(html.find("0.1.0+gdeadbee") != std::string::npos);
   CHECK(html.find("test data") != std::string::npos);  // the calibration's data provenance
+}
+
+TEST_CASE("report: measured points beside the forecast they were compared with", "[report][measurement]") {
+  const std::string db = fresh_db("ts_report_measured.sqlite", {seg("A", "North", 0, 10, 30), seg("B", "North", 200, 9, 60)});
+  CHECK(count(page(db), "class=\"measured\"") == 0);  // nothing measured: no section
+  double theta = 0.0;
+  {
+    ts::runtime::Store st(db);
+    ts::runtime::Engine e(st.load_calibration(0), ts::runtime::Settings{});
+    st.load(e);
+    for (int k = 0; k < 3; ++k) {  // three readings of A, a day apart (its state's time and after)
+      tracksettle::settlement_measurement_t m;
+      m.utime = kT0 + k * 86400000000LL;
+      m.segment_id = "A";
+      m.settlement_mm = 11.0 + 0.2 * k;
+      m.sigma_mm = 0.5;
+      m.source_id = "car-1";
+      m.kind = "geometry_car";
+      std::vector<unsigned char> buf(static_cast<std::size_t>(m.getEncodedSize()));
+      m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+      ts::runtime::Measurement d;
+      REQUIRE(ts::runtime::decode_measurement(buf.data(), buf.size(), d));
+      REQUIRE(e.measure(d, 0.0) == ts::runtime::Outcome::Applied);
+    }
+    st.commit(e);
+    theta = e.find_segment("A")->posterior.theta[1];
+  }
+  const std::string html = page(db);
+  CHECK(count(html, "Measured settlement beside the forecast") == 1);
+  CHECK(count(html, "<svg class=\"measured-chart\"") == 1);
+  CHECK(count(html, "<svg class=\"measured-chart\" viewBox=\"0 0 440 220\" data-segment=\"A\"") == 1);
+  // Three points with their sigma bars, 11, 11.2 and 11.4 mm in their titles.
+  CHECK(count(html, "r=\"3\"><title>") == 3);  // (the legend's circle has no title)
+  CHECK(count(html, "<line class=\"sigma\"") == 3);
+  for (const char* v : {"Z: 11 +- 0.5 mm", "Z: 11.2 +- 0.5 mm", "Z: 11.4 +- 0.5 mm"}) CHECK(count(html, v) == 1);
+  CHECK(count(html, "theta P50 " + ts::planning::sig(theta, 3)) == 1);
 }

@@ -35,7 +35,7 @@ for k in range(n):
     state.append((sid, 1, 100000, 0.0, 0.9 * s50, s50, 1.1 * s50, 0.0, rate, 1.0, 1.0, t0, 0.0, 0, 0, -1.0))
     cur.append(("src-%06d" % k, sid, 1, 10, 2, struct.pack("<2f", 5.0, 30.0), struct.pack("<2q", 50000, 50000), -1.0))
 c.executemany("INSERT INTO segments VALUES(?,?,?,?,?,?)", segs)
-c.executemany("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)", state)
+c.executemany("INSERT INTO segment_state VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,0,0,0,1,1,1,0)", state)
 c.executemany("INSERT INTO source_cursor VALUES(?,?,?,?,?,?,?,?)", cur)
 c.commit()
 PY

@@ -1,5 +1,6 @@
-// `segment ID`: its stored state, maintenance history and forecast (settlement on the three
-// curves at +1, +3, +6 and +12 months from the planning time, traffic going on as it is).
+// `segment ID`: its stored state, maintenance history, measured settlement beside the forecast
+// it was compared with, and the forecast (settlement on the three curves at +1, +3, +6 and +12
+// months from the planning time, traffic going on as it is).
 #include "commands.hpp"
 #include "timefmt.hpp"
 
@@ -41,6 +42,22 @@ void run_segment(Context& c, const std::string& id, std::ostream& out) {
   kt("limit_date_p90", planning::iso_utc(d.p90));
   kt("last_maintenance_utc", s.last_maintenance_utime > 0 ? planning::iso_utc(s.last_maintenance_utime) : "");
   state.row().add("calibration_id").add_int(cal.id);
+  // What the measurements taught: the settlement scale factor theta (1 = the calibration's P50).
+  state.row().add("measurements").add_int(s.posterior.measurements);
+  kv("theta_p10", s.posterior.theta[0]);
+  kv("theta_p50", s.posterior.theta[1]);
+  kv("theta_p90", s.posterior.theta[2]);
+  kt("last_measurement_utc", s.last_measurement_utime > 0 ? planning::iso_utc(s.last_measurement_utime) : "");
+
+  // Each measured point beside the forecast: the calibration's P50 at that time (what it was
+  // compared with) and the posterior's P50 there now (theta_p50 times it). Points from before
+  // the last tamping are listed too (their settlement was since reset).
+  planning::Table measured({{"utc"}, {"kind"}, {"source_id"}, {"measured_mm", 3}, {"sigma_mm", 3},
+                            {"forecast_mm", 3}, {"posterior_mm", 3}});
+  for (const auto& m : c.db->measurements(s.id)) {
+    measured.row().add(planning::iso_utc(m.utime)).add(m.kind).add(m.source_id).add(m.settlement_mm).add(m.sigma_mm);
+    measured.add(m.forecast_mm).add(s.posterior.theta[1] * m.forecast_mm);
+  }
 
   planning::Table maint({{"utc"}, {"kind"}});
   for (const auto& m : c.db->maintenance(s.id, 1000)) maint.row().add(planning::iso_utc(m.utime)).add(m.kind);
@@ -58,6 +75,8 @@ void run_segment(Context& c, const std::string& id, std::ostream& out) {
     state.write_json_array(out);
     out << ",\n\"maintenance\": ";
     maint.write_json_array(out);
+    out << ",\n\"measured\": ";
+    measured.write_json_array(out);
     out << ",\n\"forecast\": ";
     fc.write_json_array(out);
     out << "}\n";
@@ -68,6 +87,8 @@ void run_segment(Context& c, const std::string& id, std::ostream& out) {
   state.write(out, c.format);
   out << (table ? "\nmaintenance\n" : "\n");
   maint.write(out, c.format);
+  out << (table ? "\nmeasured settlement beside the forecast\n" : "\n");
+  measured.write(out, c.format);
   out << (table ? "\nforecast (traffic as now)\n" : "\n");
   fc.write(out, c.format);
 }

@@ -58,7 +58,8 @@ runtime::Segment scratch_of(const PlanSegment& s, double factor, double rate, do
   runtime::Segment x;
   x.limit_mm = limit_mm > 0.0 ? limit_mm : s.limit_mm;
   x.warning_mm = s.warning_mm;
-  x.settlement_mm = s.settlement_mm;
+  x.settlement_mm = s.state_mm;
+  x.posterior = s.posterior;  // a measured segment's dates come from its posterior
   x.rate_cycles_per_s = rate;
   x.mean_factor = factor;
   x.last_utime = s.last_utime;
@@ -81,7 +82,7 @@ Dates Forecaster::limit_dates_after_tamping(const PlanSegment& s, std::int64_t s
 }
 
 std::array<double, 3> Forecaster::settlement_at(const PlanSegment& s, std::int64_t when, const Traffic& t) const {
-  return settlement_at(s, when, t, s.last_utime, s.settlement_mm);
+  return settlement_at(s, when, t, s.last_utime, s.state_mm);
 }
 
 std::array<double, 3> Forecaster::settlement_at(const PlanSegment& s, std::int64_t when, const Traffic& t,
@@ -89,9 +90,12 @@ std::array<double, 3> Forecaster::settlement_at(const PlanSegment& s, std::int64
   const double dt = 1e-6 * static_cast<double>(std::max<std::int64_t>(0, when - since));
   const double cycles = s.rate_cycles_per_s * t.rate_factor * dt;
   const double F = load_factor(s, t);
-  const runtime::Calibration& c = calibration(s);
+  // The curves and the band the runtime predicts with: the calibration's, or the P50 curve
+  // scaled by a measured segment's theta quantiles.
+  const std::array<laws::Law, 3> curves = engine(s).curves(s.posterior);
+  const std::array<double, 3> start = runtime::Engine::band(from, s.posterior);
   std::array<double, 3> out{};
-  for (std::size_t b = 0; b < 3; ++b) out[b] = runtime::Engine::harden(c.settlement[b], from[b], F, cycles);
+  for (std::size_t b = 0; b < 3; ++b) out[b] = runtime::Engine::harden(curves[b], start[b], F, cycles);
   return out;
 }
 

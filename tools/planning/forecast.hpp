@@ -40,7 +40,8 @@ class Forecaster {
   // The same for a segment tamped at `since` (settlement 0 then, same traffic).
   Dates limit_dates_after_tamping(const PlanSegment& s, std::int64_t since, const Traffic& t) const;
   // P10/P50/P90 settlement at `when` (>= the state's time) if traffic goes on as `t`;
-  // `since`/`from` give the state to start from (default: the stored one).
+  // `since`/`from` give the state to start from (default: the stored one; `from` is the
+  // runtime's state, PlanSegment::state_mm, which a measured segment's posterior scales).
   std::array<double, 3> settlement_at(const PlanSegment& s, std::int64_t when, const Traffic& t) const;
   std::array<double, 3> settlement_at(const PlanSegment& s, std::int64_t when, const Traffic& t, std::int64_t since,
                                       const std::array<double, 3>& from) const;

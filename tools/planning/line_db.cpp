@@ -69,6 +69,7 @@ LineDb::LineDb(const std::string& path) : path_(path) {
     if (sqlite3_exec(db_, "BEGIN", nullptr, nullptr, nullptr) != SQLITE_OK) throw DbError(path + ": " + sqlite3_errmsg(db_));
     Stmt v(db_, "PRAGMA user_version", path_);
     if (v.row()) version = static_cast<int>(v.integer(0));
+    version_ = version;
     Stmt t(db_, "SELECT COUNT(*) FROM sqlite_master WHERE type='table' AND name IN "
                 "('calibration','segments','segment_state','source_cursor','maintenance')", path_);
     const bool tables = t.row() && t.integer(0) == 5;
@@ -107,7 +108,11 @@ std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
       "SELECT s.segment_id, s.line, s.chainage_from_m, s.chainage_to_m, s.warning_mm, s.limit_mm, "
       "t.calibration_id, t.axles_total, t.equivalent_cycles, t.settlement_p10_mm, t.settlement_mm, "
       "t.settlement_p90_mm, t.breakage_cycles, t.rate_cycles_per_s, t.mean_factor, t.last_utime, "
-      "t.last_maintenance_utime FROM segments s LEFT JOIN segment_state t USING(segment_id)" +
+      "t.last_maintenance_utime" +
+      std::string(version_ >= 4 ? ", t.measurements, t.measurement_info_a, t.measurement_info_b, t.theta_p10, "
+                                  "t.theta_p50, t.theta_p90, t.last_measurement_utime"
+                                : "") +
+      " FROM segments s LEFT JOIN segment_state t USING(segment_id)" +
       where + " ORDER BY s.line, s.chainage_from_m, s.segment_id";
   Stmt st(db_, sql, path_);
   if (!f.line.empty()) sqlite3_bind_text(st.st, 1, f.line.c_str(), -1, SQLITE_TRANSIENT);
@@ -128,12 +133,20 @@ std::vector<PlanSegment> LineDb::segments(const Filter& f) const {
     s.calibration_id = st.integer(6);
     s.axles_total = st.integer(7);
     s.equivalent_cycles = st.real(8);
-    for (int b = 0; b < 3; ++b) s.settlement_mm[static_cast<std::size_t>(b)] = st.real(9 + b);
+    for (int b = 0; b < 3; ++b) s.state_mm[static_cast<std::size_t>(b)] = st.real(9 + b);
     s.breakage_cycles = st.real(12);
     s.rate_cycles_per_s = st.real(13);
     s.mean_factor = st.real(14);
     s.last_utime = st.integer(15);
     s.last_maintenance_utime = st.integer(16);
+    if (version_ >= 4) {
+      s.posterior.measurements = static_cast<std::int32_t>(st.integer(17));
+      s.posterior.info_a = st.real(18);
+      s.posterior.info_b = st.real(19);
+      for (int q = 0; q < 3; ++q) s.posterior.theta[static_cast<std::size_t>(q)] = st.real(20 + q);
+      s.last_measurement_utime = st.integer(23);
+    }
+    s.settlement_mm = runtime::Engine::band(s.state_mm, s.posterior);
   }
   if (f.with_bins) read_bins(f, out);
   return out;
@@ -235,6 +248,16 @@ std::vector<Maintenance> LineDb::maintenance(const std::string& segment_id, int 
   sqlite3_bind_int(st.st, 2, limit);
   std::vector<Maintenance> out;
   while (st.row()) out.push_back({st.text(0), st.text(2), st.integer(1)});
+  return out;
+}
+
+std::vector<MeasuredPoint> LineDb::measurements(const std::string& segment_id) const {
+  std::vector<MeasuredPoint> out;
+  if (version_ < 4) return out;
+  Stmt st(db_, "SELECT segment_id, source_id, kind, utime, settlement_mm, sigma_mm, forecast_mm FROM measurement "
+               "WHERE ?1 = '' OR segment_id = ?1 ORDER BY segment_id, utime", path_);
+  sqlite3_bind_text(st.st, 1, segment_id.c_str(), -1, SQLITE_TRANSIENT);
+  while (st.row()) out.push_back({st.text(0), st.text(1), st.text(2), st.integer(3), st.real(4), st.real(5), st.real(6)});
   return out;
 }
 

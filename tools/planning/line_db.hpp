@@ -44,7 +44,13 @@ struct PlanSegment {
   double from_m = 0.0, to_m = 0.0, warning_mm = 0.0, limit_mm = 0.0;
   bool has_state = false;  // no row in segment_state yet: no traffic counted
   std::int64_t calibration_id = 0, axles_total = 0, last_utime = 0, last_maintenance_utime = 0;
-  std::array<double, 3> settlement_mm{};  // P10, P50, P90 curves
+  // P10, P50, P90 settlement as the daemon publishes it: the runtime's state on the
+  // calibration's curves (state_mm) until the segment is measured, then the P50 state scaled
+  // by the posterior's theta quantiles (runtime::Engine::band).
+  std::array<double, 3> settlement_mm{};
+  std::array<double, 3> state_mm{};  // segment_state's settlement columns
+  runtime::Posterior posterior;      // measured settlement (schema 4; never measured before)
+  std::int64_t last_measurement_utime = 0;
   double equivalent_cycles = 0.0, breakage_cycles = 0.0, rate_cycles_per_s = 0.0, mean_factor = 1.0;
   // Cumulative counts since each source's boot (the traffic mix), summed over sources per load;
   // they live in the LineDb's pool (valid while it lives, until the next segments() call).
@@ -54,6 +60,13 @@ struct PlanSegment {
 struct Maintenance {
   std::string segment_id, kind;
   std::int64_t utime = 0;
+};
+
+struct MeasuredPoint {  // a row of table `measurement` (schema 4)
+  std::string segment_id, source_id, kind;
+  std::int64_t utime = 0;
+  double settlement_mm = 0.0, sigma_mm = 0.0;
+  double forecast_mm = 0.0;  // the calibration's P50 (theta = 1) at utime
 };
 
 struct Filter {
@@ -74,6 +87,8 @@ class LineDb {
   std::vector<PlanSegment> segments(const Filter& f) const;
   std::map<std::int64_t, CalibrationInfo> calibrations() const;
   std::vector<Maintenance> maintenance(const std::string& segment_id, int limit) const;  // newest first
+  // Measured settlement of one segment ("" = all), oldest first; none before schema 4.
+  std::vector<MeasuredPoint> measurements(const std::string& segment_id) const;
   // Newest message time over all segments (0 if none): the moment the stored state describes.
   std::int64_t newest_utime() const;
   const std::string& path() const { return path_; }
@@ -82,6 +97,7 @@ class LineDb {
  private:
   sqlite3* db_ = nullptr;
   std::string path_;
+  int version_ = 0;  // PRAGMA user_version
   mutable std::vector<Bin> pool_;
   void add_bins(Stmt& row, std::pair<std::size_t, std::size_t>& span) const;
   void read_bins(const Filter& f, std::vector<PlanSegment>& out) const;

@@ -16,7 +16,7 @@ constexpr std::int64_t kWeek_us = 7LL * 86400LL * 1000000LL;
 
 struct SimState {  // one segment in the simulation
   std::int64_t since = 0;           // time of the state below
-  std::array<double, 3> from{};     // settlement then
+  std::array<double, 3> from{};     // the runtime state then (PlanSegment::state_mm)
   std::int64_t deadline = -1;       // -1: none in the horizon
   double life_s = std::numeric_limits<double>::infinity();  // from a fresh tamping
   int visited_week = -1;
@@ -35,7 +35,7 @@ class Planner {
     for (std::size_t i = 0; i < segs.size(); ++i) {
       SimState& s = st_[i];
       s.since = segs[i].last_utime;
-      s.from = segs[i].settlement_mm;
+      s.from = segs[i].state_mm;
       const Dates fresh = f.limit_dates_after_tamping(segs[i], 0, o.traffic);
       if (fresh.by(o.band) >= 0) s.life_s = 1e-6 * static_cast<double>(fresh.by(o.band));
       set_deadline(i, f.limit_dates(segs[i], o.traffic).by(o.band));

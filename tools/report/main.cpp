@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
     in.segments = d.segments({line, "", true});
     in.calibrations = d.calibrations();
     in.maintenance = d.maintenance("", 20);
+    in.measurements = d.measurements("");
     in.now = d.newest_utime();
     if (!now_text.empty()) {
       if (const std::string e = ts::planning::parse_time(now_text, in.now); !e.empty()) return usage("--now: " + e);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -46,6 +47,9 @@ svg .title{font-size:12px;fill:#1d2733}
 .warn{stroke:#d98b1a;stroke-width:1.5;stroke-dasharray:6 4;fill:none}
 .limit{stroke:#c0392b;stroke-width:1.8;fill:none}
 .now{stroke:#52606d;stroke-dasharray:2 3}
+.measured{fill:#c0392b}
+.sigma{stroke:#c0392b;stroke-width:1.2}
+.calfc{stroke:#7b8794;stroke-width:1.5;stroke-dasharray:4 3;fill:none}
 .legend text{font-size:11.5px}
 .forecasts{display:grid;grid-template-columns:repeat(auto-fill,minmax(380px,1fr));gap:12px}
 .note{font-size:12px;color:#52606d}
@@ -191,7 +195,8 @@ void header(std::ostream& o, const ReportInput& in, const std::vector<Due>& due)
     << "<div class=\"kpi\"><b>" << over << "</b><span>at or over the limit</span></div>"
     << "<div class=\"kpi\"><b>" << warning << "</b><span>over the warning level</span></div></div>"
     << "<p class=\"note\">Forecasts assume the traffic continues at each segment's current rate and load "
-       "(moving averages kept by the runtime); P10/P50/P90 are the calibration's bands.</p></section>\n";
+       "(moving averages kept by the runtime); P10/P50/P90 are the calibration's bands, or for a measured segment "
+       "the bands of its posterior.</p></section>\n";
 }
 
 void line_sections(std::ostream& o, const ReportInput& in) {
@@ -271,6 +276,70 @@ void segment_table(std::ostream& o, const ReportInput& in, const planning::Forec
   o << "</section>\n";
 }
 
+// One segment's measured settlement (points with +-1 sigma bars) beside the forecast they were
+// compared with: the calibration's P50 at each point's time (dashed) and the posterior's P50
+// there (theta_p50 times it), over the span of the measurements.
+void measured_chart(std::ostream& o, const PlanSegment& s, const planning::MeasuredPoint* m, std::size_t n) {
+  const std::int64_t t0 = m[0].utime, t1 = std::max<std::int64_t>(m[n - 1].utime, t0 + 86400000000LL);
+  const double theta = s.posterior.theta[1];
+  double top = 1.0;
+  for (std::size_t k = 0; k < n; ++k)
+    top = std::max({top, m[k].settlement_mm + m[k].sigma_mm, theta * m[k].forecast_mm, m[k].forecast_mm});
+  Frame f{440, 220, 52, 26, 26, 38};
+  const double days = 1e-6 * static_cast<double>(t1 - t0) / planning::kDay_s;
+  const Scale x{0, days, f.x0(), f.x1()};
+  const auto yt = nice_ticks(0, top * 1.08, 5);
+  const Scale y{0, std::max(yt.back(), top * 1.08), f.y0(), f.y1()};
+  auto day = [&](std::int64_t t) { return x(1e-6 * static_cast<double>(t - t0) / planning::kDay_s); };
+  o << "<svg class=\"measured-chart\" viewBox=\"0 0 " << f.width << " " << f.height << "\" data-segment=\""
+    << xml_escape(s.id) << "\"><title>Measured settlement of " << xml_escape(s.id) << "</title>";
+  o << "<text x=\"" << f.x0() << "\" y=\"16\" class=\"title\">" << xml_escape(s.id) << ": " << n
+    << " measured, theta P50 " << num(theta) << " (P10-P90 " << num(s.posterior.theta[0]) << "-"
+    << num(s.posterior.theta[2]) << ")</text>";
+  axes(o, f, x, y, nice_ticks(0, days, 6), yt, [](double d) { return sig(d, 3) + " d"; }, "days from " + iso_date(t0),
+       "mm");
+  o << "<path class=\"calfc\" d=\"";
+  for (std::size_t k = 0; k < n; ++k) o << (k ? "L" : "M") << day(m[k].utime) << " " << y(m[k].forecast_mm);
+  o << "\"/><path class=\"p50\" d=\"";
+  for (std::size_t k = 0; k < n; ++k) o << (k ? "L" : "M") << day(m[k].utime) << " " << y(theta * m[k].forecast_mm);
+  o << "\"/>";
+  for (std::size_t k = 0; k < n; ++k) {
+    const double px = day(m[k].utime);
+    o << "<line class=\"sigma\" x1=\"" << px << "\" x2=\"" << px << "\" y1=\"" << y(m[k].settlement_mm - m[k].sigma_mm)
+      << "\" y2=\"" << y(m[k].settlement_mm + m[k].sigma_mm) << "\"/><circle class=\"measured\" cx=\"" << px << "\" cy=\""
+      << y(m[k].settlement_mm) << "\" r=\"3\"><title>" << planning::iso_utc(m[k].utime) << ": " << num(m[k].settlement_mm)
+      << " +- " << num(m[k].sigma_mm) << " mm (" << xml_escape(m[k].kind) << "), forecast " << num(m[k].forecast_mm)
+      << " mm</title></circle>";
+  }
+  o << "<g class=\"legend\" transform=\"translate(" << f.x0() + 8 << "," << f.y1() + 12 << ")\">"
+    << "<circle class=\"measured\" cx=\"4\" cy=\"-3\" r=\"3\"/><text x=\"12\" y=\"1\">measured +-1 sigma</text>"
+    << "<line class=\"calfc\" x1=\"130\" x2=\"148\" y1=\"-3\" y2=\"-3\"/><text x=\"154\" y=\"1\">calibration P50</text>"
+    << "<line class=\"p50\" x1=\"250\" x2=\"268\" y1=\"-3\" y2=\"-3\"/><text x=\"274\" y=\"1\">posterior P50</text></g>";
+  o << "</svg>\n";
+}
+
+void measured_section(std::ostream& o, const ReportInput& in) {
+  if (in.measurements.empty()) return;
+  std::map<std::string, const PlanSegment*> by_id;
+  for (const PlanSegment& s : in.segments) by_id[s.id] = &s;
+  o << "<section><h2>Measured settlement beside the forecast</h2><p class=\"note\">Each measured point (with its "
+       "standard deviation) beside the calibration's P50 forecast for that time and the P50 the runtime now "
+       "predicts there from what the measurements taught it (runtime/README.md, \"Measured settlement\").</p>"
+       "<div class=\"forecasts\">";
+  int shown = 0;
+  for (std::size_t a = 0; a < in.measurements.size() && shown < in.max_forecasts;) {
+    std::size_t b = a;
+    while (b < in.measurements.size() && in.measurements[b].segment_id == in.measurements[a].segment_id) ++b;
+    const auto it = by_id.find(in.measurements[a].segment_id);
+    if (it != by_id.end()) {
+      measured_chart(o, *it->second, &in.measurements[a], b - a);
+      ++shown;
+    }
+    a = b;
+  }
+  o << "</div></section>\n";
+}
+
 void maintenance_section(std::ostream& o, const ReportInput& in) {
   o << "<section><h2>Recent maintenance</h2>";
   if (in.maintenance.empty()) {
@@ -320,6 +389,7 @@ void write_report(const ReportInput& in, const planning::Forecaster& f, std::ost
   due_section(out, in, due, f);
   forecast_section(out, in, due, f);
   segment_table(out, in, f);
+  measured_section(out, in);
   maintenance_section(out, in);
   calibration_section(out, in);
   out << "<p class=\"note\">Written by tracksettle-report from the runtime's database (read-only).</p></main></body></html>\n";

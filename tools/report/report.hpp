@@ -2,7 +2,7 @@
 // resources) a person opens in a browser. Sections: per line, settlement along the chainage
 // (P50 with its P10-P90 band) against the warning and intervention limits; the due list; the
 // forecast of each of the earliest-due segments with its band; every segment's state and
-// traffic; recent maintenance; the calibration's provenance. Numbers to 3 significant digits.
+// traffic; measured settlement beside the forecast; recent maintenance; the calibration's provenance. Numbers to 3 significant digits.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +25,7 @@ struct ReportInput {
   std::vector<planning::PlanSegment> segments;
   std::map<std::int64_t, planning::CalibrationInfo> calibrations;
   std::vector<planning::Maintenance> maintenance;  // newest first
+  std::vector<planning::MeasuredPoint> measurements;  // by segment, oldest first
 };
 
 void write_report(const ReportInput& in, const planning::Forecaster& f, std::ostream& out);
