@@ -58,6 +58,16 @@ add_test(NAME runtime:e2e_udpm
           $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
+# Measured settlement on the Sun et al. (2016) curves, leave one condition out: needs the
+# calibrator, so only with the offline part.
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(test_assimilation main.cpp runtime/test_assimilation_sun.cpp)
+  target_link_libraries(test_assimilation PRIVATE ts_calibrate ts_runtime Catch2::Catch2 ts_warnings)
+  target_compile_definitions(test_assimilation PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(test_assimilation PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+  catch_discover_tests(test_assimilation TEST_PREFIX "runtime:")
+endif()
+
 # Planning queries (tools/plan) on databases built from known state.
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_executable(test_plan main.cpp plan/test_plan.cpp plan/test_report.cpp plan/test_traffic.cpp)
