@@ -3,7 +3,7 @@
 # not held to the project's warning flags).
 find_program(LCM_GEN lcm-gen REQUIRED)
 set(TS_MSG_TYPES load_count_t settlement_prediction_t maintenance_event_t runtime_status_t
-  settlement_measurement_t)
+  settlement_measurement_t signed_envelope_t)
 set(TS_MSG_OUT ${CMAKE_CURRENT_BINARY_DIR}/include)
 set(TS_MSG_HEADERS)
 foreach(t ${TS_MSG_TYPES})

@@ -94,6 +94,9 @@ RuntimeConfig load_runtime_config(const std::string& file) {
       double maxax = static_cast<double>(c.model.max_axles_per_message);
       t.num("max_axles_per_message", maxax, 1.0, 1e12);
       c.model.max_axles_per_message = static_cast<std::int64_t>(maxax);
+    } else if (key == "security") {
+      t.flag("require_auth", c.require_auth);
+      t.str("key_file", c.key_file);
     } else if (key == "timing") {
       t.num("publish_interval_s", c.publish_interval_s, 0.0, 3600.0);  // 0 = as soon as applied
       t.num("commit_interval_s", c.commit_interval_s, 1e-3, 3600.0);
@@ -106,6 +109,7 @@ RuntimeConfig load_runtime_config(const std::string& file) {
     t.finish();
   }
   r.finish();
+  if (c.require_auth && c.key_file.empty()) r.fail("security.require_auth", "true needs security.key_file (the keys)");
   return c;
 }
 

@@ -30,6 +30,11 @@ struct RuntimeConfig {
   double commit_interval_s = 1.0;
   double status_interval_s = 1.0;
   double coalesce_us = 0.0;  // direct udpm reader: wait after a small batch (0 = off, max 10,000)
+  // [security]: authenticated messages (auth.hpp). require_auth: only signed load counts,
+  // maintenance events and measurements are applied. key_file: the keys (mode 0600); with it
+  // and require_auth = false, signed messages are verified and unsigned ones still accepted.
+  bool require_auth = false;
+  std::string key_file;
   Settings model;
 };
 

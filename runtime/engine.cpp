@@ -431,6 +431,19 @@ std::array<double, 3> Engine::band(const std::array<double, 3>& state_mm, const 
   return {p.theta[0] * state_mm[1], p.theta[1] * state_mm[1], p.theta[2] * state_mm[1]};
 }
 
+void Engine::count_unauthenticated(AuthResult why) {
+  switch (why) {
+    case AuthResult::Ok: return;
+    case AuthResult::Malformed: count(Outcome::Malformed); return;
+    case AuthResult::Unsigned: ++auth_.unsigned_messages; break;
+    case AuthResult::UnknownKey: ++auth_.unknown_key; break;
+    case AuthResult::BadTag: ++auth_.bad_tag; break;
+    case AuthResult::WrongChannel: ++auth_.wrong_channel; break;
+    case AuthResult::WrongSource: ++auth_.wrong_source; break;
+  }
+  count(Outcome::Rejected);
+}
+
 int Engine::update_stale(double now_wall_s) {
   int n = 0;
   for (Segment& s : segments_) {

@@ -144,6 +144,16 @@ struct LoadCount {
 
 enum class Outcome { Applied, Duplicate, OutOfOrder, Malformed, UnknownSegment, Rejected };
 
+// Authentication of a message (auth.hpp): accepted, or why not. WrongSource: a load count or
+// measurement signed by another key than its source_id's.
+enum class AuthResult { Ok, Unsigned, UnknownKey, BadTag, WrongChannel, WrongSource, Malformed };
+
+// Messages refused by authentication, by reason (each also counted as rejected, or malformed
+// for an envelope that does not decode, in Counters).
+struct AuthCounters {
+  std::int64_t unsigned_messages = 0, unknown_key = 0, bad_tag = 0, wrong_channel = 0, wrong_source = 0;
+};
+
 // One applied maintenance event, stored in the commit that holds the state it produced.
 struct MaintenanceEntry {
   std::uint32_t segment = 0;
@@ -218,6 +228,9 @@ class Engine {
   Outcome apply(const LoadCount& m, double now_wall_s);
   // Counts a load count that could not be decoded.
   void count_malformed() { count(Outcome::Malformed); }
+  // Counts a message refused by authentication (any type): rejected, and by its reason.
+  void count_unauthenticated(AuthResult why);
+  const AuthCounters& auth_counters() const { return auth_; }
   // One maintenance event: tamping resets the settlement since tamping; renewal also resets
   // breakage. Identity (segment, utime, kind): the segment's last applied event again is a
   // duplicate; an older one, or one older than the segment's newest applied count, is out of
@@ -314,6 +327,7 @@ class Engine {
   std::string key_;
   std::int64_t newest_utime_ = 0;
   Counters counters_, maint_counters_, meas_counters_;
+  AuthCounters auth_;
   std::vector<MaintenanceEntry> maint_log_;
   std::vector<MeasurementEntry> meas_log_;
   double sigma0_ = 0.01;  // prior of ln theta

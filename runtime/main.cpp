@@ -21,6 +21,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "auth.hpp"
 #include "config.hpp"
 #include "decode.hpp"
 #include "engine.hpp"
@@ -60,39 +61,68 @@ struct Daemon {
   bool quiet = false;
   tracksettle::settlement_prediction_t pred;
   ts::runtime::LoadCount msg;
+  const ts::runtime::KeyRing* keys = nullptr;  // [security] key_file; null: no authentication
 
   // Receipt times through LCM: its receive time (in a replay, the time the logger received the
   // message, so a replay sees the clock the live daemon saw).
   bool replaying = false;
   double last_recv_s = 0.0;
   double now_s() const { return replaying ? last_recv_s : unix_s(); }
-  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void on_load(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
-    load(rbuf->data, rbuf->data_size, last_recv_s);
+    load(channel, rbuf->data, rbuf->data_size, last_recv_s);
   }
-  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void on_maintenance(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
-    maintenance(rbuf->data, rbuf->data_size, last_recv_s);
+    maintenance(channel, rbuf->data, rbuf->data_size, last_recv_s);
   }
-  void on_measurement(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  void on_measurement(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
     last_recv_s = 1e-6 * static_cast<double>(rbuf->recv_utime);
-    measurement(rbuf->data, rbuf->data_size, last_recv_s);
+    measurement(channel, rbuf->data, rbuf->data_size, last_recv_s);
   }
   // The direct udpm reader: one datagram's channel and payload (other channels are ignored,
   // as LCM does for channels nobody subscribed to).
   void on_datagram(std::string_view channel, const void* data, std::size_t size, double now) {
-    if (channel == cfg.load_channel) load(data, size, now);
-    else if (channel == cfg.maintenance_channel) maintenance(data, size, now);
-    else if (channel == cfg.measurement_channel) measurement(data, size, now);
+    if (channel == cfg.load_channel) load(channel, data, size, now);
+    else if (channel == cfg.maintenance_channel) maintenance(channel, data, size, now);
+    else if (channel == cfg.measurement_channel) measurement(channel, data, size, now);
   }
-  void load(const void* data, std::size_t size, double now) {
-    if (ts::runtime::decode_load_count(data, size, msg)) {
-      engine.apply(msg, now);
-    } else {
+  // With a key file: an envelope is opened (its payload handed on, `signer` its key id); an
+  // unsigned message passes only without require_auth (signer empty). False: refused and
+  // counted by reason (runtime/README.md, "Authenticated messages").
+  bool authentic(std::string_view channel, const void*& data, std::size_t& size, std::string_view& signer) {
+    signer = {};
+    if (!keys) return true;
+    const unsigned char* payload = nullptr;
+    std::size_t n = 0;
+    const ts::runtime::AuthResult r = keys->open(channel, data, size, payload, n, signer);
+    if (r == ts::runtime::AuthResult::Unsigned && !cfg.require_auth) return true;
+    if (r != ts::runtime::AuthResult::Ok) {
+      engine.count_unauthenticated(r);
+      return false;
+    }
+    data = payload;
+    size = n;
+    return true;
+  }
+  // A signed count or measurement speaks for its source only: the key must be the source's.
+  bool signed_by_source(std::string_view signer, std::string_view source_id) {
+    if (signer.empty() || signer == source_id) return true;
+    engine.count_unauthenticated(ts::runtime::AuthResult::WrongSource);
+    return false;
+  }
+  void load(std::string_view channel, const void* data, std::size_t size, double now) {
+    std::string_view signer;
+    if (!authentic(channel, data, size, signer)) return;
+    if (!ts::runtime::decode_load_count(data, size, msg)) {
       engine.count_malformed();
+    } else if (signed_by_source(signer, msg.source_id)) {
+      engine.apply(msg, now);
     }
   }
-  void maintenance(const void* data, std::size_t size, double now) {
+  void maintenance(std::string_view channel, const void* data, std::size_t size, double now) {
+    std::string_view signer;
+    if (!authentic(channel, data, size, signer)) return;
     ts::runtime::MaintenanceEvent e;
     if (!ts::runtime::decode_maintenance(data, size, e)) {
       engine.count_malformed_maintenance();
@@ -102,12 +132,15 @@ struct Daemon {
     // reset go into one transaction (after the one in flight, which holds the older state).
     if (engine.maintenance(e.segment_id, e.kind, e.utime, now) == ts::runtime::Outcome::Applied) store.commit(engine);
   }
-  void measurement(const void* data, std::size_t size, double now) {
+  void measurement(std::string_view channel, const void* data, std::size_t size, double now) {
+    std::string_view signer;
+    if (!authentic(channel, data, size, signer)) return;
     ts::runtime::Measurement m;
     if (!ts::runtime::decode_measurement(data, size, m)) {
       engine.count_malformed_measurement();
       return;
     }
+    if (!signed_by_source(signer, m.source_id)) return;
     // Not cumulative either: durable at once, with the posterior it produced.
     if (engine.measure(m, now) == ts::runtime::Outcome::Applied) store.commit(engine);
   }
@@ -172,6 +205,15 @@ struct Daemon {
     print_counters(why, engine.counters());
     print_counters("of which maintenance events", engine.maintenance_counters());
     print_counters("of which measurements", engine.measurement_counters());
+    if (keys) {
+      const ts::runtime::AuthCounters& a = engine.auth_counters();
+      std::fprintf(stderr,
+                   "tracksettle-runtime: refused by authentication (counted as rejected): unsigned %lld, unknown key "
+                   "%lld, bad tag %lld, wrong channel %lld, wrong source %lld\n",
+                   static_cast<long long>(a.unsigned_messages), static_cast<long long>(a.unknown_key),
+                   static_cast<long long>(a.bad_tag), static_cast<long long>(a.wrong_channel),
+                   static_cast<long long>(a.wrong_source));
+    }
     if (engine.audit_overflow() > 0)
       std::fprintf(stderr, "tracksettle-runtime: %lld audit entries did not fit the buffer (raise audit_buffer)\n",
                    static_cast<long long>(engine.audit_overflow()));
@@ -224,6 +266,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 2;
     }
+    ts::runtime::KeyRing ring;
+    if (!cfg.key_file.empty()) {
+      try {
+        ring = ts::runtime::KeyRing::load(cfg.key_file);
+      } catch (const ts::runtime::KeyError& e) {
+        std::fprintf(stderr, "error: %s: security.key_file: %s\n", config_file.c_str(), e.what());
+        return 2;
+      }
+    }
     ts::runtime::Engine engine(cal, cfg.model);
     store->load(engine);
     if (engine.segments().empty()) {
@@ -248,7 +299,7 @@ int main(int argc, char** argv) {
       }
     }
     lcm::LCM& in = replay_in ? *replay_in : out;
-    Daemon d{cfg, engine, *store, out, quiet, {}, {}};
+    Daemon d{cfg, engine, *store, out, quiet, {}, {}, cfg.key_file.empty() ? nullptr : &ring};
     d.replaying = replay_in != nullptr;
     // Live udpm input is read directly unless configured otherwise; everything else (replay,
     // memq, tcpq, ...) through LCM.
@@ -278,6 +329,9 @@ int main(int argc, char** argv) {
                    replay_in ? replay_file.c_str() : cfg.lcm_url.c_str());
       if (direct)
         std::fprintf(stderr, "tracksettle-runtime: direct udpm receiver, socket buffer %d bytes\n", direct->socket_buffer_bytes());
+      if (d.keys)
+        std::fprintf(stderr, "tracksettle-runtime: %zu keys from %s; %s\n", ring.size(), cfg.key_file.c_str(),
+                     cfg.require_auth ? "only signed messages are applied" : "signed messages verified, unsigned accepted");
     }
     if (replay_in) {
       while (in.handle() == 0) {

@@ -49,7 +49,7 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
 endif()
 
 # The runtime's tests build in the embedded configuration too.
-add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp runtime/test_condition_factor.cpp runtime/test_measurement.cpp)
+add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp runtime/test_condition_factor.cpp runtime/test_measurement.cpp runtime/test_auth.cpp)
 target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
 target_compile_definitions(test_runtime PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(test_runtime TEST_PREFIX "runtime:")

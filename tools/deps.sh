@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
   libeigen3-dev libnlopt-cxx-dev liblcm-dev liblcm-bin libsqlite3-dev sqlite3 catch2
-  libtomlplusplus-dev libcli11-dev libopenmpi-dev openmpi-bin libbenchmark-dev
+  libtomlplusplus-dev libcli11-dev libopenmpi-dev openmpi-bin libbenchmark-dev libsodium-dev
   chromium python3 "$@")  # chromium, python3: the reports' headless screenshot test (tests/plan)
 missing=()
 for p in "${packages[@]}"; do

@@ -19,6 +19,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "auth.hpp"
 #include "fixtures.hpp"
 #include "tracksettle/settlement_measurement_t.hpp"
 #include "decode.hpp"
@@ -258,6 +259,22 @@ TEST_CASE("no heap allocation per message once warmed up", "[runtime]") {
     e.measurement_log().clear();  // as each commit does (the daemon commits after each one)
   }
   if (kCountingAllocations) CHECK(g_allocs.load() - before_m == 0);
+  // Authenticated messages: opening an envelope (key lookup by a view, the key's HMAC state
+  // copied on the stack) allocates nothing either.
+  KeyRing ring;
+  Key k;
+  k.id = "src-a";
+  k.bytes.fill(42);
+  ring.add(k);
+  const auto env = seal(k, "TRACK_LOAD", bufs[5].data(), bufs[5].size());
+  const long long before_a = g_allocs.load();
+  for (int i = 0; i < 100; ++i) {
+    const unsigned char* p = nullptr;
+    std::size_t n = 0;
+    std::string_view id;
+    CHECK(ring.open("TRACK_LOAD", env.data(), env.size(), p, n, id) == AuthResult::Ok);
+  }
+  if (kCountingAllocations) CHECK(g_allocs.load() - before_a == 0);
 }
 
 namespace {

@@ -47,6 +47,7 @@ struct ScheduleArgs {
 };
 struct TampedArgs {
   std::string segment, time, kind = "tamping", url, channel;
+  std::string key_file, key_id;  // sign the event (runtime/README.md, "Authenticated messages")
 };
 
 int band_of(const std::string& by);  // "p10" -> 0 ...

@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
   t->add_option("--kind", tp.kind, "tamping (default) or renewal")->check(CLI::IsMember({"tamping", "renewal"}));
   t->add_option("--url", tp.url, "LCM url (default: the config's lcm_url, else udpm://239.255.76.67:7667?ttl=0)");
   t->add_option("--channel", tp.channel, "channel (default: the config's, else TRACK_MAINTENANCE)");
+  t->add_option("--key-file", tp.key_file, "sign with a key from this key file (mode 0600; default: the config's "
+                                           "security.key_file when --key-id is given)");
+  t->add_option("--key-id", tp.key_id, "the key to sign with (the runtime must hold it)");
 
   // CLI11 reports a misspelt subcommand only as "a subcommand is required": name it.
   for (int i = 1; i < argc; ++i) {

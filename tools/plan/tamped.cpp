@@ -1,8 +1,10 @@
 // `tamped ID`: publishes maintenance_event_t (msgs/maintenance_event_t.lcm) on the maintenance
 // channel, so a running tracksettle-runtime resets that segment. With a database the segment is
-// checked to exist first (the runtime would count an unknown one as malformed).
+// checked to exist first (the runtime would count an unknown one as malformed). With --key-id
+// the event goes out signed, in a signed_envelope_t (runtime/auth.hpp).
 #include <lcm/lcm-cpp.hpp>
 
+#include "auth.hpp"
 #include "commands.hpp"
 #include "timefmt.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
@@ -31,9 +33,29 @@ void run_tamped(Context& c, const TampedArgs& a, std::ostream& out) {
   e.utime = when;
   e.segment_id = a.segment;
   e.kind = a.kind;
-  if (lc.publish(channel, &e) != 0) throw std::runtime_error(url + ": publishing on " + channel + " failed");
+  const std::string key_file = a.key_file.empty() && !a.key_id.empty() ? c.config.key_file : a.key_file;
+  if (key_file.empty() != a.key_id.empty())
+    throw UsageError(a.key_id.empty() ? "--key-id: needed with --key-file (which key signs)"
+                                      : "--key-file: needed with --key-id (no security.key_file in the config)");
+  int rc = 0;
+  if (a.key_id.empty()) {
+    rc = lc.publish(channel, &e);
+  } else {
+    runtime::KeyRing ring;
+    try {
+      ring = runtime::KeyRing::load(key_file);
+    } catch (const runtime::KeyError& err) {
+      throw UsageError(std::string("--key-file: ") + err.what());
+    }
+    std::vector<unsigned char> inner(static_cast<std::size_t>(e.getEncodedSize())), env;
+    e.encode(inner.data(), 0, static_cast<int>(inner.size()));
+    if (!ring.seal(a.key_id, channel, inner.data(), inner.size(), env))
+      throw UsageError("--key-id: \"" + a.key_id + "\" is not in " + key_file);
+    rc = lc.publish(channel, env.data(), static_cast<unsigned int>(env.size()));
+  }
+  if (rc != 0) throw std::runtime_error(url + ": publishing on " + channel + " failed");
   out << "published " << a.kind << " of " << a.segment << " at " << planning::iso_utc(when) << " on " << channel << " ("
-      << url << ")\n";
+      << url << ")" << (a.key_id.empty() ? "" : ", signed with key " + a.key_id) << "\n";
 }
 
 }  // namespace ts::plan

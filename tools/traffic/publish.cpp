@@ -9,6 +9,9 @@
 // --maintenance and --measurement publish one maintenance_event_t (TRACK_MAINTENANCE) or one
 // settlement_measurement_t (TRACK_MEASUREMENT, kind geometry_car, sigma 1.5 mm unless given,
 // source tracksettle-traffic) at --start-utime, and nothing else.
+// --key-file FILE [--key-id ID] signs every message (runtime/README.md, "Authenticated
+// messages"): a load count with the key of its source (or ID), a maintenance event or
+// measurement with ID (a measurement's source_id becomes ID).
 // --utime-now stamps each message with the wall clock at sending (instead of the synthetic
 // clock start-utime + round x interval-s), so a listener can measure publish-to-prediction
 // latency (tracksettle-listen).
@@ -35,15 +38,37 @@
 #include "tracksettle/load_count_t.hpp"
 #include "tracksettle/maintenance_event_t.hpp"
 #include "tracksettle/settlement_measurement_t.hpp"
+#include "auth.hpp"
 #include "timefmt.hpp"
 #include "timetable.hpp"
 
 namespace {
 
+// Publishes messages as they are, or signed in an envelope when a key ring is given.
+struct Out {
+  lcm::LCM& lc;
+  const ts::runtime::KeyRing* ring = nullptr;
+  std::string key_id;  // empty: each message's source
+  std::vector<unsigned char> inner, env;
+  template <class M>
+  void publish(const std::string& channel, const M& m, const std::string& source) {
+    if (!ring) {
+      lc.publish(channel, &m);
+      return;
+    }
+    inner.resize(static_cast<std::size_t>(m.getEncodedSize()));
+    m.encode(inner.data(), 0, static_cast<int>(inner.size()));
+    const std::string& id = key_id.empty() ? source : key_id;
+    if (!ring->seal(id, channel, inner.data(), inner.size(), env))
+      throw std::runtime_error("--key-file: no key \"" + id + "\" to sign with");
+    lc.publish(channel, env.data(), static_cast<unsigned int>(env.size()));
+  }
+};
+
 // Publishes timetable counts, paced to the timetable clock / speedup, optionally recording
 // each passage (the increments) as a replayable CSV.
 struct Pacer {
-  lcm::LCM& lc;
+  Out& lc;
   std::string channel;
   double speedup = 1.0;
   std::int64_t first_utime = -1;
@@ -75,7 +100,7 @@ struct Pacer {
     m.axle_load_t = c.axle_load_t;
     m.axles_cumulative = c.axles;
     m.speed_kmh = c.speed_kmh;
-    lc.publish(channel, &m);
+    lc.publish(channel, m, m.source_id);
     ++sent;
     if (record) write_increment(c);
   }
@@ -94,7 +119,7 @@ struct Pacer {
 
 int main(int argc, char** argv) {
   std::string url = "udpm://239.255.76.67:7667?ttl=0", channel = "TRACK_LOAD", maint, measured;
-  std::string timetable, replay, record, duration = "1d";
+  std::string timetable, replay, record, duration = "1d", key_file, key_id;
   bool heavy = false, start_given = false;
   double speedup = 1.0;
   long long seed = -1;
@@ -139,13 +164,15 @@ int main(int argc, char** argv) {
                     "             [--start-utime US] [--record FILE.csv]\n"
                     "  replay:    --replay-csv FILE.csv [--speedup X]\n"
                     "  all:       [--url URL] [--channel TRACK_LOAD] [--maintenance SEGMENT:KIND]\n"
-                    "             [--measurement SEGMENT:MM[:SIGMA_MM]]\n");
+                    "             [--measurement SEGMENT:MM[:SIGMA_MM]] [--key-file FILE [--key-id ID]]\n");
         return 0;
       }
       else if (a == "--interval-s") interval_s = std::stod(next());
       else if (a == "--rate") rate = std::stod(next());
       else if (a == "--maintenance") maint = next();
       else if (a == "--measurement") measured = next();
+      else if (a == "--key-file") key_file = next();
+      else if (a == "--key-id") key_id = next();
       else if (a == "--utime-now") utime_now = true;
       else {
         std::fprintf(stderr, "error: unknown argument %s (see the header of tools/traffic/publish.cpp)\n", a.c_str());
@@ -160,10 +187,29 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: need segments >= 1, messages >= 0, axles >= 0, 1 <= bins <= 32\n");
     return 2;
   }
-  lcm::LCM lc(url);
-  if (!lc.good()) {
+  lcm::LCM lcm_out(url);
+  if (!lcm_out.good()) {
     std::fprintf(stderr, "error: --url %s: cannot open LCM\n", url.c_str());
     return 1;
+  }
+  ts::runtime::KeyRing ring;
+  Out lc{lcm_out, nullptr, key_id, {}, {}};
+  if (!key_file.empty()) {
+    try {
+      ring = ts::runtime::KeyRing::load(key_file);
+    } catch (const ts::runtime::KeyError& e) {
+      std::fprintf(stderr, "error: --key-file: %s\n", e.what());
+      return 2;
+    }
+    lc.ring = &ring;
+    if (!key_id.empty() && !ring.find(key_id)) {
+      std::fprintf(stderr, "error: --key-id %s: no such key in %s\n", key_id.c_str(), key_file.c_str());
+      return 2;
+    }
+  }
+  if (lc.ring && key_id.empty() && (!maint.empty() || !measured.empty())) {
+    std::fprintf(stderr, "error: --key-id: needed to sign a maintenance event or measurement\n");
+    return 2;
   }
   if (!timetable.empty() || heavy || !replay.empty()) {
     if ((!timetable.empty()) + heavy + (!replay.empty()) > 1) {
@@ -213,7 +259,7 @@ int main(int argc, char** argv) {
     e.utime = start_utime;
     e.segment_id = maint.substr(0, colon);
     e.kind = colon == std::string::npos ? "tamping" : maint.substr(colon + 1);
-    lc.publish("TRACK_MAINTENANCE", &e);
+    lc.publish("TRACK_MAINTENANCE", e, key_id);
     return 0;
   }
   if (!measured.empty()) {
@@ -230,10 +276,19 @@ int main(int argc, char** argv) {
     }
     g.utime = start_utime;
     g.segment_id = measured.substr(0, c1);
-    g.source_id = "tracksettle-traffic";
+    g.source_id = key_id.empty() ? "tracksettle-traffic" : key_id;
     g.kind = "geometry_car";
-    lc.publish("TRACK_MEASUREMENT", &g);
+    lc.publish("TRACK_MEASUREMENT", g, g.source_id);
     return 0;
+  }
+  if (lc.ring && key_id.empty()) {
+    for (long long k = 0; k < segments; ++k) {
+      if (!ring.find("src-" + std::to_string(k))) {
+        std::fprintf(stderr, "error: --key-file %s: no key \"src-%lld\" for source src-%lld (or give --key-id)\n",
+                     key_file.c_str(), k, k);
+        return 2;
+      }
+    }
   }
   std::vector<tracksettle::load_count_t> m(static_cast<std::size_t>(segments));
   for (long long k = 0; k < segments; ++k) {
@@ -256,7 +311,7 @@ int main(int argc, char** argv) {
                         : start_utime + static_cast<long long>(interval_s * 1e6) * (round + start_seq - 1);
     x.seq = start_seq + round;
     x.axles_cumulative[static_cast<std::size_t>((n % segments) % bins)] = axles * (round + start_seq);
-    lc.publish(channel, &x);
+    lc.publish(channel, x, x.source_id);
     ++sent;
     if (rate > 0.0) {
       std::this_thread::sleep_until(t0 + std::chrono::duration<double>(static_cast<double>(sent) / rate));
