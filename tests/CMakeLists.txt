@@ -57,6 +57,16 @@ add_test(NAME runtime:e2e_udpm
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
           $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+# Spoofing publishers on the daemon's group, with and without keys (require_auth = true).
+if(TRACKSETTLE_RUNTIME_ONLY)
+  set(TS_PLAN_FOR_TEST -)
+else()
+  set(TS_PLAN_FOR_TEST $<TARGET_FILE:tracksettle-plan>)
+endif()
+add_test(NAME runtime:e2e_auth
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_auth.sh $<TARGET_FILE:tracksettle-runtime>
+          $<TARGET_FILE:tracksettle-traffic> ${TS_PLAN_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_auth)
+set_tests_properties(runtime:e2e_auth PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # Measured settlement on the Sun et al. (2016) curves, leave one condition out: needs the
 # calibrator, so only with the offline part.

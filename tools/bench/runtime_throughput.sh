@@ -12,9 +12,13 @@
 # once) at moderate rates; "throughput" (publish_interval_s = 1, the default) up to as fast as
 # the publisher can send (rate 0); "coalesced" (throughput with coalesce_us = 500: the reader
 # lets datagrams gather after a small batch, fewer system calls per message, ~0.5-1 ms more
-# latency).
+# latency); "signed" (issue 12 §2: throughput with require_auth = true, every count in an
+# HMAC-SHA256 envelope signed with its source's key, 10,000 keys) against "unsigned", the same
+# run without authentication, alternately at each rate (the cost per message of authentication
+# is the difference of the two CPU figures).
 # Usage: tools/bench/runtime_throughput.sh [seconds per rate]
-# Env: LATENCY_RATES, THROUGHPUT_RATES, COALESCED_RATES (lists), URL_OPTS (e.g. "&recv_buf_size=8388608").
+# Env: LATENCY_RATES, THROUGHPUT_RATES, COALESCED_RATES, SIGNED_RATES (lists), URL_OPTS (e.g.
+# "&recv_buf_size=8388608").
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 secs=${1:-3}
@@ -29,7 +33,7 @@ url="udpm://239.255.76.67:$port?ttl=0${URL_OPTS:-}"
 hz=$(getconf CLK_TCK)
 cpu_ticks() { awk '{ print $14 + $15 }' "/proc/$1/stat"; }
 
-mkconf() {  # publish interval, coalesce_us
+mkconf() {  # publish interval, coalesce_us, signed (1: require_auth with the bench's keys)
   cat > "$work/base.toml" <<EOC
 database = "$work/rt.sqlite"
 lcm_url = "$url"
@@ -39,7 +43,14 @@ commit_interval_s = 1.0
 status_interval_s = 0.5
 coalesce_us = ${2:-0}
 EOC
+  if [ "${3:-0}" = 1 ]; then printf '[security]\nrequire_auth = true\nkey_file = "%s"\n' "$work/keys.toml" >> "$work/base.toml"; fi
 }
+# One key per source (src-0 .. src-9999), as a line of wayside counters would have.
+python3 -c "
+import secrets
+print('[keys]')
+for i in range($nseg): print('src-%d = \"%s\"' % (i, secrets.token_hex(32)))" > "$work/keys.toml"
+chmod 600 "$work/keys.toml"
 mkconf 1.0
 "$rt" --config "$work/base.toml" --init > /dev/null
 sqlite3 "$work/rt.sqlite" <<SQL
@@ -55,9 +66,11 @@ echo "tracksettle-runtime: stripped binary ${size_kb} KiB; $nseg segments; $secs
 best_rate=0; best_cpu=0
 run_rates() {  # mode publish_interval coalesce_us rates...
 local mode=$1 pi=$2 co=$3; shift 3
-mkconf "$pi" "$co"
+local signed=0 sign_args=()
+if [ "$mode" = signed ]; then signed=1; sign_args=(--key-file "$work/keys.toml"); fi
+mkconf "$pi" "$co" $signed
 echo "-- $mode: publish_interval_s = $pi, coalesce_us = $co"
-printf '%-10s %10s %10s %8s %10s %9s %9s %9s %9s\n' offered sent received lost achieved cpu_us/msg p50_us p99_us rss_MiB
+printf '%-10s %10s %10s %8s %10s %9s %9s %9s %9s\n' offered sent applied lost achieved cpu_us/msg p50_us p99_us rss_MiB
 for r in "$@"; do
   cp "$work/empty.sqlite" "$work/rt.sqlite"; rm -f "$work/rt.sqlite-wal" "$work/rt.sqlite-shm"
   "$rt" --config "$work/base.toml" --quiet & d=$!
@@ -67,14 +80,14 @@ for r in "$@"; do
   n=$(( r > 0 ? r * secs : 1000000 ))
   n=$(( n - n % nseg )); [ $n -gt 0 ] || n=$nseg
   start=$(date +%s.%N)
-  "$pub" --url "$url" --segments $nseg --messages $n --axles 2 --bins 3 --rate $r --utime-now 2> /dev/null
+  "$pub" --url "$url" --segments $nseg --messages $n --axles 2 --bins 3 --rate $r --utime-now "${sign_args[@]}" 2> /dev/null
   end=$(date +%s.%N)
   sleep 1.5
   c1=$(cpu_ticks $d)
   rss_kb=$(awk '/VmHWM/ { print $2 }' "/proc/$d/status")
   kill -INT $t; wait $t || true
   kill -TERM $d; wait $d || true
-  got=$(awk -F= '$1 == "received" { print $2 }' "$work/tap.txt")
+  got=$(awk -F= '$1 == "applied" { print $2 }' "$work/tap.txt")  # (a refused signed message would not count)
   got=${got:-0}
   p50=$(awk -F= '$1 == "latency_p50_us" { print $2 }' "$work/tap.txt")
   p99=$(awk -F= '$1 == "latency_p99_us" { print $2 }' "$work/tap.txt")
@@ -83,12 +96,18 @@ for r in "$@"; do
     'BEGIN { printf "%.0f %.2f\n", n / (e - s), (c1 - c0) / hz * 1e6 / n }')
   printf '%-10s %10d %10d %8d %10s %9s %9s %9s %9.1f\n' "${r/#0/max}" $n $got $((n - got)) $ach $cpu "$p50" "$p99" \
     "$(awk -v k=$rss_kb 'BEGIN { print k / 1024 }')"
-  if [ "$mode" != latency ] && [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
+  if [ "$mode" = throughput ] || [ "$mode" = coalesced ]; then
+    if [ $got -eq $n ] && [ $ach -gt $best_rate ]; then best_rate=$ach; best_cpu=$cpu; fi
+  fi
 done
 }
 run_rates latency 0.0 0 ${LATENCY_RATES:-10000 50000}
 run_rates throughput 1.0 0 ${THROUGHPUT_RATES:-50000 100000 0}
 run_rates coalesced 1.0 500 ${COALESCED_RATES:-100000 0}
+for r in ${SIGNED_RATES:-100000 0}; do  # unsigned and signed alternately, rate by rate
+  run_rates unsigned 1.0 0 $r
+  run_rates signed 1.0 0 $r
+done
 echo "highest sustained rate with zero loss (throughput or coalesced): $best_rate msg/s (daemon CPU $best_cpu us/msg)"
 
 # Peer: lcm-logger alone on the same stream at that rate.
