@@ -53,9 +53,24 @@ add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.
 target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
 target_compile_definitions(test_runtime PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(test_runtime TEST_PREFIX "runtime:")
+# The shell tests start the programs by path; in a cross build (tools/build.sh --target
+# aarch64) through the emulator, by wrapper scripts.
+function(ts_program_for_test var target)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR "\" \"" emu)
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/emulated/${target})
+    file(GENERATE OUTPUT ${out} CONTENT "#!/bin/sh\nexec \"${emu}\" \"$<TARGET_FILE:${target}>\" \"$@\"\n"
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+    set(${var} ${out} PARENT_SCOPE)
+  else()
+    set(${var} $<TARGET_FILE:${target}> PARENT_SCOPE)
+  endif()
+endfunction()
+ts_program_for_test(TS_RUNTIME_FOR_TEST tracksettle-runtime)
+ts_program_for_test(TS_TRAFFIC_FOR_TEST tracksettle-traffic)
 add_test(NAME runtime:e2e_udpm
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
-          $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh ${TS_RUNTIME_FOR_TEST}
+          ${TS_TRAFFIC_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 # Spoofing publishers on the daemon's group, with and without keys (require_auth = true).
 if(TRACKSETTLE_RUNTIME_ONLY)
@@ -64,8 +79,8 @@ else()
   set(TS_PLAN_FOR_TEST $<TARGET_FILE:tracksettle-plan>)
 endif()
 add_test(NAME runtime:e2e_auth
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_auth.sh $<TARGET_FILE:tracksettle-runtime>
-          $<TARGET_FILE:tracksettle-traffic> ${TS_PLAN_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_auth)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_auth.sh ${TS_RUNTIME_FOR_TEST}
+          ${TS_TRAFFIC_FOR_TEST} ${TS_PLAN_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_auth)
 set_tests_properties(runtime:e2e_auth PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 
 # Measured settlement on the Sun et al. (2016) curves, leave one condition out: needs the

@@ -7,6 +7,11 @@
 #                                     build-sanitize/ (or $TRACKSETTLE_SANITIZE_DIR), every test; the
 #                                     first report aborts its test (-fno-sanitize-recover=all).
 #                                     CMAKE_ARGS go to cmake, e.g. -DTRACKSETTLE_RUNTIME_ONLY=ON.
+#   tools/test.sh --target aarch64    the runtime-only build cross-built for 64-bit ARM in
+#                                     build-aarch64/ (tools/build.sh --target aarch64), its tests
+#                                     run under qemu-user (qemu-aarch64 -L; no binfmt needed);
+#                                     skipped (exit 77, saying why) where arm64 packages cannot
+#                                     be had.
 # The sanitizer build is not tuned for this CPU (TRACKSETTLE_NATIVE=OFF): GCC 12 with
 # -march=native reports a false uninitialised value inside Eigen's AVX-512 code under the
 # sanitizers, which -Werror would turn into a failed build. For the same reason it drops
@@ -17,11 +22,19 @@
 # which runs clean under ASan and under every other UBSan check; all other checks stay on.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
 sanitize=0
 case "${1:-}" in
   "") ;;
   --sanitize) sanitize=1; shift ;;
+  --target)
+    [ "${2:-}" = aarch64 ] || { echo "error: --target: \"${2:-}\": expected aarch64" >&2; exit 2; }
+    "$root/tools/deps.sh"
+    rc=0; "$root/tools/build.sh" --target aarch64 || rc=$?
+    [ $rc = 0 ] || exit $rc
+    cd "${TRACKSETTLE_AARCH64_DIR:-$root/build-aarch64}"
+    # Emulated: several times slower than native, and the machine's other work shares it.
+    exec ctest --output-on-failure --parallel "$(nproc)" --timeout 1800 ;;
   --help | -h) usage; exit 0 ;;
   *) echo "error: unknown argument \"$1\"" >&2; usage >&2; exit 2 ;;
 esac
