@@ -121,6 +121,6 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   set_tests_properties(plan:report_cli PROPERTIES TIMEOUT 120)
 endif()
 add_test(NAME plan:traffic_cli
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh $<TARGET_FILE:tracksettle-traffic>
-          $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh ${TS_TRAFFIC_FOR_TEST}
+          ${TS_RUNTIME_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
 set_tests_properties(plan:traffic_cli PROPERTIES TIMEOUT 120)
