@@ -509,3 +509,18 @@ TEST_CASE("measured settlement: the segment shows its points beside the forecast
   const auto fc = csv(text.substr(text.rfind("months,")));
   CHECK(std::stod(fc[1][3]) > daemon.settlement_mm);
 }
+
+TEST_CASE("a schema-3 database (before measured settlement) reads as never measured", "[plan][measurement]") {
+  const std::string db = (std::filesystem::temp_directory_path() / "ts_plan_v3.sqlite").string();
+  for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(db + ext);
+  std::filesystem::copy_file(std::string(TRACKSETTLE_SOURCE_DIR) + "/tests/runtime/data/v3_main.sqlite", db);
+  ts::planning::LineDb d(db);  // read-only: no migration
+  const auto segs = d.segments({});
+  REQUIRE(segs.size() == 3);
+  for (const auto& s : segs) {
+    CHECK_FALSE(s.posterior.measured());
+    CHECK(s.settlement_mm == s.state_mm);  // the calibration's bands, as stored
+  }
+  CHECK(segs[0].axles_total == 40);
+  CHECK(d.measurements("").empty());
+}

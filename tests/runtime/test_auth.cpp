@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "auth.hpp"
+#include "config.hpp"
 #include "fixtures.hpp"
 #include "tracksettle/signed_envelope_t.hpp"
 
@@ -215,4 +216,16 @@ TEST_CASE("auth: the key file must be the owner's alone, and errors name file an
       CHECK(what.find(secret) == std::string::npos);  // never echoes key material
     }
   }
+}
+
+TEST_CASE("auth: [security] in runtime.toml", "[runtime][auth][config]") {
+  const std::string f = key_file("rt_security.toml", "database = \"x.sqlite\"\n[security]\nrequire_auth = true\n", 0644);
+  CHECK_THROWS_WITH(load_runtime_config(f), Catch::Contains(f + ": security.require_auth: true needs security.key_file"));
+  const std::string g = key_file("rt_security2.toml", "[security]\nrequire_auth = true\nkey_file = \"k.toml\"\n", 0644);
+  const RuntimeConfig c = load_runtime_config(g);
+  CHECK(c.require_auth);
+  CHECK(c.key_file == "k.toml");
+  CHECK(c.measurement_channel == "TRACK_MEASUREMENT");
+  const std::string h = key_file("rt_security3.toml", "[security]\nrequire_auht = true\n", 0644);
+  CHECK_THROWS_WITH(load_runtime_config(h), Catch::Contains("security.require_auht: unknown key"));
 }
