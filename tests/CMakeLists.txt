@@ -66,19 +66,56 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
 endif()
 
 # The runtime's tests build in the embedded configuration too.
-add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp runtime/test_condition_factor.cpp)
+add_executable(test_runtime main.cpp runtime/test_laws.cpp runtime/test_runtime.cpp runtime/test_defects.cpp runtime/test_adversarial.cpp runtime/test_condition_factor.cpp runtime/test_measurement.cpp runtime/test_auth.cpp)
 target_link_libraries(test_runtime PRIVATE ts_runtime Catch2::Catch2 ts_warnings)
+target_compile_definitions(test_runtime PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(test_runtime TEST_PREFIX "runtime:")
+# The shell tests start the programs by path; in a cross build (tools/build.sh --target
+# aarch64) through the emulator, by wrapper scripts.
+function(ts_program_for_test var target)
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR "\" \"" emu)
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/emulated/${target})
+    file(GENERATE OUTPUT ${out} CONTENT "#!/bin/sh\nexec \"${emu}\" \"$<TARGET_FILE:${target}>\" \"$@\"\n"
+         FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+    set(${var} ${out} PARENT_SCOPE)
+  else()
+    set(${var} $<TARGET_FILE:${target}> PARENT_SCOPE)
+  endif()
+endfunction()
+ts_program_for_test(TS_RUNTIME_FOR_TEST tracksettle-runtime)
+ts_program_for_test(TS_TRAFFIC_FOR_TEST tracksettle-traffic)
 add_test(NAME runtime:e2e_udpm
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh $<TARGET_FILE:tracksettle-runtime>
-          $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_udpm.sh ${TS_RUNTIME_FOR_TEST}
+          ${TS_TRAFFIC_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_udpm)
 set_tests_properties(runtime:e2e_udpm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+# Spoofing publishers on the daemon's group, with and without keys (require_auth = true).
+if(TRACKSETTLE_RUNTIME_ONLY)
+  set(TS_PLAN_FOR_TEST -)
+else()
+  set(TS_PLAN_FOR_TEST $<TARGET_FILE:tracksettle-plan>)
+endif()
+add_test(NAME runtime:e2e_auth
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime/e2e_auth.sh ${TS_RUNTIME_FOR_TEST}
+          ${TS_TRAFFIC_FOR_TEST} ${TS_PLAN_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/e2e_auth)
+set_tests_properties(runtime:e2e_auth PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Measured settlement on the Sun et al. (2016) curves, leave one condition out: needs the
+# calibrator, so only with the offline part.
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  add_executable(test_assimilation main.cpp runtime/test_assimilation_sun.cpp)
+  target_link_libraries(test_assimilation PRIVATE ts_calibrate ts_runtime Catch2::Catch2 ts_warnings)
+  target_compile_definitions(test_assimilation PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(test_assimilation PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+  catch_discover_tests(test_assimilation TEST_PREFIX "runtime:")
+endif()
 
 # Planning queries (tools/plan) on databases built from known state.
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_executable(test_plan main.cpp plan/test_plan.cpp plan/test_report.cpp plan/test_traffic.cpp)
   target_link_libraries(test_plan PRIVATE ts_plan_cmds ts_report ts_traffic Catch2::Catch2 ts_warnings)
   target_include_directories(test_plan PRIVATE ${PROJECT_SOURCE_DIR}/tools/plan)
+  target_compile_definitions(test_plan PRIVATE TRACKSETTLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catch_discover_tests(test_plan TEST_PREFIX "plan:")
 endif()
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
@@ -102,6 +139,6 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   set_tests_properties(plan:report_cli PROPERTIES TIMEOUT 120)
 endif()
 add_test(NAME plan:traffic_cli
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh $<TARGET_FILE:tracksettle-traffic>
-          $<TARGET_FILE:tracksettle-runtime> ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan/traffic_cli_test.sh ${TS_TRAFFIC_FOR_TEST}
+          ${TS_RUNTIME_FOR_TEST} ${CMAKE_CURRENT_BINARY_DIR}/traffic_cli)
 set_tests_properties(plan:traffic_cli PROPERTIES TIMEOUT 120)
