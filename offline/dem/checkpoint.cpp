@@ -40,11 +40,13 @@ void World::state_io(Self& w, IO& io) {
   io.vec(w.wall_pairs_.row_start);
   io.vec(w.wall_pairs_.wall);
   io.vec(w.pair_i_);
-  for (auto* v : {&w.pair_fs_, &w.pair_fdn_, &w.pair_fds_, &w.pair_mr_, &w.out_fx_, &w.out_fy_, &w.out_mi_, &w.out_mj_}) io.vec(*v);
+  for (auto& v : w.pair_hist_) io.vec(v);
+  for (auto* v : {&w.pair_ov_, &w.out_fx_, &w.out_fy_, &w.out_mi_, &w.out_mj_}) io.vec(*v);
   io.vec(w.rev_start_);
   io.vec(w.rev_pair_);
   io.vec(w.wall_disc_);
-  for (auto* v : {&w.wall_fs_, &w.wall_fdn_, &w.wall_fds_, &w.wall_mr_, &w.wfx_, &w.wfy_, &w.wmd_, &w.wcx_, &w.wcy_, &w.wxi_, &w.wov_, &w.wpow_})
+  for (auto& v : w.wall_hist_) io.vec(v);
+  for (auto* v : {&w.wfx_, &w.wfy_, &w.wmd_, &w.wcx_, &w.wcy_, &w.wxi_, &w.wov_, &w.wpow_})
     io.vec(*v);
   io.vec(w.wactive_);
   io.vec(w.built_wall_ids_);
@@ -60,8 +62,7 @@ void World::state_io(Self& w, IO& io) {
     io.pod(*v);
   for (auto* v : {&w.step_base_, &w.step_, &w.rebuilds_}) io.pod(*v);
   io.pod(w.first_kick_);
-  io.pod(w.any_dashpot_);
-  io.pod(w.any_rolling_);
+  io.pod(w.optional_);
   io.pod(w.contacts_);
   io.pod(w.wall_contacts_);
   io.pod(w.ledger_);

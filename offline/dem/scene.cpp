@@ -72,10 +72,23 @@ void read_solver(const Table& t, Scene& s) {
   t.finish();
 }
 
-double damping_ratio(const Table& t, const char* key, double fallback) {
-  double z = t.number_or(key, fallback);
-  if (z < 0.0 || z >= 1.0) t.fail(key, "must be in [0, 1) (fraction of critical damping)");
-  return z;
+// One contact coefficient as its sub-model declares it: required, or defaulting to another
+// key's value (read before it) or to a number; checked against its range. `field` = nullptr:
+// this body has no such field (walls take the disc's).
+template <class C>
+void read_coefficient(const Table& t, const C& c, double* field, bool optional,
+                      std::vector<std::pair<std::string_view, double>>& read) {
+  if (field == nullptr || (optional && !t.has(c.key))) return;
+  double fallback = c.fallback;
+  if (c.fallback_key != nullptr) {
+    for (const auto& [key, value] : read) {
+      if (key == c.fallback_key) fallback = value;
+    }
+  }
+  const double v = c.required ? t.number(c.key) : t.number_or(c.key, fallback);
+  if (!in_range(c.range, v)) t.fail(c.key, c.range_message);
+  *field = v;
+  read.emplace_back(c.key, v);
 }
 
 Material read_material(const Table& t) {
@@ -83,18 +96,7 @@ Material read_material(const Table& t) {
   m.name = t.string("name");
   m.density = t.number("density");
   if (!(m.density > 0.0)) t.fail("density", "must be > 0 (kg/m^3)");
-  m.kn = t.number("kn");
-  if (!(m.kn > 0.0)) t.fail("kn", "must be > 0 (N/m)");
-  m.ks = t.number_or("ks", m.kn);
-  if (m.ks < 0.0) t.fail("ks", "must be >= 0 (N/m)");
-  m.friction = t.number_or("friction", 0.0);
-  if (m.friction < 0.0) t.fail("friction", "must be >= 0");
-  m.normal_damping_ratio = damping_ratio(t, "normal_damping_ratio", 0.0);
-  m.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
-  m.rolling_friction = t.number_or("rolling_friction", 0.0);
-  if (m.rolling_friction < 0.0) t.fail("rolling_friction", "must be >= 0 (mu_r; 0 = no rolling resistance)");
-  m.rolling_stiffness = t.number_or("rolling_stiffness", 2.25);
-  if (!(m.rolling_stiffness > 0.0)) t.fail("rolling_stiffness", "must be > 0 (c_r in k_r = c_r kn mu_r^2 R*^2)");
+  read_contact_coefficients(t, m);
   t.finish();
   return m;
 }
@@ -343,27 +345,12 @@ void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   wall.p1 = {t.number("x1"), t.number("y1")};
   wall.p2 = {t.number("x2"), t.number("y2")};
   if (norm(wall.p2 - wall.p1) <= 0.0) t.fail("x2", "wall end points must differ");
-  wall.kn = t.number("kn");
-  if (!(wall.kn > 0.0)) t.fail("kn", "must be > 0 (N/m)");
-  wall.ks = t.number_or("ks", wall.kn);
-  if (wall.ks < 0.0) t.fail("ks", "must be >= 0 (N/m)");
-  wall.friction = t.number_or("friction", 0.0);
-  if (wall.friction < 0.0) t.fail("friction", "must be >= 0");
+  read_contact_coefficients(t, wall);
   const Vec2 v{t.number_or("vx", 0.0), t.number_or("vy", 0.0)};
   auto v1 = t.vec2_or("v1", {v.x, v.y});
   auto v2 = t.vec2_or("v2", {v.x, v.y});
   wall.v1 = {v1[0], v1[1]};
   wall.v2 = {v2[0], v2[1]};
-  if (t.has("normal_damping_ratio")) {
-    wall.normal_damping_ratio = damping_ratio(t, "normal_damping_ratio", 0.0);
-  }
-  if (t.has("shear_damping_ratio")) {
-    wall.shear_damping_ratio = damping_ratio(t, "shear_damping_ratio", 0.0);
-  }
-  if (t.has("rolling_friction")) {
-    wall.rolling_friction = t.number("rolling_friction");
-    if (wall.rolling_friction < 0.0) t.fail("rolling_friction", "must be >= 0 (mu_r)");
-  }
   t.finish();
   w.walls.push_back(wall);
 }
@@ -553,6 +540,18 @@ StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback)
   if (mode == "contact") return StiffnessMode::Contact;
   if (mode == "ball") return StiffnessMode::Ball;
   t.fail("stiffness_mode", "must be \"contact\" or \"ball\"");
+}
+
+void read_contact_coefficients(const io::Table& t, Material& m) {
+  std::vector<std::pair<std::string_view, double>> read;
+  ContactLaw::for_each_coefficient([&](const auto& c) { read_coefficient(t, c, &(m.*c.material), false, read); });
+}
+
+void read_contact_coefficients(const io::Table& t, Wall& w) {
+  std::vector<std::pair<std::string_view, double>> read;
+  ContactLaw::for_each_coefficient([&](const auto& c) {
+    read_coefficient(t, c, c.wall ? &(w.*c.wall) : nullptr, c.wall_mix == WallMix::OwnOrDisc, read);
+  });
 }
 
 bool read_bond_stiffness_per_bond(const io::Table& t) {

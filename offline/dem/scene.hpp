@@ -50,6 +50,11 @@ struct Scene {
 // "N/m^3" (default) | "N/m", true for the per-bond reading.
 StiffnessMode read_stiffness_mode(const io::Table& t, std::string_view fallback);
 bool read_bond_stiffness_per_bond(const io::Table& t);
+// The contact coefficients every sub-model of the contact law declares (contact_law.hpp), read
+// by their declared keys, defaults and ranges: a [[material]]'s, and a [[wall]]'s (a wall's
+// own damping ratios and rolling friction are optional: absent, the disc's are used).
+void read_contact_coefficients(const io::Table& t, Material& m);
+void read_contact_coefficients(const io::Table& t, Wall& w);
 
 // Parses and validates a scene file. Throws io::InputError naming the key path on bad input.
 // The returned world is not yet initialized.

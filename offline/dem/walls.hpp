@@ -7,18 +7,17 @@
 #include <cstdint>
 #include <vector>
 
+#include "dem/contact_law.hpp"
 #include "dem/vec2.hpp"
 
 namespace ts::dem {
 
-struct Wall {
+// The contact coefficients (kn, ks, friction; damping ratios and rolling friction, < 0 = the
+// disc material's) are the wall fields the sub-models of contact_law.hpp declare.
+struct Wall : ContactLaw::WallCoefficients {
   std::int64_t id = 0;
   Vec2 p1, p2;     // end points (m)
   Vec2 v1, v2;     // end-point velocities (m/s); equal for a rigid translation
-  double kn = 1e8, ks = 1e8, friction = 0.0;
-  double normal_damping_ratio = -1.0;  // < 0: take the disc material's
-  double shear_damping_ratio = -1.0;
-  double rolling_friction = -1.0;      // < 0: take the disc material's
   // Vertex ownership: a vertex shared by two walls produces a contact only through the wall
   // that owns it, so a disc at a corner is never counted twice.
   // A vertex contact is also dropped when the disc touches the interior of another wall that

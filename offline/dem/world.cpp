@@ -1,8 +1,9 @@
-// World: set-up (parameters, checks, stages), the time-step estimate and the step itself.
+// World: set-up (checks, stages) and the step itself.
 // The parts of a step live in their own files: world_neighbors.cpp (Verlet list, history,
 // reordering), world_forces.cpp (pair, wall and bond kernels and the gather),
 // world_integrate.cpp (leapfrog of discs and clumps), world_diagnostics.cpp (energy, contacts,
-// blow-up report), checkpoint.cpp (save/load).
+// blow-up report), world_parameters.cpp (contact parameter tables, stable-step estimate),
+// checkpoint.cpp (save/load).
 #include "dem/world.hpp"
 
 #include <omp.h>
@@ -11,8 +12,6 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
-
-#include "dem/contact_rolling.hpp"
 
 namespace ts::dem {
 
@@ -23,50 +22,6 @@ double EnergyLedger::scale() const {
 
 // ---------------------------------------------------------------------------------------------
 // Set-up
-
-void World::derive_parameters() {
-  const std::size_t m = materials.size();
-  pair_table_.assign(m * m, ContactParams{});
-  max_damping_ratio_ = 0.0;
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::size_t b = 0; b < m; ++b) {
-      pair_table_[a * m + b] = combine_discs(materials[a], materials[b], settings.stiffness_mode);
-    }
-  }
-  wall_table_.assign(walls.size() * m, ContactParams{});
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    const Wall& W = walls[w];
-    for (std::size_t a = 0; a < m; ++a) {
-      const Material& M = materials[a];
-      ContactParams p;
-      if (settings.stiffness_mode == StiffnessMode::Ball) {
-        p.kn = series(W.kn, M.kn);
-        p.ks = series(W.ks, M.ks);
-      } else {
-        p.kn = W.kn;
-        p.ks = W.ks;
-      }
-      p.friction = std::min(W.friction, M.friction);
-      p.normal_damping_ratio =
-          W.normal_damping_ratio >= 0.0 ? W.normal_damping_ratio : M.normal_damping_ratio;
-      p.shear_damping_ratio =
-          W.shear_damping_ratio >= 0.0 ? W.shear_damping_ratio : M.shear_damping_ratio;
-      p.rolling_friction = W.rolling_friction >= 0.0 ? W.rolling_friction : M.rolling_friction;
-      p.rolling_stiffness = M.rolling_stiffness;
-      wall_table_[w * m + a] = p;
-    }
-  }
-  any_dashpot_ = false;
-  any_rolling_ = false;
-  auto note = [&](const ContactParams& p) {
-    any_rolling_ = any_rolling_ || p.rolling_friction > 0.0;
-    max_damping_ratio_ = std::max({max_damping_ratio_, p.normal_damping_ratio,
-                                   p.shear_damping_ratio});
-    any_dashpot_ = any_dashpot_ || p.normal_damping_ratio > 0.0 || p.shear_damping_ratio > 0.0;
-  };
-  for (const auto& p : pair_table_) note(p);
-  for (const auto& p : wall_table_) note(p);
-}
 
 void World::initialize() {
   setup();
@@ -175,108 +130,6 @@ void World::setup() {
   setup_clumps_ = clumps.size();
   setup_bonds_ = bonds.size();
 }
-
-void World::estimate_dt(bool first) {
-  const std::size_t n = discs.size();
-  scratch_kt_.assign(n, 0.0);
-  scratch_kr_.assign(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
-      const std::size_t j = static_cast<std::size_t>(pairs_.j[static_cast<std::size_t>(p)]);
-      const ContactParams& cp = pair_params(i, j);
-      const double k = std::max(cp.kn, cp.ks);
-      scratch_kt_[i] += k;
-      scratch_kt_[j] += k;
-      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i];
-      scratch_kr_[j] += cp.ks * discs.radius[j] * discs.radius[j];
-      if (cp.rolling_friction > 0.0) {
-        const double kr = RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction,
-                                                series(discs.radius[i], discs.radius[j]));
-        scratch_kr_[i] += kr;
-        scratch_kr_[j] += kr;
-      }
-    }
-    for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
-      const ContactParams& cp =
-          wall_params(static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]), i);
-      scratch_kt_[i] += std::max(cp.kn, cp.ks);
-      scratch_kr_[i] += cp.ks * discs.radius[i] * discs.radius[i] +
-                        RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, discs.radius[i]);
-    }
-  }
-  // Parallel bonds add translational k A and rotational kn I (+ ks A r^2 through the lever).
-  for (std::size_t b = 0; b < bonds.size(); ++b) {
-    if (bonds.state[b]) continue;
-    const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
-    const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
-    const double kt = std::max(bonds.kn[b], bonds.ks[b]) * bonds.area[b];
-    for (std::size_t i : {ia, ib}) {
-      scratch_kt_[i] += kt;
-      scratch_kr_[i] += bonds.kn[b] * bonds.inertia[b] +
-                        bonds.ks[b] * bonds.area[b] * discs.radius[i] * discs.radius[i];
-    }
-  }
-  // Stiffest partner each material can meet, for discs with few listed neighbours.
-  const std::size_t m = materials.size();
-  std::vector<double> kmax(m, 0.0), ksmax(m, 0.0);
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::size_t b = 0; b < m; ++b) {
-      kmax[a] = std::max({kmax[a], pair_table_[a * m + b].kn, pair_table_[a * m + b].ks});
-      ksmax[a] = std::max(ksmax[a], pair_table_[a * m + b].ks);
-    }
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-      kmax[a] = std::max({kmax[a], wall_table_[w * m + a].kn, wall_table_[w * m + a].ks});
-      ksmax[a] = std::max(ksmax[a], wall_table_[w * m + a].ks);
-    }
-  }
-  const double zmin = std::max(1, settings.min_coordination);
-  const double z = max_damping_ratio_;
-  // Dashpots lower the stable step of an oscillator by sqrt(1 + zeta^2) - zeta.
-  const double damping_factor = std::sqrt(1.0 + z * z) - z;
-  double dt_min = 1e300;
-  const bool scale = settings.mass_scaling && settings.mass_scaling_dt > 0.0;
-  const double target = scale ? settings.mass_scaling_dt / (settings.dt_safety * damping_factor)
-                              : 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (discs.fixed[i] == 1) continue;
-    const std::size_t a = static_cast<std::size_t>(discs.material[i]);
-    const double r2 = discs.radius[i] * discs.radius[i];
-    const double kt = std::max(scratch_kt_[i], zmin * kmax[a]);
-    const double kr = std::max(scratch_kr_[i], zmin * ksmax[a] * r2);
-    double m_in = discs.mass[i], i_in = discs.inertia[i];
-    if (scale && discs.fixed[i] == 0) {
-      m_in = std::max(m_in, kt * target * target);
-      i_in = std::max(i_in, kr * target * target);
-      discs.inv_mass[i] = 1.0 / m_in;
-      discs.inv_inertia[i] = 1.0 / i_in;
-    }
-    double dti = kt > 0.0 ? std::sqrt(m_in / kt) : 1e300;
-    if (kr > 0.0) dti = std::min(dti, std::sqrt(i_in / kr));
-    dt_min = std::min(dt_min, dti);
-  }
-  dt_estimate_ = dt_min * damping_factor;
-  if (scale) {
-    dt_ = settings.mass_scaling_dt;
-  } else if (settings.dt > 0.0) {
-    dt_ = settings.dt;
-    if (first && dt_ > dt_estimate_ && dt_estimate_ < 1e299) {
-      std::fprintf(stderr,
-                   "warning: dt = %.3g s exceeds the stable-step estimate %.3g s "
-                   "(sqrt(m/k) over all discs); the run may blow up\n",
-                   dt_, dt_estimate_);
-    }
-  } else {
-    const double proposed = dt_estimate_ < 1e299 ? settings.dt_safety * dt_estimate_ : 1e-4;
-    // The automatic step may only shrink during a run (packing raises coordination).
-    const double next = first ? proposed : std::min(dt_, proposed);
-    if (next != dt_) {
-      time_base_ = time_;
-      step_base_ = step_;
-    }
-    dt_ = next;
-  }
-}
-
 
 // One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
 // force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.

@@ -10,6 +10,7 @@
 // sync_velocity() gives the synchronous value.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <iosfwd>
 #include <stdexcept>
@@ -82,7 +83,7 @@ class BlowUp : public std::runtime_error {
 struct ContactView {
   std::int64_t i = 0, j = 0;  // user ids (j = wall id for wall contacts)
   bool wall = false;
-  double fn = 0.0, fs = 0.0;  // elastic normal and shear force (N)
+  double fn = 0.0, fs = 0.0;  // elastic normal and shear force (N), as the contact law computed them
   double fx = 0.0, fy = 0.0;  // total contact force on the second body (the disc, for walls)
   double cx = 0.0, cy = 0.0;  // contact point
   double xi = 0.0, yi = 0.0, xj = 0.0, yj = 0.0;  // centres (j: contact point for walls)
@@ -179,9 +180,10 @@ class World {
   void clump_resultant(std::size_t c, double& Fx, double& Fy, double& M) const;
   void clump_external(std::size_t c, double& Fx, double& Fy, double& M) const;
   void place_members(std::size_t c);
-  template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial, bool Rolling>
+  // Opt: the optional sub-models of the contact law in use (ContactLaw::kDamped, kRolls).
+  template <bool Periodic, bool Energy, bool SingleMaterial, unsigned Opt>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
-  template <bool Dashpot, bool Energy>
+  template <bool Energy, unsigned Opt>
   void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Energy>
   void bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
@@ -189,7 +191,6 @@ class World {
   template <bool Energy, bool First>
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
-  double pair_overlap(std::size_t i, std::size_t pu) const;
   void set_threads(int threads);
   // The checkpointed members, in one list for save and load (checkpoint.cpp).
   template <class Self, class IO>
@@ -203,21 +204,29 @@ class World {
   }
   double image_x(std::uint8_t code) const { return shift_x_[code]; }
   double image_y(std::uint8_t code) const { return shift_y_[code]; }
+  static ContactLaw::History history_at(const std::array<std::vector<double>, ContactLaw::kHistory>& h,
+                                        std::size_t e) {
+    ContactLaw::History out;
+    for (int q = 0; q < ContactLaw::kHistory; ++q) out[static_cast<std::size_t>(q)] = h[static_cast<std::size_t>(q)][e];
+    return out;
+  }
 
   NeighborSearch search_;
   PairTopology pairs_;
   WallTopology wall_pairs_;
-  // Per-pair state, aligned with pairs_: first disc of the pair, shear spring force, last
-  // dashpot forces; outputs: force on the second disc and the moments on both.
+  // Per-pair state, aligned with pairs_: first disc of the pair, the contact law's history
+  // (ContactLaw::kHistory slots: shear spring force, last dashpot forces, rolling moment);
+  // outputs: the overlap the kernel found (r_i + r_j - d, negative when apart), force on the
+  // second disc and the moments on both.
   std::vector<std::int32_t> pair_i_;
-  std::vector<double> pair_fs_, pair_fdn_, pair_fds_, pair_mr_;  // pair_mr_: rolling moment
-  std::vector<double> out_fx_, out_fy_, out_mi_, out_mj_;
+  std::array<std::vector<double>, ContactLaw::kHistory> pair_hist_;
+  std::vector<double> pair_ov_, out_fx_, out_fy_, out_mi_, out_mj_;
   // Pairs grouped by their second disc, for the gather (fixed order: deterministic sums).
   std::vector<std::int32_t> rev_start_, rev_pair_;
-  // Per disc-wall entry: disc, state, outputs (force on the wall, moment on the disc, contact
-  // point, position along the wall, overlap, active flag).
+  // Per disc-wall entry: disc, the contact law's history, outputs (force on the wall, moment on
+  // the disc, contact point, position along the wall, overlap, active flag).
   std::vector<std::int32_t> wall_disc_;
-  std::vector<double> wall_fs_, wall_fdn_, wall_fds_, wall_mr_;
+  std::array<std::vector<double>, ContactLaw::kHistory> wall_hist_;
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
   std::vector<std::int64_t> built_wall_ids_;  // wall ids by index at the last build (history keys)
@@ -249,8 +258,7 @@ class World {
   std::int64_t step_ = 0, rebuilds_ = 0;
   bool first_kick_ = true;
   bool initialized_ = false;
-  bool any_dashpot_ = false;
-  bool any_rolling_ = false;  // some contact has rolling resistance
+  unsigned optional_ = 0;  // optional contact sub-models some contact uses (ContactLaw::kDamped, kRolls)
   std::size_t setup_discs_ = 0, setup_clumps_ = 0, setup_bonds_ = 0;  // body counts at the last set-up
   std::size_t contacts_ = 0, wall_contacts_ = 0;
   double wall_power_ = 0.0;  // power delivered by walls to discs at the current step

@@ -5,7 +5,6 @@
 #include <sstream>
 #include <string>
 
-#include "dem/contact_rolling.hpp"
 #include "dem/world.hpp"
 #include "dem/world_detail.hpp"
 
@@ -57,15 +56,6 @@ void World::sync_velocity(std::size_t i, double& vxo, double& vyo, double& wo) c
   wo += 0.5 * dt_ * aw;
 }
 
-// Overlap of listed pair pu (first disc i) at the current positions, the pair's image shift
-// included; negative when apart.
-double World::pair_overlap(std::size_t i, std::size_t pu) const {
-  const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-  const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
-  const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
-  return discs.radius[i] + discs.radius[j] - std::sqrt(dx * dx + dy * dy);
-}
-
 EnergyLedger World::energy() const {
   EnergyLedger e = ledger_;
   e.kinetic = 0.0;
@@ -88,29 +78,20 @@ EnergyLedger World::energy() const {
     clump_sync_velocity(c, vx, vy, w);
     e.kinetic += 0.5 * clumps.mass[c] * (vx * vx + vy * vy) + 0.5 * clumps.inertia[c] * w * w;
   }
+  // Stored contact energy: each sub-model's, at the overlap and history of the last force pass.
   for (std::size_t i = 0; i < n; ++i) {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
+      if (pair_ov_[pu] < 0.0) continue;
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      const double overlap = pair_overlap(i, pu);
-      if (overlap < 0.0) continue;
-      const ContactParams& cp = pair_params(i, j);
-      e.strain += 0.5 * cp.kn * overlap * overlap;
-      if (cp.ks > 0.0) e.strain += pair_fs_[pu] * pair_fs_[pu] / (2.0 * cp.ks);
-      if (cp.rolling_friction > 0.0) {
-        const double reff = series(discs.radius[i], discs.radius[j]);
-        e.strain += RollingLaw::stored(RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, reff),
-                                       pair_mr_[pu]);
-      }
+      e.strain += ContactLaw::stored_energy(pair_params(i, j), pair_ov_[pu], series(discs.radius[i], discs.radius[j]),
+                                            history_at(pair_hist_, pu).data());
     }
     for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
       if (!wactive_[qu]) continue;
-      const ContactParams& cp = wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i);
-      e.strain += 0.5 * cp.kn * wov_[qu] * wov_[qu];
-      if (cp.ks > 0.0) e.strain += wall_fs_[qu] * wall_fs_[qu] / (2.0 * cp.ks);
-      e.strain += RollingLaw::stored(
-          RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, discs.radius[i]), wall_mr_[qu]);
+      e.strain += ContactLaw::stored_energy(wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i), wov_[qu],
+                                            discs.radius[i], history_at(wall_hist_, qu).data());
     }
   }
   for (std::size_t b = 0; b < std::min(bonds.size(), setup_bonds_); ++b) {
@@ -130,16 +111,17 @@ std::vector<ContactView> World::contacts() const {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
+      const double overlap = pair_ov_[pu];  // as the force pass found it
+      if (overlap < 0.0) continue;
       const double dx = discs.x[j] + shift_x_[pairs_.image[pu]] - discs.x[i];
       const double dy = discs.y[j] + shift_y_[pairs_.image[pu]] - discs.y[i];
       const double d = std::sqrt(dx * dx + dy * dy);
-      const double overlap = discs.radius[i] + discs.radius[j] - d;
-      if (overlap < 0.0) continue;
       ContactView c;
       c.i = discs.id[i];
       c.j = discs.id[j];
-      c.fn = pair_params(i, j).kn * overlap;
-      c.fs = pair_fs_[pu];
+      const ContactParams& cp = pair_params(i, j);
+      c.fn = ContactLaw::normal_force(cp, overlap, series(discs.radius[i], discs.radius[j]));
+      c.fs = ContactLaw::shear_force(cp, history_at(pair_hist_, pu).data());
       c.fx = out_fx_[pu];
       c.fy = out_fy_[pu];
       const double a = discs.radius[i] - 0.5 * overlap;
@@ -159,8 +141,9 @@ std::vector<ContactView> World::contacts() const {
       c.wall = true;
       c.i = discs.id[i];
       c.j = walls[wi].id;
-      c.fn = wall_params(wi, i).kn * wov_[qu];
-      c.fs = wall_fs_[qu];
+      const ContactParams& cp = wall_params(wi, i);
+      c.fn = ContactLaw::normal_force(cp, wov_[qu], discs.radius[i]);
+      c.fs = ContactLaw::shear_force(cp, history_at(wall_hist_, qu).data());
       c.fx = -wfx_[qu];
       c.fy = -wfy_[qu];
       c.cx = wcx_[qu];
@@ -228,7 +211,7 @@ void World::report_blow_up() const {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      const double ov = pair_overlap(i, pu);
+      const double ov = pair_ov_[pu];
       const double ratio = ov / std::min(discs.radius[i], discs.radius[j]);
       if (ratio > worst) {
         worst = ratio;

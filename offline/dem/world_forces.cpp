@@ -7,8 +7,10 @@
 #include <cmath>
 #include <numeric>
 
-#include "dem/contact_linear.hpp"
-#include "dem/contact_rolling.hpp"
+#include <array>
+#include <utility>
+
+#include "dem/contact_law.hpp"
 #include "dem/world.hpp"
 
 namespace ts::dem {
@@ -28,8 +30,9 @@ inline void project(const Wall& w, double px, double py, double& t, double& qx, 
 
 
 // One pass over the listed pairs, branch-free so it vectorizes: each pair's force is computed
-// once and written to per-pair outputs; compute_forces() gathers them per disc.
-template <bool Periodic, bool Dashpot, bool Energy, bool SingleMaterial, bool Rolling>
+// once by the contact law (contact_law.hpp) and written to per-pair outputs, with the overlap
+// it found; compute_forces() gathers them per disc.
+template <bool Periodic, bool Energy, bool SingleMaterial, unsigned Opt>
 void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double* __restrict x = discs.x.data();
   const double* __restrict y = discs.y.data();
@@ -43,19 +46,16 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const std::int32_t* __restrict ii = pair_i_.data();
   const std::int32_t* __restrict jj = pairs_.j.data();
   const std::uint8_t* __restrict img = pairs_.image.data();
-  double* __restrict fs = pair_fs_.data();
-  double* __restrict fdn = pair_fdn_.data();
-  double* __restrict fds = pair_fds_.data();
-  double* __restrict mrs = pair_mr_.data();
+  std::array<double*, ContactLaw::kHistory> hist;
+  for (std::size_t q = 0; q < hist.size(); ++q) hist[q] = pair_hist_[q].data();
+  double* __restrict ov = pair_ov_.data();
   double* __restrict ofx = out_fx_.data();
   double* __restrict ofy = out_fy_.data();
   double* __restrict omi = out_mi_.data();
   double* __restrict omj = out_mj_.data();
   const ContactParams* __restrict table = pair_table_.data();
   const std::size_t n_mat = materials.size();
-  const double kn0 = pair_table_[0].kn, ks0 = pair_table_[0].ks, mu0 = pair_table_[0].friction;
-  const double zn0 = pair_table_[0].normal_damping_ratio, zs0 = pair_table_[0].shear_damping_ratio;
-  const double mur0 = pair_table_[0].rolling_friction, cr0 = pair_table_[0].rolling_stiffness;
+  const ContactParams single = pair_table_[0];
   const double dt = increment_dt_;
   const double* __restrict sx = shift_x_;
   const double* __restrict sy = shift_y_;
@@ -75,65 +75,50 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     const double ri = r[i], rj = r[j];
     const double rsum = ri + rj;
     const double d2 = dx * dx + dy * dy;
-    const bool active = d2 < rsum * rsum;
+    ContactKinematics c;
+    c.active = d2 < rsum * rsum;
     // Coincident centres (d = 0) get n = (0, 0): no force direction, and the overlap check
     // reports the pair as a blow-up.
     const double d = std::sqrt(d2);
     const double inv_d = 1.0 / std::max(d, 1e-300);
     const double nx = dx * inv_d;
     const double ny = dy * inv_d;
-    const double overlap = active ? rsum - d : 0.0;
-    const double ai = ri - 0.5 * overlap, aj = rj - 0.5 * overlap;
+    c.overlap = c.active ? rsum - d : 0.0;
+    const double ai = ri - 0.5 * c.overlap, aj = rj - 0.5 * c.overlap;
     const double rvx = vx[j] - vx[i], rvy = vy[j] - vy[i];
-    const double vn = rvx * nx + rvy * ny;
-    const double vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * w[i]);
+    c.vn = rvx * nx + rvy * ny;
+    c.vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * w[i]);
+    c.dt = dt;
+    if constexpr ((Opt & ContactLaw::kDamped) != 0) {
+      const double inv_sum = (fixed[i] == 1 ? 0.0 : inv_m[i]) + (fixed[j] == 1 ? 0.0 : inv_m[j]);
+      c.root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
+    }
+    if constexpr ((Opt & ContactLaw::kRolls) != 0) {
+      c.spin = w[j] - w[i];
+      c.reff = ri * rj / rsum;
+    }
     const std::size_t k = SingleMaterial ? 0
                                          : static_cast<std::size_t>(mat[i]) * n_mat +
                                                static_cast<std::size_t>(mat[j]);
-    const double kn = SingleMaterial ? kn0 : table[k].kn;
-    const double ks = SingleMaterial ? ks0 : table[k].ks;
-    const double mu = SingleMaterial ? mu0 : table[k].friction;
-    double cn = 0.0, cs = 0.0;
-    double fdn_p = 0.0, fds_p = 0.0;
-    if constexpr (Dashpot) {
-      const double zn = SingleMaterial ? zn0 : table[k].normal_damping_ratio;
-      const double zs = SingleMaterial ? zs0 : table[k].shear_damping_ratio;
-      const double inv_sum = (fixed[i] == 1 ? 0.0 : inv_m[i]) + (fixed[j] == 1 ? 0.0 : inv_m[j]);
-      const double root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
-      cn = 2.0 * zn * std::sqrt(kn) * root_mstar;
-      cs = 2.0 * zs * std::sqrt(ks) * root_mstar;
-      fdn_p = fdn[p];
-      fds_p = fds[p];
+    const ContactParams& cp = SingleMaterial ? single : table[k];
+    double h[ContactLaw::kHistory];
+    for (int q = 0; q < ContactLaw::kHistory; ++q) h[q] = ContactLaw::slot_used(Opt, q) ? hist[q][p] : 0.0;
+    ContactResponse res;
+    ContactLaw::evaluate<Opt>(cp, c, h, res);
+    for (int q = 0; q < ContactLaw::kHistory; ++q) {
+      if (ContactLaw::slot_used(Opt, q)) hist[q][p] = h[q];
     }
-    double fs_p = fs[p];
-    double push, shear, slip_work, viscous_work;
-    LinearLaw::linear_contact(kn, ks, mu, cn, cs, active, overlap, vn, vs, dt, fs_p, fdn_p, fds_p,
-                              push, shear, slip_work, viscous_work);
-    fs[p] = fs_p;
-    if constexpr (Dashpot) {
-      fdn[p] = fdn_p;
-      fds[p] = fds_p;
-    }
-    double mr = 0.0;  // rolling moment on the second disc (-mr on the first)
-    if constexpr (Rolling) {
-      const double mur = SingleMaterial ? mur0 : table[k].rolling_friction;
-      const double cr = SingleMaterial ? cr0 : table[k].rolling_stiffness;
-      const double reff = ri * rj / rsum;
-      mr = mrs[p];
-      const double work = RollingLaw::apply(RollingLaw::stiffness(cr, kn, mur, reff), mur, reff, active,
-                                            active ? kn * overlap : 0.0, w[j] - w[i], dt, mr);
-      mrs[p] = mr;
-      if constexpr (Energy) rolling += work;
-    }
-    ofx[p] = push * nx - shear * ny;
-    ofy[p] = push * ny + shear * nx;
-    omi[p] = -ai * shear - mr;
-    omj[p] = -aj * shear + mr;
-    contacts += active ? 1 : 0;
-    excess += overlap > limit * std::min(ri, rj) ? 1 : 0;
+    ov[p] = rsum - d;
+    ofx[p] = res.push * nx - res.shear * ny;
+    ofy[p] = res.push * ny + res.shear * nx;
+    omi[p] = -ai * res.shear - res.moment;
+    omj[p] = -aj * res.shear + res.moment;
+    contacts += c.active ? 1 : 0;
+    excess += c.overlap > limit * std::min(ri, rj) ? 1 : 0;
     if constexpr (Energy) {
-      friction += slip_work;
-      viscous += viscous_work;
+      friction += res.friction;
+      viscous += res.viscous;
+      rolling += res.rolling;
     }
   }
   acc.friction += friction;
@@ -143,8 +128,8 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   acc.contacts += contacts;
 }
 
-// Disc-wall entries (the wall is the first body, the disc the second).
-template <bool Dashpot, bool Energy>
+// Disc-wall entries (the wall is the first body, the disc the second), through the same law.
+template <bool Energy, unsigned Opt>
 void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double dt = increment_dt_;
   double friction = 0.0, viscous = 0.0, max_overlap = 0.0, rolling = 0.0;
@@ -187,50 +172,43 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
       nx = -ey / l;
       ny = ex / l;
     }
-    const double overlap = active ? ri - d : 0.0;
-    const double a = ri - 0.5 * overlap;
+    ContactKinematics c;
+    c.active = active;
+    c.overlap = active ? ri - d : 0.0;
+    const double a = ri - 0.5 * c.overlap;
     const double vwx = (1.0 - t) * W.v1.x + t * W.v2.x;
     const double vwy = (1.0 - t) * W.v1.y + t * W.v2.y;
     const double rvx = vxi - vwx, rvy = vyi - vwy;
-    const double vn = rvx * nx + rvy * ny;
-    const double vs = -rvx * ny + rvy * nx - a * wi;
-    const ContactParams& cp = wall_params(wi_idx, i);
-    double cn = 0.0, cs = 0.0;
-    if constexpr (Dashpot) {
-      const double inv_mi = discs.fixed[i] == 1 ? 0.0 : discs.inv_mass[i];
-      const double mstar = inv_mi > 0.0 ? 1.0 / inv_mi : 0.0;
-      cn = dashpot(cp.normal_damping_ratio, cp.kn, mstar);
-      cs = dashpot(cp.shear_damping_ratio, cp.ks, mstar);
-    }
-    const LinearLaw law{cp.kn, cp.ks, cp.friction, cn, cs};
-    const LinearLaw::Result res =
-        law.apply(active, overlap, vn, vs, dt, wall_fs_[e], wall_fdn_[e], wall_fds_[e]);
-    const double Fx = res.fn * nx - res.ft * ny;  // force on the disc
-    const double Fy = res.fn * ny + res.ft * nx;
-    double mr = 0.0;  // rolling moment on the disc (the wall does not spin)
-    if (cp.rolling_friction > 0.0) {
-      mr = wall_mr_[e];
-      const double work = RollingLaw::apply(RollingLaw::stiffness(cp.rolling_stiffness, cp.kn, cp.rolling_friction, ri),
-                                            cp.rolling_friction, ri, active, active ? cp.kn * overlap : 0.0, wi, dt, mr);
-      wall_mr_[e] = mr;
-      if constexpr (Energy) rolling += work;
-    }
+    c.vn = rvx * nx + rvy * ny;
+    c.vs = -rvx * ny + rvy * nx - a * wi;
+    c.spin = wi;  // the wall does not spin
+    c.reff = ri;
+    const double inv_mi = discs.fixed[i] == 1 ? 0.0 : discs.inv_mass[i];
+    c.root_mstar = inv_mi > 0.0 ? std::sqrt(1.0 / inv_mi) : 0.0;
+    c.dt = dt;
+    ContactLaw::History h = history_at(wall_hist_, e);
+    ContactResponse res;
+    ContactLaw::evaluate<Opt>(wall_params(wi_idx, i), c, h.data(), res);
+    for (std::size_t q = 0; q < h.size(); ++q) wall_hist_[q][e] = h[q];
+    const double Fx = res.push * nx - res.shear * ny;  // force on the disc
+    const double Fy = res.push * ny + res.shear * nx;
     wfx_[e] = -Fx;
     wfy_[e] = -Fy;
-    wmd_[e] = -a * res.ft + mr;
+    wmd_[e] = -a * res.shear + res.moment;
     wcx_[e] = xi - a * nx;
     wcy_[e] = yi - a * ny;
     wxi_[e] = t;
-    wov_[e] = overlap;
+    wov_[e] = c.overlap;
     wactive_[e] = active ? 1 : 0;
     wpow_[e] = Fx * vwx + Fy * vwy;  // power the wall delivers to the disc
     if (active) {
       ++wall_contacts;
-      max_overlap = std::max(max_overlap, overlap / ri);
+      max_overlap = std::max(max_overlap, c.overlap / ri);
     }
     if constexpr (Energy) {
-      friction += res.slip_work;
-      viscous += res.viscous_work;
+      friction += res.friction;
+      viscous += res.viscous;
+      rolling += res.rolling;
     }
   }
   acc.friction += friction;
@@ -364,24 +342,22 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 // The parallel part of the force pass, run by thread t of T inside a parallel region: pair and
 // wall kernels on a 1/T share each, a barrier, then the gather for a 1/T share of the discs.
 void World::force_part(std::size_t t, std::size_t T) {
-  using PairKernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
-#define TS_PAIR(P, D, E, S) &World::pair_forces<P, D, E, S, false>, &World::pair_forces<P, D, E, S, true>
-  // Index: 16 periodic + 8 dashpot + 4 energy + 2 single material + 1 rolling.
-  static constexpr PairKernel pair_kernels[32] = {
-      TS_PAIR(false, false, false, false), TS_PAIR(false, false, false, true), TS_PAIR(false, false, true, false),
-      TS_PAIR(false, false, true, true),   TS_PAIR(false, true, false, false), TS_PAIR(false, true, false, true),
-      TS_PAIR(false, true, true, false),   TS_PAIR(false, true, true, true),   TS_PAIR(true, false, false, false),
-      TS_PAIR(true, false, false, true),   TS_PAIR(true, false, true, false),  TS_PAIR(true, false, true, true),
-      TS_PAIR(true, true, false, false),   TS_PAIR(true, true, false, true),   TS_PAIR(true, true, true, false),
-      TS_PAIR(true, true, true, true)};
-#undef TS_PAIR
-  static constexpr PairKernel wall_kernels[4] = {
-      &World::wall_forces<false, false>, &World::wall_forces<false, true>,
-      &World::wall_forces<true, false>, &World::wall_forces<true, true>};
-  const int energy = settings.track_energy ? 1 : 0;
-  const PairKernel pair_kernel = pair_kernels[(cell.any() ? 16 : 0) + (any_dashpot_ ? 8 : 0) + 4 * energy +
-                                             (materials.size() == 1 ? 2 : 0) + (any_rolling_ ? 1 : 0)];
-  const PairKernel wall_kernel = wall_kernels[(any_dashpot_ ? 2 : 0) + energy];
+  using Kernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
+  constexpr unsigned kOpt = ContactLaw::kOptionalCombinations;
+  // Pair kernels by index ((periodic * 2 + energy) * 2 + single material) * kOpt + optional
+  // sub-models in use; wall kernels by energy * kOpt + optional.
+  static constexpr auto pair_kernels = []<std::size_t... I>(std::index_sequence<I...>) {
+    return std::array<Kernel, sizeof...(I)>{
+        &World::pair_forces<((I / kOpt) & 4) != 0, ((I / kOpt) & 2) != 0, ((I / kOpt) & 1) != 0,
+                            static_cast<unsigned>(I % kOpt)>...};
+  }(std::make_index_sequence<8 * kOpt>{});
+  static constexpr auto wall_kernels = []<std::size_t... I>(std::index_sequence<I...>) {
+    return std::array<Kernel, sizeof...(I)>{&World::wall_forces<(I / kOpt) != 0, static_cast<unsigned>(I % kOpt)>...};
+  }(std::make_index_sequence<2 * kOpt>{});
+  const std::size_t energy = settings.track_energy ? 1 : 0;
+  const std::size_t flags = (cell.any() ? 4 : 0) + 2 * energy + (materials.size() == 1 ? 1 : 0);
+  const Kernel pair_kernel = pair_kernels[flags * kOpt + optional_];
+  const Kernel wall_kernel = wall_kernels[energy * kOpt + optional_];
   const std::size_t n = discs.size();
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   double* __restrict fx = discs.fx.data();

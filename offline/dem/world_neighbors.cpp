@@ -26,16 +26,24 @@ inline std::uint32_t spread(std::uint32_t v) {
   return v;
 }
 
-// Contact state carried across neighbour-list rebuilds, keyed by the bodies' permanent tags.
-struct Carried {
-  double fs = 0.0, fdn = 0.0, fds = 0.0, mr = 0.0;
-};
+// Contact state carried across neighbour-list rebuilds (the contact law's history slots),
+// keyed by the bodies' permanent tags.
+using Carried = ContactLaw::History;
 using History = std::vector<std::pair<std::uint64_t, Carried>>;
+using Slots = std::array<std::vector<double>, ContactLaw::kHistory>;
 
 Carried lookup(const History& h, std::uint64_t key) {
   auto it = std::lower_bound(h.begin(), h.end(), key,
                              [](const auto& e, std::uint64_t k) { return e.first < k; });
   return (it != h.end() && it->first == key) ? it->second : Carried{};
+}
+
+bool carries_state(const Carried& c) {
+  return std::any_of(c.begin(), c.end(), [](double v) { return v != 0.0; });
+}
+
+void assign(Slots& slots, std::size_t e, const Carried& c) {
+  for (std::size_t q = 0; q < c.size(); ++q) slots[q][e] = c[q];
 }
 
 // Disc-wall history is keyed by the wall's id, not its index: walls added or removed between
@@ -93,15 +101,15 @@ void World::rebuild() {
   for (std::size_t i = 0; i + 1 < pairs_.row_start.size(); ++i) {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
-      const Carried c{pair_fs_[pu], pair_fdn_[pu], pair_fds_[pu], pair_mr_[pu]};
-      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
+      const Carried c = history_at(pair_hist_, pu);
+      if (!carries_state(c)) continue;
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
       pair_hist.emplace_back(tag_key(discs.tag[i], discs.tag[j]), c);
     }
     for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
       const std::size_t eu = static_cast<std::size_t>(e);
-      const Carried c{wall_fs_[eu], wall_fdn_[eu], wall_fds_[eu], wall_mr_[eu]};
-      if (c.fs == 0.0 && c.fdn == 0.0 && c.fds == 0.0 && c.mr == 0.0) continue;
+      const Carried c = history_at(wall_hist_, eu);
+      if (!carries_state(c)) continue;
       wall_hist.emplace_back(wall_key(discs.tag[i], built_wall_ids_[static_cast<std::size_t>(wall_pairs_.wall[eu])]), c);
     }
   }
@@ -124,37 +132,24 @@ void World::rebuild() {
   search_.build(discs, walls, cell, skin_, pairs_, wall_pairs_);
 
   const std::size_t np = pairs_.size();
-  pair_fs_.assign(np, 0.0);
-  pair_fdn_.assign(np, 0.0);
-  pair_fds_.assign(np, 0.0);
-  pair_mr_.assign(np, 0.0);
+  for (auto& v : pair_hist_) v.assign(np, 0.0);
   if (!pair_hist.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
         const std::size_t pu = static_cast<std::size_t>(p);
         const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-        const Carried c = lookup(pair_hist, tag_key(discs.tag[i], discs.tag[j]));
-        pair_fs_[pu] = c.fs;
-        pair_fdn_[pu] = c.fdn;
-        pair_fds_[pu] = c.fds;
-        pair_mr_[pu] = c.mr;
+        assign(pair_hist_, pu, lookup(pair_hist, tag_key(discs.tag[i], discs.tag[j])));
       }
     }
   }
   const std::size_t nw = wall_pairs_.size();
-  wall_fs_.assign(nw, 0.0);
-  wall_fdn_.assign(nw, 0.0);
-  wall_fds_.assign(nw, 0.0);
-  wall_mr_.assign(nw, 0.0);
+  for (auto& v : wall_hist_) v.assign(nw, 0.0);
   if (!wall_hist.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
         const std::size_t eu = static_cast<std::size_t>(e);
-        const Carried c = lookup(wall_hist, wall_key(discs.tag[i], walls[static_cast<std::size_t>(wall_pairs_.wall[eu])].id));
-        wall_fs_[eu] = c.fs;
-        wall_fdn_[eu] = c.fdn;
-        wall_fds_[eu] = c.fds;
-        wall_mr_[eu] = c.mr;
+        assign(wall_hist_, eu,
+               lookup(wall_hist, wall_key(discs.tag[i], walls[static_cast<std::size_t>(wall_pairs_.wall[eu])].id)));
       }
     }
   }
@@ -176,6 +171,7 @@ void World::rebuild() {
           static_cast<std::int32_t>(p);
     }
   }
+  pair_ov_.assign(np, -1.0);  // apart until the force pass measures it
   out_fx_.assign(np, 0.0);
   out_fy_.assign(np, 0.0);
   out_mi_.assign(np, 0.0);

@@ -1,0 +1,250 @@
+// The contact model, composed as LAMMPS's GranularModel composes `pair granular`: one sub-model
+// per slot (normal, tangential, damping, rolling; twisting has no meaning in 2D), each a small
+// struct in its own file that declares
+//   - its coefficients: the TOML key (also the Material / Wall field), how two materials and a
+//     disc and a wall mix into the contact's value, the default and the admissible range;
+//   - the history it keeps per contact (doubles carried across rebuilds and checkpoints);
+//   - its force or moment on a contact and the work it dissipates (one ledger column);
+//   - its stored energy;
+//   - its share of the stable-step estimate;
+//   - for an optional sub-model, whether a contact uses it (kernels without it are selected
+//     when no contact does, so an unused law costs nothing).
+// The pair and wall kernels call GranularModel::evaluate on the same kinematics; the energy
+// ledger, contacts() and the step estimate call the same sub-models on what the kernel stored.
+// contact_law.hpp names the sub-models in use: adding a law is its file and that one line.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <utility>
+
+namespace ts::dem {
+
+// How a contact's stiffness follows from its two bodies.
+//  contact: the given k is the contact stiffness. Disc-disc takes the smaller material k,
+//           disc-wall takes the wall's k.
+//  ball:    PFC2D 4 convention; every ball and wall carries k, contact k = kA kB / (kA + kB).
+enum class StiffnessMode { Contact, Ball };
+
+inline double series(double a, double b) { return (a + b) > 0.0 ? a * b / (a + b) : 0.0; }
+
+// Mixing of one coefficient between two materials, and between a wall and a disc's material.
+enum class PairMix { Stiffness, Min, Mean };             // Stiffness: min (contact) or series (ball)
+enum class WallMix { Stiffness, Min, OwnOrDisc, Disc };  // Stiffness: the wall's (contact) or series
+enum class Range { Positive, NonNegative, Fraction };    // > 0, >= 0, [0, 1)
+
+inline double mix_pair(PairMix rule, double a, double b, StiffnessMode mode) {
+  switch (rule) {
+    case PairMix::Stiffness: return mode == StiffnessMode::Ball ? series(a, b) : std::min(a, b);
+    case PairMix::Min: return std::min(a, b);
+    case PairMix::Mean: return 0.5 * (a + b);
+  }
+  return a;
+}
+
+// `wall` < 0 means "not given" for OwnOrDisc: the disc's value is taken.
+inline double mix_wall(WallMix rule, double wall, double disc, StiffnessMode mode) {
+  switch (rule) {
+    case WallMix::Stiffness: return mode == StiffnessMode::Ball ? series(wall, disc) : wall;
+    case WallMix::Min: return std::min(wall, disc);
+    case WallMix::OwnOrDisc: return wall >= 0.0 ? wall : disc;
+    case WallMix::Disc: return disc;
+  }
+  return disc;
+}
+
+inline bool in_range(Range r, double v) {
+  switch (r) {
+    case Range::Positive: return v > 0.0;
+    case Range::NonNegative: return v >= 0.0;
+    case Range::Fraction: return v >= 0.0 && v < 1.0;
+  }
+  return false;
+}
+
+// One coefficient of a sub-model. `key` is the TOML key of [[material]] and [[wall]] and the
+// name of the field in the sub-model's MaterialPart / WallPart. Reading: `required`, else the
+// value of `fallback_key` when given, else `fallback`. A wall field of an OwnOrDisc coefficient
+// is optional (absent: the disc's); `wall` = nullptr: walls have no such field (WallMix::Disc).
+template <class MaterialPart, class WallPart, class Params>
+struct Coefficient {
+  const char* key;
+  double MaterialPart::*material;
+  double WallPart::*wall;
+  double Params::*param;
+  PairMix pair_mix;
+  WallMix wall_mix;
+  Range range;
+  const char* range_message;  // e.g. "must be > 0 (N/m)"
+  bool required = false;
+  double fallback = 0.0;
+  const char* fallback_key = nullptr;
+};
+
+// Kinematics of one contact, computed by the kernel (first body A, second body B).
+struct ContactKinematics {
+  bool active = false;      // the bodies overlap
+  double overlap = 0.0;     // >= 0; 0 when not active
+  double vn = 0.0;          // relative normal velocity of B w.r.t. A, separating > 0 (m/s)
+  double vs = 0.0;          // relative tangential velocity of B's contact point (m/s)
+  double spin = 0.0;        // omega_B - omega_A (rad/s)
+  double reff = 0.0;        // R* = R_A R_B / (R_A + R_B); a wall: the disc's R
+  double root_mstar = 0.0;  // sqrt of the reduced mass (kg^0.5 per m thickness)
+  double dt = 0.0;          // the step over which the springs integrate (0: no increment)
+};
+
+// What the law returns: push along n (B away from A), shear on B along s, moment on B (-moment
+// on A), and the work dissipated this step, by ledger column.
+struct ContactResponse {
+  double fn = 0.0;  // elastic normal force (>= 0)
+  double push = 0.0, shear = 0.0, moment = 0.0;
+  double friction = 0.0, viscous = 0.0, rolling = 0.0;
+};
+
+// A contact's share of the stable-step estimate of its discs: translational stiffness (the
+// largest of the sub-models'), a force spring acting at the lever arm (times r^2 of each
+// disc), a moment spring, and the largest critical damping ratio.
+struct StepStiffness {
+  double translational = 0.0, lever = 0.0, rotational = 0.0, damping_ratio = 0.0;
+};
+
+template <class Normal, class Tangential, class Damping, class Rolling>
+struct GranularModel {
+  // The coefficient fields of every sub-model: Material and Wall derive from these.
+  struct MaterialCoefficients : Normal::MaterialPart, Tangential::MaterialPart, Damping::MaterialPart,
+                                Rolling::MaterialPart {};
+  struct WallCoefficients : Normal::WallPart, Tangential::WallPart, Damping::WallPart, Rolling::WallPart {};
+  // A contact's mixed parameters (one per material pair and per wall and material).
+  struct Params {
+    typename Normal::Params normal;
+    typename Tangential::Params tangential;
+    typename Damping::Params damping;
+    typename Rolling::Params rolling;
+  };
+
+  // History slots, in slot order.
+  static constexpr int kTangentialSlot = Normal::kHistory;
+  static constexpr int kDampingSlot = kTangentialSlot + Tangential::kHistory;
+  static constexpr int kRollingSlot = kDampingSlot + Damping::kHistory;
+  static constexpr int kHistory = kRollingSlot + Rolling::kHistory;
+  using History = std::array<double, kHistory>;
+
+  // Optional sub-models in use, one bit each: the kernels are instantiated per combination.
+  static constexpr unsigned kDamped = 1, kRolls = 2, kOptionalCombinations = 4;
+  static unsigned optional_in_use(const Params& p) {
+    return (Damping::active(p.damping) ? kDamped : 0u) | (Rolling::active(p.rolling) ? kRolls : 0u);
+  }
+  // Whether history slot q is read and written by a kernel with optional sub-models `Opt`.
+  static constexpr bool slot_used(unsigned opt, int q) {
+    if (q >= kDampingSlot && q < kRollingSlot) return (opt & kDamped) != 0;
+    if (q >= kRollingSlot) return (opt & kRolls) != 0;
+    return true;
+  }
+
+  template <class F>
+  static void for_each_coefficient(F&& f) {
+    for (const auto& c : Normal::coefficients) f(c);
+    for (const auto& c : Tangential::coefficients) f(c);
+    for (const auto& c : Damping::coefficients) f(c);
+    for (const auto& c : Rolling::coefficients) f(c);
+  }
+
+  static Params mix(const MaterialCoefficients& a, const MaterialCoefficients& b, StiffnessMode mode) {
+    Params p;
+    mix_pair_part<Normal>(p.normal, a, b, mode);
+    mix_pair_part<Tangential>(p.tangential, a, b, mode);
+    mix_pair_part<Damping>(p.damping, a, b, mode);
+    mix_pair_part<Rolling>(p.rolling, a, b, mode);
+    return p;
+  }
+  static Params mix(const WallCoefficients& w, const MaterialCoefficients& m, StiffnessMode mode) {
+    Params p;
+    mix_wall_part<Normal>(p.normal, w, m, mode);
+    mix_wall_part<Tangential>(p.tangential, w, m, mode);
+    mix_wall_part<Damping>(p.damping, w, m, mode);
+    mix_wall_part<Rolling>(p.rolling, w, m, mode);
+    return p;
+  }
+
+  // One contact: normal force, then the tangential spring (capped by the normal force), the
+  // dashpots (the shear dashpot may depend on sliding) and the rolling moment. `h` is the
+  // contact's history, updated in place. Branch-free, so the pair loop vectorizes.
+  template <unsigned Opt>
+  static inline void evaluate(const Params& p, const ContactKinematics& c, double* h, ContactResponse& r) {
+    const double kn = Normal::stiffness(p.normal);
+    r.fn = c.active ? Normal::force(p.normal, c.overlap, c.reff) : 0.0;
+    bool sliding = false;
+    double shear = 0.0;
+    Tangential::force(p.tangential, c, r.fn, h + kTangentialSlot, shear, sliding, r.friction);
+    double push = r.fn;
+    if constexpr ((Opt & kDamped) != 0) {
+      double fdn, fds;
+      Damping::force(p.damping, c, kn, Tangential::stiffness(p.tangential), sliding, h + kDampingSlot, fdn, fds,
+                     r.viscous);
+      push += fdn;
+      shear += fds;
+    }
+    r.push = push;
+    r.shear = shear;
+    if constexpr ((Opt & kRolls) != 0) {
+      Rolling::moment(p.rolling, c, r.fn, kn, h + kRollingSlot, r.moment, r.rolling);
+    }
+  }
+
+  // Elastic normal force and stored energy of a contact at `overlap` (>= 0) with history `h`.
+  static double normal_force(const Params& p, double overlap, double reff) {
+    return Normal::force(p.normal, overlap, reff);
+  }
+  static double stored_energy(const Params& p, double overlap, double reff, const double* h) {
+    const double kn = Normal::stiffness(p.normal);
+    return Normal::energy(p.normal, overlap, reff) + Tangential::energy(p.tangential, h + kTangentialSlot) +
+           Damping::energy(p.damping, h + kDampingSlot) + Rolling::energy(p.rolling, kn, reff, h + kRollingSlot);
+  }
+
+  // The elastic shear force the tangential sub-model holds (ContactView::fs).
+  static double shear_force(const Params& p, const double* h) {
+    return Tangential::elastic_shear(p.tangential, h + kTangentialSlot);
+  }
+
+  static StepStiffness step_stiffness(const Params& p, double reff) {
+    StepStiffness s;
+    const double kn = Normal::stiffness(p.normal);
+    Normal::add_step(p.normal, kn, reff, s);
+    Tangential::add_step(p.tangential, kn, reff, s);
+    Damping::add_step(p.damping, kn, reff, s);
+    Rolling::add_step(p.rolling, kn, reff, s);
+    return s;
+  }
+
+ private:
+  template <class Sub>
+  static void mix_pair_part(typename Sub::Params& out, const typename Sub::MaterialPart& a,
+                            const typename Sub::MaterialPart& b, StiffnessMode mode) {
+    for (const auto& c : Sub::coefficients) out.*c.param = dem::mix_pair(c.pair_mix, a.*c.material, b.*c.material, mode);
+  }
+  template <class Sub>
+  static void mix_wall_part(typename Sub::Params& out, const typename Sub::WallPart& w,
+                            const typename Sub::MaterialPart& m, StiffnessMode mode) {
+    for (const auto& c : Sub::coefficients) {
+      out.*c.param = dem::mix_wall(c.wall_mix, c.wall ? w.*c.wall : 0.0, m.*c.material, mode);
+    }
+  }
+};
+
+// The empty sub-model of an optional slot (no coefficients, no history, never active), e.g.
+// `NoSubModel<struct RollingSlot>`; the tag keeps the parts of two empty slots distinct types.
+template <class SlotTag>
+struct NoSubModel {
+  struct MaterialPart {};
+  struct WallPart {};
+  struct Params {};
+  static constexpr std::array<Coefficient<MaterialPart, WallPart, Params>, 0> coefficients{};
+  static constexpr int kHistory = 0;
+  static bool active(const Params&) { return false; }
+  static double energy(const Params&, const double*) { return 0.0; }
+  static double energy(const Params&, double, double, const double*) { return 0.0; }
+  static void add_step(const Params&, double, double, StepStiffness&) {}
+};
+
+}  // namespace ts::dem
