@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <type_traits>
 #include <utility>
 
 namespace ts::dem {
@@ -144,26 +145,29 @@ struct GranularModel {
 
   template <class F>
   static void for_each_coefficient(F&& f) {
-    for (const auto& c : Normal::coefficients) f(c);
-    for (const auto& c : Tangential::coefficients) f(c);
-    for (const auto& c : Damping::coefficients) f(c);
-    for (const auto& c : Rolling::coefficients) f(c);
+    Params p;
+    for_each_part(p, [&]<class Sub>(std::type_identity<Sub>, typename Sub::Params&) {
+      for (const auto& c : Sub::coefficients) f(c);
+    });
   }
 
   static Params mix(const MaterialCoefficients& a, const MaterialCoefficients& b, StiffnessMode mode) {
     Params p;
-    mix_pair_part<Normal>(p.normal, a, b, mode);
-    mix_pair_part<Tangential>(p.tangential, a, b, mode);
-    mix_pair_part<Damping>(p.damping, a, b, mode);
-    mix_pair_part<Rolling>(p.rolling, a, b, mode);
+    for_each_part(p, [&]<class Sub>(std::type_identity<Sub>, typename Sub::Params& out) {
+      const typename Sub::MaterialPart &pa = a, &pb = b;
+      for (const auto& c : Sub::coefficients) out.*c.param = dem::mix_pair(c.pair_mix, pa.*c.material, pb.*c.material, mode);
+    });
     return p;
   }
   static Params mix(const WallCoefficients& w, const MaterialCoefficients& m, StiffnessMode mode) {
     Params p;
-    mix_wall_part<Normal>(p.normal, w, m, mode);
-    mix_wall_part<Tangential>(p.tangential, w, m, mode);
-    mix_wall_part<Damping>(p.damping, w, m, mode);
-    mix_wall_part<Rolling>(p.rolling, w, m, mode);
+    for_each_part(p, [&]<class Sub>(std::type_identity<Sub>, typename Sub::Params& out) {
+      const typename Sub::WallPart& pw = w;
+      const typename Sub::MaterialPart& pm = m;
+      for (const auto& c : Sub::coefficients) {
+        out.*c.param = dem::mix_wall(c.wall_mix, c.wall ? pw.*c.wall : 0.0, pm.*c.material, mode);
+      }
+    });
     return p;
   }
 
@@ -218,17 +222,13 @@ struct GranularModel {
   }
 
  private:
-  template <class Sub>
-  static void mix_pair_part(typename Sub::Params& out, const typename Sub::MaterialPart& a,
-                            const typename Sub::MaterialPart& b, StiffnessMode mode) {
-    for (const auto& c : Sub::coefficients) out.*c.param = dem::mix_pair(c.pair_mix, a.*c.material, b.*c.material, mode);
-  }
-  template <class Sub>
-  static void mix_wall_part(typename Sub::Params& out, const typename Sub::WallPart& w,
-                            const typename Sub::MaterialPart& m, StiffnessMode mode) {
-    for (const auto& c : Sub::coefficients) {
-      out.*c.param = dem::mix_wall(c.wall_mix, c.wall ? w.*c.wall : 0.0, m.*c.material, mode);
-    }
+  // f(std::type_identity<Sub>{}, Sub's part of p) for each slot, in slot order.
+  template <class F>
+  static void for_each_part(Params& p, F&& f) {
+    f(std::type_identity<Normal>{}, p.normal);
+    f(std::type_identity<Tangential>{}, p.tangential);
+    f(std::type_identity<Damping>{}, p.damping);
+    f(std::type_identity<Rolling>{}, p.rolling);
   }
 };
 

@@ -7,16 +7,22 @@
 
 namespace ts::test {
 
-inline std::int32_t add_material(dem::World& w, double density, double kn, double ks,
-                                 double friction, double zn = 0.0, double zs = 0.0) {
+inline dem::Material material(double density, double kn, double ks, double friction, double zn = 0.0,
+                              double zs = 0.0) {
   dem::Material m;
-  m.name = "m" + std::to_string(w.materials.size());
   m.density = density;
   m.kn = kn;
   m.ks = ks;
   m.friction = friction;
   m.normal_damping_ratio = zn;
   m.shear_damping_ratio = zs;
+  return m;
+}
+
+inline std::int32_t add_material(dem::World& w, double density, double kn, double ks,
+                                 double friction, double zn = 0.0, double zs = 0.0) {
+  dem::Material m = material(density, kn, ks, friction, zn, zs);
+  m.name = "m" + std::to_string(w.materials.size());
   w.materials.push_back(m);
   return static_cast<std::int32_t>(w.materials.size() - 1);
 }

@@ -9,6 +9,7 @@
 
 #include "dem/material.hpp"
 #include "dem/walls.hpp"
+#include "helpers.hpp"
 #include "law_tester.hpp"
 
 using namespace ts;
@@ -17,12 +18,7 @@ using ts::test::LawTester;
 namespace {
 
 dem::Material material(double kn, double ks, double mu, double zn = 0.0, double zs = 0.0, double mu_r = 0.0) {
-  dem::Material m;
-  m.kn = kn;
-  m.ks = ks;
-  m.friction = mu;
-  m.normal_damping_ratio = zn;
-  m.shear_damping_ratio = zs;
+  dem::Material m = ts::test::material(2700.0, kn, ks, mu, zn, zs);
   m.rolling_friction = mu_r;
   return m;
 }
@@ -97,7 +93,7 @@ TEST_CASE("law tester, linear law: dashpot restitution e = exp(-pi zeta / sqrt(1
   // when the overlap returns to zero: e = exp(-pi zeta / sqrt(1 - zeta^2)), duration
   // t_c = pi / (omega0 sqrt(1 - zeta^2)), omega0 = sqrt(k_n / m*) (e.g. Schwager & Poeschel 2007).
   // The dashpot sees the half-step velocity (leapfrog), an O(dt) error: at t_c/10000 it is
-  // below 2e-4 for zeta <= 0.6; tolerance 1e-3. The energy the dashpot books is the kinetic
+  // at most 2.1e-4 (zeta = 0.6); tolerance 1e-3. The energy the dashpot books is the kinetic
   // energy lost, m* v0^2 (1 - e^2) / 2, to the same order.
   const double kn = 1e6, mstar = 0.5 * 2700 * M_PI * 0.01 * 0.01, v0 = 0.5;
   const double omega0 = std::sqrt(kn / mstar);
