@@ -183,7 +183,7 @@ struct GranularModel {
     Tangential::force(p.tangential, c, r.fn, h + kTangentialSlot, shear, sliding, r.friction);
     double push = r.fn;
     if constexpr ((Opt & kDamped) != 0) {
-      double fdn, fds;
+      double fdn = 0.0, fds = 0.0;
       Damping::force(p.damping, c, kn, Tangential::stiffness(p.tangential), sliding, h + kDampingSlot, fdn, fds,
                      r.viscous);
       push += fdn;
@@ -245,6 +245,12 @@ struct NoSubModel {
   static double energy(const Params&, const double*) { return 0.0; }
   static double energy(const Params&, double, double, const double*) { return 0.0; }
   static void add_step(const Params&, double, double, StepStiffness&) {}
+  // Never called (never active), but the kernels for every combination of optional slots
+  // are instantiated.
+  template <class... A>
+  static void force(A&&...) {}
+  template <class... A>
+  static void moment(A&&...) {}
 };
 
 }  // namespace ts::dem
