@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 namespace ts::dem {
 
@@ -124,6 +125,14 @@ struct GranularModel {
     typename Rolling::Params rolling;
   };
 
+  // A sub-model's Params hold its declared coefficients and nothing else (the kernels read
+  // them from columns, contact_model.hpp to_columns).
+  template <class Sub>
+  static constexpr bool params_are_coefficients =
+      Sub::coefficients.size() == 0 || sizeof(typename Sub::Params) == Sub::coefficients.size() * sizeof(double);
+  static_assert(params_are_coefficients<Normal> && params_are_coefficients<Tangential> &&
+                params_are_coefficients<Damping> && params_are_coefficients<Rolling>);
+
   // History slots, in slot order.
   static constexpr int kTangentialSlot = Normal::kHistory;
   static constexpr int kDampingSlot = kTangentialSlot + Tangential::kHistory;
@@ -171,29 +180,98 @@ struct GranularModel {
     return p;
   }
 
+  // What evaluate returns: the response and the contact's updated history.
+  struct Outcome {
+    ContactResponse r;
+    History h;
+  };
   // One contact: normal force, then the tangential spring (capped by the normal force), the
-  // dashpots (the shear dashpot may depend on sliding) and the rolling moment. `h` is the
-  // contact's history, updated in place. Branch-free, so the pair loop vectorizes.
+  // dashpots (the shear dashpot may depend on sliding) and the rolling moment, from the
+  // contact's history `h`. Branch-free, and kinematics, history and result pass by value, so
+  // the pair loop (omp simd) keeps them in registers and vectorizes.
   template <unsigned Opt>
-  static inline void evaluate(const Params& p, const ContactKinematics& c, double* h, ContactResponse& r) {
+  static inline Outcome evaluate(const Params& p, const ContactKinematics c, History h) {
+    Outcome o;
+    ContactResponse& r = o.r;
     const double kn = Normal::stiffness(p.normal);
     r.fn = c.active ? Normal::force(p.normal, c.overlap, c.reff) : 0.0;
     bool sliding = false;
     double shear = 0.0;
-    Tangential::force(p.tangential, c, r.fn, h + kTangentialSlot, shear, sliding, r.friction);
+    Tangential::force(p.tangential, c, r.fn, h.data() + kTangentialSlot, shear, sliding, r.friction);
     double push = r.fn;
+    r.viscous = 0.0;
     if constexpr ((Opt & kDamped) != 0) {
       double fdn = 0.0, fds = 0.0;
-      Damping::force(p.damping, c, kn, Tangential::stiffness(p.tangential), sliding, h + kDampingSlot, fdn, fds,
-                     r.viscous);
+      Damping::force(p.damping, c, kn, Tangential::stiffness(p.tangential), sliding, h.data() + kDampingSlot, fdn,
+                     fds, r.viscous);
       push += fdn;
       shear += fds;
     }
     r.push = push;
     r.shear = shear;
+    r.moment = 0.0;
+    r.rolling = 0.0;
     if constexpr ((Opt & kRolls) != 0) {
-      Rolling::moment(p.rolling, c, r.fn, kn, h + kRollingSlot, r.moment, r.rolling);
+      Rolling::moment(p.rolling, c, r.fn, kn, h.data() + kRollingSlot, r.moment, r.rolling);
     }
+    o.h = h;
+    return o;
+  }
+
+  // Parameter tables as the kernels read them: value q of contact type k (a material pair, or
+  // a wall and a material) at columns[q * types + k], q over the declared coefficients in slot
+  // order. (A gather from an array of Params structs does not vectorize; one from columns does.)
+  static constexpr std::size_t kColumns = Normal::coefficients.size() + Tangential::coefficients.size() +
+                                          Damping::coefficients.size() + Rolling::coefficients.size();
+  static void to_columns(const std::vector<Params>& table, std::vector<double>& columns) {
+    const std::size_t types = table.size();
+    columns.assign(kColumns * types, 0.0);
+    for (std::size_t k = 0; k < types; ++k) {
+      std::size_t q = 0;
+      Params p = table[k];
+      for_each_part(p, [&]<class Sub>(std::type_identity<Sub>, typename Sub::Params& in) {
+        for (const auto& c : Sub::coefficients) columns[q++ * types + k] = in.*c.param;
+      });
+    }
+  }
+  static inline Params from_columns(const double* __restrict columns, std::size_t types, std::size_t k) {
+    Params p;
+    std::size_t q = 0;
+    for_each_part(p, [&]<class Sub>(std::type_identity<Sub>, typename Sub::Params& out) {
+      for (const auto& c : Sub::coefficients) out.*c.param = columns[q++ * types + k];
+    });
+    return p;
+  }
+
+  // The kernels' entry: scalars in and out, parameters from the columns (or, `Single`, the one
+  // contact type's `single`, read before the loop so that what follows from it is hoisted),
+  // history read from and written to the per-contact slot arrays hist[q][e]. (In an omp simd
+  // loop body every aggregate local becomes a per-lane array in memory, which stops the
+  // vectorizer; the aggregates live in here instead.)
+  template <unsigned Opt, bool Single>
+  static inline void evaluate_at(const Params& single, const double* __restrict columns, std::size_t types,
+                                 std::size_t k, double* const* hist, std::size_t e, bool active, double overlap,
+                                 double vn, double vs, double spin, double reff, double root_mstar, double dt,
+                                 double& push, double& shear, double& moment, double& friction, double& viscous,
+                                 double& rolling) {
+    Params p;
+    if constexpr (Single) {
+      p = single;
+    } else {
+      p = from_columns(columns, types, k);
+    }
+    History h;
+    for (int q = 0; q < kHistory; ++q) h[static_cast<std::size_t>(q)] = slot_used(Opt, q) ? hist[q][e] : 0.0;
+    const Outcome o = evaluate<Opt>(p, ContactKinematics{active, overlap, vn, vs, spin, reff, root_mstar, dt}, h);
+    for (int q = 0; q < kHistory; ++q) {
+      if (slot_used(Opt, q)) hist[q][e] = o.h[static_cast<std::size_t>(q)];
+    }
+    push = o.r.push;
+    shear = o.r.shear;
+    moment = o.r.moment;
+    friction = o.r.friction;
+    viscous = o.r.viscous;
+    rolling = o.r.rolling;
   }
 
   // Elastic normal force and stored energy of a contact at `overlap` (>= 0) with history `h`.

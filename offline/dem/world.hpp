@@ -239,6 +239,7 @@ class World {
   std::vector<double> bond_tan_phi_;
 
   std::vector<ContactParams> pair_table_, wall_table_;
+  std::vector<double> pair_columns_;  // pair_table_ as the pair kernel reads it (ContactLaw::to_columns)
   std::vector<std::int32_t> index_of_tag_;
   int threads_ = 1;
   std::vector<ThreadAcc> acc_;

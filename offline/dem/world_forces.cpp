@@ -53,8 +53,8 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   double* __restrict ofy = out_fy_.data();
   double* __restrict omi = out_mi_.data();
   double* __restrict omj = out_mj_.data();
-  const ContactParams* __restrict table = pair_table_.data();
-  const std::size_t n_mat = materials.size();
+  const double* __restrict columns = pair_columns_.data();
+  const std::size_t n_mat = materials.size(), n_types = pair_table_.size();
   const ContactParams single = pair_table_[0];
   const double dt = increment_dt_;
   const double* __restrict sx = shift_x_;
@@ -75,50 +75,45 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     const double ri = r[i], rj = r[j];
     const double rsum = ri + rj;
     const double d2 = dx * dx + dy * dy;
-    ContactKinematics c;
-    c.active = d2 < rsum * rsum;
+    const bool active = d2 < rsum * rsum;
     // Coincident centres (d = 0) get n = (0, 0): no force direction, and the overlap check
     // reports the pair as a blow-up.
     const double d = std::sqrt(d2);
     const double inv_d = 1.0 / std::max(d, 1e-300);
     const double nx = dx * inv_d;
     const double ny = dy * inv_d;
-    c.overlap = c.active ? rsum - d : 0.0;
-    const double ai = ri - 0.5 * c.overlap, aj = rj - 0.5 * c.overlap;
+    const double overlap = active ? rsum - d : 0.0;
+    const double ai = ri - 0.5 * overlap, aj = rj - 0.5 * overlap;
     const double rvx = vx[j] - vx[i], rvy = vy[j] - vy[i];
-    c.vn = rvx * nx + rvy * ny;
-    c.vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * w[i]);
-    c.dt = dt;
+    const double vn = rvx * nx + rvy * ny;
+    const double vs = -rvx * ny + rvy * nx - (aj * w[j] + ai * w[i]);
+    double root_mstar = 0.0, spin = 0.0, reff = 0.0;
     if constexpr ((Opt & ContactLaw::kDamped) != 0) {
       const double inv_sum = (fixed[i] == 1 ? 0.0 : inv_m[i]) + (fixed[j] == 1 ? 0.0 : inv_m[j]);
-      c.root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
+      root_mstar = inv_sum > 0.0 ? std::sqrt(1.0 / inv_sum) : 0.0;
     }
     if constexpr ((Opt & ContactLaw::kRolls) != 0) {
-      c.spin = w[j] - w[i];
-      c.reff = ri * rj / rsum;
+      spin = w[j] - w[i];
+      reff = ri * rj / rsum;
     }
     const std::size_t k = SingleMaterial ? 0
                                          : static_cast<std::size_t>(mat[i]) * n_mat +
                                                static_cast<std::size_t>(mat[j]);
-    const ContactParams& cp = SingleMaterial ? single : table[k];
-    double h[ContactLaw::kHistory];
-    for (int q = 0; q < ContactLaw::kHistory; ++q) h[q] = ContactLaw::slot_used(Opt, q) ? hist[q][p] : 0.0;
-    ContactResponse res;
-    ContactLaw::evaluate<Opt>(cp, c, h, res);
-    for (int q = 0; q < ContactLaw::kHistory; ++q) {
-      if (ContactLaw::slot_used(Opt, q)) hist[q][p] = h[q];
-    }
+    double push, shear, moment, slip_work, viscous_work, rolling_work;
+    ContactLaw::evaluate_at<Opt, SingleMaterial>(single, columns, n_types, k, hist.data(), p, active, overlap, vn, vs,
+                                                 spin, reff, root_mstar, dt, push, shear, moment, slip_work,
+                                                 viscous_work, rolling_work);
     ov[p] = rsum - d;
-    ofx[p] = res.push * nx - res.shear * ny;
-    ofy[p] = res.push * ny + res.shear * nx;
-    omi[p] = -ai * res.shear - res.moment;
-    omj[p] = -aj * res.shear + res.moment;
-    contacts += c.active ? 1 : 0;
-    excess += c.overlap > limit * std::min(ri, rj) ? 1 : 0;
+    ofx[p] = push * nx - shear * ny;
+    ofy[p] = push * ny + shear * nx;
+    omi[p] = -ai * shear - moment;
+    omj[p] = -aj * shear + moment;
+    contacts += active ? 1 : 0;
+    excess += overlap > limit * std::min(ri, rj) ? 1 : 0;
     if constexpr (Energy) {
-      friction += res.friction;
-      viscous += res.viscous;
-      rolling += res.rolling;
+      friction += slip_work;
+      viscous += viscous_work;
+      rolling += rolling_work;
     }
   }
   acc.friction += friction;
@@ -186,10 +181,9 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     const double inv_mi = discs.fixed[i] == 1 ? 0.0 : discs.inv_mass[i];
     c.root_mstar = inv_mi > 0.0 ? std::sqrt(1.0 / inv_mi) : 0.0;
     c.dt = dt;
-    ContactLaw::History h = history_at(wall_hist_, e);
-    ContactResponse res;
-    ContactLaw::evaluate<Opt>(wall_params(wi_idx, i), c, h.data(), res);
-    for (std::size_t q = 0; q < h.size(); ++q) wall_hist_[q][e] = h[q];
+    const ContactLaw::Outcome out = ContactLaw::evaluate<Opt>(wall_params(wi_idx, i), c, history_at(wall_hist_, e));
+    const ContactResponse& res = out.r;
+    for (std::size_t q = 0; q < out.h.size(); ++q) wall_hist_[q][e] = out.h[q];
     const double Fx = res.push * nx - res.shear * ny;  // force on the disc
     const double Fy = res.push * ny + res.shear * nx;
     wfx_[e] = -Fx;

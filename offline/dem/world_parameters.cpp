@@ -17,6 +17,7 @@ void World::derive_parameters() {
       pair_table_[a * m + b] = ContactLaw::mix(materials[a], materials[b], settings.stiffness_mode);
     }
   }
+  ContactLaw::to_columns(pair_table_, pair_columns_);
   wall_table_.assign(walls.size() * m, ContactParams{});
   for (std::size_t w = 0; w < walls.size(); ++w) {
     for (std::size_t a = 0; a < m; ++a) {

@@ -36,7 +36,9 @@ class LawTester {
     c.root_mstar = root_mstar_;
     c.dt = dt;
     const dem::ContactResponse last = r_;
-    dem::ContactLaw::evaluate<kAll>(p_, c, h_.data(), r_);
+    const auto out = dem::ContactLaw::evaluate<kAll>(p_, c, h_);
+    r_ = out.r;
+    h_ = out.h;
     // The path's work on the contact: push along n against the approach, shear and moment
     // against the second body's slip and rotation (trapezoid over the increment).
     work_ += 0.5 * (last.push + r_.push) * (overlap - overlap_) - 0.5 * (last.shear + r_.shear) * vs * dt -
