@@ -4,10 +4,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
-
-#include <array>
 #include <utility>
 
 #include "dem/contact_law.hpp"
