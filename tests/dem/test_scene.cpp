@@ -343,3 +343,36 @@ material = "ballast"
   CHECK_THAT(error_of(base + "[[load]]\ndisc = 7\nfx = 1.0\nhistory = { type = \"table\", points = [0.0, 1.0, 0.0, 2.0] }\n"),
              Catch::Contains("history.points") && Catch::Contains("increase"));
 }
+
+TEST_CASE("contact coefficients are read by the keys their sub-models declare", "[dem][scene][law]") {
+  // Defaults and fallbacks as declared: ks takes kn, c_r its default, a wall without its own
+  // damping ratios or rolling friction takes the disc's (< 0 on the wall), one with them its own.
+  const std::string scene = replace(replace(kValid, "ks = 3.58e8\n", ""), "ks = 3.0e7\nfriction = 0.8\n",
+                                    "ks = 3.0e7\nfriction = 0.8\nrolling_friction = 0.1\n");
+  dem::Scene s = dem::load_scene(write_scene("coefficients.toml", scene));
+  const dem::Material& m = s.world.materials.at(0);
+  CHECK(m.ks == m.kn);
+  CHECK(m.rolling_stiffness == 2.25);
+  CHECK(m.rolling_friction == 0.0);
+  const dem::Wall& w = s.world.walls.at(0);
+  CHECK(w.normal_damping_ratio < 0.0);
+  CHECK(w.shear_damping_ratio < 0.0);
+  CHECK(w.rolling_friction == 0.1);
+  // Every declared coefficient out of its range is refused with its key and its message.
+  dem::ContactLaw::for_each_coefficient([&](const auto& c) {
+    const std::string key = c.key;
+    CAPTURE(key);
+    // The [[material]] block of kValid with `key = -1` (replacing its line where it has one).
+    std::string bad = kValid;
+    const std::string block_end = "friction = 0.8\n\n[[disc]]";
+    if (key == "kn" || key == "ks") {
+      bad = replace(bad, key + " = 3.58e8", key + " = -1");
+    } else if (key == "friction") {
+      bad = replace(bad, block_end, "friction = -1\n\n[[disc]]");
+    } else {
+      bad = replace(bad, block_end, "friction = 0.8\n" + key + " = -1\n\n[[disc]]");
+    }
+    CHECK_THAT(error_of(bad),
+               Catch::Contains("material[0]." + key + " = -1: " + c.range_message));
+  });
+}
