@@ -46,6 +46,15 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_test(NAME cli:fem_kill
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fem_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/fem_kill_out)
   set_tests_properties(cli:fem_kill PROPERTIES TIMEOUT 300)
+  # Sample preparation on the stage runner: stopped twice and resumed equals the uninterrupted
+  # run; SIGKILLs at random points leave a resumable checkpoint and the same final files.
+  add_test(NAME cli:sample_resume
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sample_resume_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/sample_resume_out)
+  add_test(NAME cli:sample_kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sample_kill_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/sample_kill_out)
+  set_tests_properties(cli:sample_resume cli:sample_kill PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
 
 # The runtime's tests build in the embedded configuration too.

@@ -103,6 +103,9 @@ SampleConfig load_sample_config(const std::string& file) {
     c.settle_min_time = t->number_or("settle_min_time", c.settle_min_time);
     c.settle_max_time = t->number_or("settle_max_time", c.settle_max_time);
     c.threads = static_cast<int>(t->integer_or("threads", 0));
+    c.mass_scaling_dt = t->number_or("mass_scaling_dt", c.mass_scaling_dt);
+    c.surface_range_d50 = t->number_or("surface_range_d50", c.surface_range_d50);
+    c.unit_weight_tolerance = t->number_or("unit_weight_tolerance", c.unit_weight_tolerance);
     t->finish();
   }
   root.finish();
