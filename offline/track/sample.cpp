@@ -257,6 +257,7 @@ class Preparation {
  private:
   // Stage actions.
   void place_lift(int k);
+  std::vector<std::size_t> lift_order(int k) const;
   bool settled(std::int64_t k);
   bool press_done(std::int64_t k);
   void end_lift(int k);
@@ -269,7 +270,7 @@ class Preparation {
   }
   int add_grain(std::size_t g, Vec2 at);
   int min_plate_grains() const {
-    return std::max(1, static_cast<int>(std::floor(c_.width / (3.0 * r_.d50_target))));
+    return std::max(1, static_cast<int>(std::floor(0.5 * c_.width / r_.d50_target)));
   }
   double plate_stress() const { return std::fabs(w_.walls[kPlate].force.y) / c_.width; }
   void place_plate(double y, double vy) { w_.set_wall_nodes(kPlate, {0.0, y}, {c_.width, y}, {0.0, vy}, {0.0, vy}); }
@@ -425,6 +426,18 @@ void Preparation::reconfigure() {
   snap_friction_ = w_.materials[0].friction;
 }
 
+// The order a lift's grains are placed in: largest first, into the lowest spots; the smaller
+// ones then fill the hollows left between them at the top, as the rake leaves a lift (ties in
+// drawn order).
+std::vector<std::size_t> Preparation::lift_order(int k) const {
+  std::vector<std::size_t> order;
+  const std::size_t first = k == 0 ? 0 : lift_end_[static_cast<std::size_t>(k - 1)];
+  for (std::size_t g = first; g < lift_end_[static_cast<std::size_t>(k)]; ++g) order.push_back(g);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return r_.grains[a].size > r_.grains[b].size; });
+  return order;
+}
+
 void Preparation::place_lift(int k) {
   s_.lift = LayerReport{};
   s_.lift.layer = k + 1;
@@ -433,14 +446,7 @@ void Preparation::place_lift(int k) {
   std::mt19937_64 rng(seq);
   LevelPlacer placer(w_, c_.width);
   double top = 0.0;
-  const std::size_t first = k == 0 ? 0 : lift_end_[static_cast<std::size_t>(k - 1)];
-  // Largest grains first, into the lowest spots; the smaller ones then fill the hollows left
-  // between them at the top, as the rake leaves a lift (ties in drawn order).
-  std::vector<std::size_t> order;
-  for (std::size_t g = first; g < lift_end_[static_cast<std::size_t>(k)]; ++g) order.push_back(g);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return r_.grains[a].size > r_.grains[b].size; });
-  for (std::size_t g : order) {
+  for (std::size_t g : lift_order(k)) {
     grain_turn_[g] = LevelPlacer::lay_flat(r_.filled[g], rng);
     r_.grains[g].angle += grain_turn_[g];
     const Vec2 at = placer.place(r_.filled[g], rng);
@@ -484,7 +490,7 @@ bool Preparation::press_done(std::int64_t k) {
     // Reached when the mean surface (column tops) is down at the target height, so the unit
     // weight over the mean surface is the target (issue 16; a flat plate at the target height
     // would leave the hollows below it uncounted), and the plate bears on the whole surface:
-    // at least one grain per three d50 of width (a lift placed denser than the target is still
+    // at least one grain per two d50 of width (a lift placed denser than the target is still
     // pressed level). Checked every 50 steps.
     if (k % 50 == 0) {
       const SurfaceProfile p = surface_profile(w_, c_.width, r_.d50_target);
@@ -671,10 +677,13 @@ void Preparation::load(std::istream& in) {
     throw std::runtime_error("checkpoint: the sample's state does not fit this configuration");
   if (grain_turn_.size() != r_.grains.size())
     throw std::runtime_error("checkpoint: the sample's state does not fit this configuration");
-  for (std::size_t g = 0; g < static_cast<std::size_t>(s_.placed); ++g) {
-    turn_fill(r_.filled[g], grain_turn_[g]);
-    r_.grains[g].angle += grain_turn_[g];
-    add_grain(g, r_.grain_position[g]);
+  // The lifts placed so far, their grains in the order they were placed (disc tags follow it).
+  for (int k = 0; k < static_cast<int>(lift_end_.size()) && lift_end_[static_cast<std::size_t>(k)] <= static_cast<std::size_t>(s_.placed); ++k) {
+    for (std::size_t g : lift_order(k)) {
+      turn_fill(r_.filled[g], grain_turn_[g]);
+      r_.grains[g].angle += grain_turn_[g];
+      add_grain(g, r_.grain_position[g]);
+    }
   }
   if (snap_x_.size() != w_.discs.size() || snap_y_.size() != w_.discs.size())
     throw std::runtime_error("checkpoint: the sample's disc count differs from this configuration");

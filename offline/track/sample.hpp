@@ -33,7 +33,7 @@ struct SampleConfig {
   // not the 0.41 of 3D ballast, so with the real 2650 kg/m^3 (latite) a level sample weighs
   // ~21 kN/m^3; the 2D-equivalent density (1950 kg/m^3) gives the paper's bulk 15.3 kN/m^3.
   double grain_density = 0.0;
-  double porosity_2d = 0.17;
+  double porosity_2d = 0.12;
   double gravity = 9.81;
   std::uint64_t seed = 1;
   GrainKind kind = GrainKind::Bonded;

@@ -9,16 +9,17 @@ source "$(dirname "$0")/torn_rows.sh"
 exe=$1; dir=$2; out=$3
 rm -rf "$out"; mkdir -p "$out"
 cfg="$dir/sample_small.toml"
-run() { OMP_NUM_THREADS=1 "$exe" sample --config "$cfg" --quiet --no-vtk --keep --checkpoint-every 1500 "$@"; }
-run --out "$out/full" > /dev/null
+export OMP_NUM_THREADS=1
+args=(sample --config "$cfg" --quiet --no-vtk --keep --checkpoint-every 1500)
+"$exe" "${args[@]}" --out "$out/full" > /dev/null
 seed=${KILL_SEED:-$RANDOM}
 echo "kill seed $seed"
 RANDOM=$seed
 kills=0
 fail=0
 for round in $(seq 1 8); do
-  run --out "$out/killed" --resume > /dev/null 2> "$out/err_$round.txt" &
-  pid=$!
+  "$exe" "${args[@]}" --out "$out/killed" --resume > /dev/null 2> "$out/err_$round.txt" &
+  pid=$!  # the program itself (not a subshell), so the kill reaches it
   sleep "0.$(printf '%03d' $((RANDOM % 400 + 20)))"
   if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   set +e; wait "$pid" 2> /dev/null; set -e
@@ -26,7 +27,7 @@ for round in $(seq 1 8); do
 done
 # The sample's files are written once, at the end (a kill while writing them is repaired by the
 # next resume, which rewrites them from the finished checkpoint): checked after the last run.
-run --out "$out/killed" --resume > /dev/null
+"$exe" "${args[@]}" --out "$out/killed" --resume > /dev/null
 torn=$(torn_rows "$out"/killed)
 [ -z "$torn" ] || { echo "FAIL torn rows in $torn after the last resume"; fail=1; }
 for f in sample.toml layers.csv grains.csv psd.csv discs.csv contacts.csv bonds.csv sample.svg; do

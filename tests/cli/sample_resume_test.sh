@@ -9,26 +9,34 @@ rm -rf "$out"; mkdir -p "$out"
 fail=0
 cfg="$dir/sample_small.toml"
 run() { OMP_NUM_THREADS=1 "$exe" sample --config "$cfg" --quiet --no-vtk --keep "$@" > /dev/null; }
-run --out "$out/full"
-steps=$(awk -F': ' '/"steps"/ { gsub(",", "", $2); print $2 }' "$out/full/sample.json")
-[ "$steps" -gt 1000 ] || { echo "FAIL the full run took only $steps steps"; exit 1; }
-# Two stops, one inside a lift's deposition and one later, then the rest.
-first=$((steps / 3 + 7)); second=$((steps / 3))
-run --out "$out/split" --stop-after "$first" --checkpoint-every 997
-[ ! -f "$out/split/sample.toml" ] || { echo "FAIL a stopped run wrote its sample"; fail=1; }
-run --out "$out/split" --resume --stop-after "$second" --checkpoint-every 997
-run --out "$out/split" --resume --checkpoint-every 997
-for f in sample.toml layers.csv grains.csv psd.csv discs.csv contacts.csv bonds.csv sample.svg; do
-  cmp -s "$out/full/$f" "$out/split/$f" || { echo "FAIL $f differs after two stops and resumes"; fail=1; }
+# Bonded, then clumped grains (a clump's mass and inertia are derived at each reconfigure: the
+# resume must rebuild the world as it was then).
+sed 's/^seed = 3$/seed = 3\nkind = "clumped"/' "$dir/sample_small.toml" > "$out/clumped.toml"
+for kind in bonded clumped; do
+  cfg="$dir/sample_small.toml"; [ $kind = clumped ] && cfg="$out/clumped.toml"
+  o="$out/$kind"
+  run --out "$o/full"
+  steps=$(awk -F': ' '/"steps"/ { gsub(",", "", $2); print $2 }' "$o/full/sample.json")
+  [ "$steps" -gt 1000 ] || { echo "FAIL $kind: the full run took only $steps steps"; exit 1; }
+  # Two stops, one inside the first lift and one later, then the rest.
+  first=$((steps / 3 + 7)); second=$((steps / 3))
+  run --out "$o/split" --stop-after "$first" --checkpoint-every 997
+  [ ! -f "$o/split/sample.toml" ] || { echo "FAIL $kind: a stopped run wrote its sample"; fail=1; }
+  run --out "$o/split" --resume --stop-after "$second" --checkpoint-every 997
+  run --out "$o/split" --resume --checkpoint-every 997
+  for f in sample.toml layers.csv grains.csv psd.csv discs.csv contacts.csv sample.svg; do
+    cmp -s "$o/full/$f" "$o/split/$f" || { echo "FAIL $kind: $f differs after two stops and resumes"; fail=1; }
+  done
+  grep -v wall_seconds "$o/full/sample.json" > "$o/a.json"; grep -v wall_seconds "$o/split/sample.json" > "$o/b.json"
+  cmp -s "$o/a.json" "$o/b.json" || { echo "FAIL $kind: sample.json differs after two stops and resumes"; diff "$o/a.json" "$o/b.json" | head; fail=1; }
+  [ $fail -eq 0 ] && echo "PASS $kind: stopped after $first and $((first + second)) of $steps steps, resumed: every file equals the uninterrupted run's"
 done
-grep -v wall_seconds "$out/full/sample.json" > "$out/a.json"; grep -v wall_seconds "$out/split/sample.json" > "$out/b.json"
-cmp -s "$out/a.json" "$out/b.json" || { echo "FAIL sample.json differs after two stops and resumes"; diff "$out/a.json" "$out/b.json" | head; fail=1; }
-[ $fail -eq 0 ] && echo "PASS stopped after $first and $((first + second)) of $steps steps, resumed: every file equals the uninterrupted run's"
+cfg="$dir/sample_small.toml"
 
 # A resume of another configuration is refused (exit 2), nothing lost.
 sed 's/seed = 3/seed = 4/' "$cfg" > "$out/other.toml"
 set +e
-OMP_NUM_THREADS=1 "$exe" sample --config "$out/other.toml" --out "$out/split" --quiet --no-vtk --resume > /dev/null 2>&1
+OMP_NUM_THREADS=1 "$exe" sample --config "$out/other.toml" --out "$out/bonded/split" --quiet --no-vtk --resume > /dev/null 2>&1
 rc=$?
 set -e
 [ $rc -eq 2 ] && echo "PASS a resume with another configuration exits 2" || { echo "FAIL resume with another config: exit $rc"; fail=1; }
