@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -13,7 +12,6 @@
 
 #include "common/csv.hpp"
 #include "common/stage_runner.hpp"
-#include "dem/picture.hpp"
 
 namespace ts::track {
 namespace {
@@ -542,9 +540,6 @@ void Preparation::end_lift(int k) {
     log_("sample: warning: lift " + std::to_string(L.layer) + ": every press stopped above the target height at " +
          "max_compaction_stress; the lift is looser than the target");
   r_.layers.push_back(L);
-  if (const char* dbg = std::getenv("TS_SAMPLE_DEBUG_DIR")) {  // DEBUG (remove)
-    dem::write_picture(std::string(dbg) + "/lift" + std::to_string(k + 1) + ".svg", w_, {});
-  }
 }
 
 void Preparation::add_stages(run::Runner& runner) {
@@ -628,7 +623,7 @@ void Preparation::add_stages(run::Runner& runner) {
   probe.name = "probe";
   probe.begin = [this] {
     s_.y = top_of_discs(w_) + 0.001;
-    place_plate(s_.y, -0.2 * c_.compaction_speed);
+    place_plate(s_.y, -0.2 * c_.compaction_speed);  // slow: the plate must not drive in
   };
   probe.step = [this] { step(kProbe); };
   probe.done = [this](std::int64_t) {
