@@ -253,6 +253,8 @@ class Preparation {
   void measure();
 
  private:
+  template <class Self, class IO>
+  static void state_io(Self& p, IO& io);
   // Stage actions.
   void place_lift(int k);
   std::vector<std::size_t> lift_order(int k) const;
@@ -637,18 +639,24 @@ void Preparation::add_stages(run::Runner& runner) {
   runner.add(std::move(probe));
 }
 
+// The preparation's checkpointed members, listed once for save and load.
+template <class Self, class IO>
+void Preparation::state_io(Self& p, IO& io) {
+  io.pod(p.s_);
+  io.vec(p.r_.layers);
+  io.vec(p.r_.grain_position);
+  io.vec(p.grain_turn_);
+  io.pod(p.r_.steps);
+  io.pod(p.r_.probe_plate_grains);
+  io.vec(p.snap_x_);
+  io.vec(p.snap_y_);
+  io.vec(p.snap_walls_);
+  io.pod(p.snap_friction_);
+}
+
 void Preparation::save(std::ostream& out) const {
   io::BinaryWriter b{out};
-  b.pod(s_);
-  b.vec(r_.layers);
-  b.vec(r_.grain_position);
-  b.vec(grain_turn_);
-  b.pod(r_.steps);
-  b.pod(r_.probe_plate_grains);
-  b.vec(snap_x_);
-  b.vec(snap_y_);
-  b.vec(snap_walls_);
-  b.pod(snap_friction_);
+  state_io(*this, b);
   w_.save(out);
 }
 
@@ -657,16 +665,7 @@ void Preparation::save(std::ostream& out) const {
 // checkpointed state over it.
 void Preparation::load(std::istream& in) {
   io::BinaryReader b{in};
-  b.pod(s_);
-  b.vec(r_.layers);
-  b.vec(r_.grain_position);
-  b.vec(grain_turn_);
-  b.pod(r_.steps);
-  b.pod(r_.probe_plate_grains);
-  b.vec(snap_x_);
-  b.vec(snap_y_);
-  b.vec(snap_walls_);
-  b.pod(snap_friction_);
+  state_io(*this, b);
   if (s_.placed < 0 || static_cast<std::size_t>(s_.placed) > r_.grains.size() ||
       r_.grain_position.size() != r_.grains.size() || snap_walls_.size() != w_.walls.size())
     throw std::runtime_error("checkpoint: the sample's state does not fit this configuration");
