@@ -273,6 +273,12 @@ class Preparation {
     return std::max(1, static_cast<int>(std::floor(0.5 * c_.width / r_.d50_target)));
   }
   double plate_stress() const { return std::fabs(w_.walls[kPlate].force.y) / c_.width; }
+  // A plate coming down at `speed` covers the gap to the first grain at 10 x that speed (a
+  // fragment thrown up by a bond break would otherwise make it crawl down from high above).
+  void approach(double speed) {
+    const double vy = plate_stress() > 0.0 ? -speed : -10.0 * speed;
+    if (w_.walls[kPlate].v1.y != vy) place_plate(w_.walls[kPlate].p1.y, vy);
+  }
   void place_plate(double y, double vy) { w_.set_wall_nodes(kPlate, {0.0, y}, {c_.width, y}, {0.0, vy}, {0.0, vy}); }
   void prep_walls(double kn, double ks);
 
@@ -484,6 +490,7 @@ bool Preparation::settled(std::int64_t k) {
 bool Preparation::press_done(std::int64_t k) {
   LayerReport& L = s_.lift;
   if (s_.phase == 0) {
+    approach(c_.compaction_speed);
     s_.y = w_.walls[kPlate].p1.y;
     const double sigma = plate_stress();
     L.plate_stress_max = std::max(L.plate_stress_max, sigma);
@@ -629,6 +636,7 @@ void Preparation::add_stages(run::Runner& runner) {
   };
   probe.step = [this] { step(kProbe); };
   probe.done = [this](std::int64_t) {
+    approach(0.2 * c_.compaction_speed);
     s_.y = w_.walls[kPlate].p1.y;
     return plate_stress() >= c_.probe_stress || s_.y <= 0.0;
   };
