@@ -1,0 +1,133 @@
+// write_sample: the prepared sample's files (sample.toml as a DEM scene, grains.csv, psd.csv,
+// layers.csv, sample.json).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <stdexcept>
+
+#include "common/csv.hpp"
+#include "track/sample.hpp"
+
+namespace ts::track {
+
+using dem::World;
+
+void write_sample(const std::string& dir, const SampleConfig& c, const World& w, const SampleReport& r) {
+  std::filesystem::create_directories(dir);
+  {
+    io::CsvWriter g(dir + "/grains.csv",
+                    "grain,template,size_mm,angle_rad,mass_kg_per_m,outline_area_m2,disc_area_m2,discs,x,y");
+    for (std::size_t k = 0; k < r.grains.size(); ++k) {
+      g << static_cast<std::int64_t>(k + 1) << grain_library()[r.grains[k].template_index].name
+        << r.grains[k].size * 1e3 << r.grains[k].angle << r.grains[k].mass << r.filled[k].outline_area
+        << r.filled[k].disc_area << static_cast<std::int64_t>(r.filled[k].discs.size())
+        << r.grain_position[k].x << r.grain_position[k].y;
+      g.end_row();
+    }
+  }
+  {
+    io::CsvWriter p(dir + "/psd.csv", "sieve_mm,target_passing_pct,sample_passing_pct");
+    for (std::size_t k = 0; k < c.psd.size.size(); ++k) {
+      p << c.psd.size[k] * 1e3 << 100.0 * c.psd.passing[k] << 100.0 * mass_passing(r.grains, c.psd.size[k]);
+      p.end_row();
+    }
+  }
+  {
+    io::CsvWriter l(dir + "/layers.csv",
+                    "layer,grains,discs,target_top_m,compacted_top_m,plate_stress_max_pa,presses,reached,"
+                    "settled,unit_weight_n_per_m3,steps,surface_min_m,surface_mean_m,surface_max_m,"
+                    "unit_weight_mean_surface_n_per_m3,plate_grains,stalled_presses");
+    for (const LayerReport& L : r.layers) {
+      l << L.layer << L.grains << L.discs << L.target_top << L.compacted_top << L.plate_stress_max << L.presses
+        << (L.reached ? 1 : 0) << (L.settled ? 1 : 0) << L.unit_weight << L.steps << L.surface_min << L.surface_mean
+        << L.surface_max << L.unit_weight_mean_surface << L.plate_grains << L.stalled_presses;
+      l.end_row();
+    }
+  }
+  {
+    std::ofstream j(dir + "/sample.json");
+    j.precision(10);
+    j << "{\n  \"unit_weight_target_n_per_m3\": " << c.unit_weight << ",\n  \"unit_weight_n_per_m3\": "
+      << r.unit_weight << ",\n  \"porosity\": " << r.porosity << ",\n  \"grain_density_kg_per_m3\": "
+      << r.grain_density << ",\n  \"surface_height_m\": " << r.surface_height << ",\n  \"width_m\": "
+      << c.width << ",\n  \"d50_target_mm\": " << r.d50_target * 1e3 << ",\n  \"d50_sample_mm\": "
+      << r.d50_sample * 1e3 << ",\n  \"grains\": " << r.grains.size() << ",\n  \"discs\": " << r.discs
+      << ",\n  \"bonds\": " << r.bonds << ",\n  \"bonds_broken\": " << r.bonds_broken
+      << ",\n  \"disc_coverage\": " << r.disc_coverage << ",\n  \"mass_kg_per_m\": " << r.total_mass
+      << ",\n  \"steps\": " << r.steps << ",\n  \"dt_s\": " << r.dt << ",\n  \"seed\": " << c.seed
+      << ",\n  \"kind\": \"" << (c.kind == GrainKind::Bonded ? "bonded" : "clumped") << "\""
+      << ",\n  \"surface_min_m\": " << r.surface.min << ",\n  \"surface_mean_m\": " << r.surface.mean
+      << ",\n  \"surface_max_m\": " << r.surface.max << ",\n  \"surface_range_inner_m\": " << r.surface.inner_range()
+      << ",\n  \"surface_column_m\": " << r.surface.column << ",\n  \"surface_top_m\": [";
+    for (std::size_t k = 0; k < r.surface.top.size(); ++k) j << (k ? ", " : "") << r.surface.top[k];
+    j << "],\n  \"unit_weight_mean_surface_n_per_m3\": " << r.unit_weight_mean_surface
+      << ",\n  \"porosity_mean_surface\": " << r.porosity_mean_surface
+      << ",\n  \"unit_weight_central_n_per_m3\": " << r.unit_weight_central
+      << ",\n  \"porosity_central\": " << r.porosity_central << ",\n  \"plate_grains\": " << r.plate_grains
+      << ",\n  \"probe_plate_grains\": " << r.probe_plate_grains
+      << ",\n  \"prepared\": " << (r.prepared ? "true" : "false") << ",\n  \"not_prepared\": \"" << r.not_prepared
+      << "\",\n  \"layers\": [";
+    for (std::size_t k = 0; k < r.layers.size(); ++k) {
+      const LayerReport& L = r.layers[k];
+      j << (k ? ",\n    " : "\n    ") << "{\"layer\": " << L.layer << ", \"surface_min_m\": " << L.surface_min
+        << ", \"surface_mean_m\": " << L.surface_mean << ", \"surface_max_m\": " << L.surface_max
+        << ", \"unit_weight_mean_surface_n_per_m3\": " << L.unit_weight_mean_surface
+        << ", \"plate_grains\": " << L.plate_grains << ", \"presses\": " << L.presses
+        << ", \"stalled_presses\": " << L.stalled_presses << ", \"reached\": " << (L.reached ? "true" : "false") << "}";
+    }
+    j << "\n  ],\n  \"wall_seconds\": " << r.wall_seconds << "\n}\n";
+  }
+  // The sample as a scene: discs (with their masses), bonds, clumps, the box and the plate at
+  // rest on the surface. Numbers are written to round-trip exactly.
+  std::ofstream s(dir + "/sample.toml");
+  s.precision(17);
+  s << "# Ballast sample generated by tracksettle-offline sample (seed " << c.seed << ").\n"
+    << "# Unit weight " << r.unit_weight << " N/m^3, porosity " << r.porosity << ", d50 "
+    << r.d50_sample * 1e3 << " mm.\n\n[solver]\ndt = \"auto\"\nsteps = 10000\ngravity = [0.0, "
+    << -c.gravity << "]\nlocal_damping = " << c.local_damping << "\nstiffness_mode = \""
+    << (c.stiffness_mode == dem::StiffnessMode::Ball ? "ball" : "contact") << "\"\noutput_every = 1000\n\n";
+  s << "[[material]]\nname = \"ballast\"\ndensity = " << r.grain_density << "\nkn = " << c.kn << "\nks = "
+    << c.ks << "\nfriction = " << c.friction << "\n\n";
+  const auto& d = w.discs;
+  std::vector<std::size_t> order(d.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.id[a] < d.id[b]; });
+  for (std::size_t i : order) {
+    s << "[[disc]]\nid = " << d.id[i] << "\nx = " << d.x[i] << "\ny = " << d.y[i] << "\nr = " << d.radius[i]
+      << "\nmaterial = \"ballast\"\nmass = " << d.mass[i] << "\ngrain = " << d.grain[i] << "\n";
+  }
+  for (const dem::Wall& x : w.walls) {
+    s << "\n[[wall]]\nid = " << x.id << "\nx1 = " << x.p1.x << "\ny1 = " << x.p1.y << "\nx2 = " << x.p2.x
+      << "\ny2 = " << x.p2.y << "\nkn = " << x.kn << "\nks = " << x.ks << "\nfriction = " << x.friction << "\n";
+  }
+  std::vector<std::int64_t> id_of_tag(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) id_of_tag[static_cast<std::size_t>(d.tag[i])] = d.id[i];
+  const auto& b = w.bonds;
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (b.state[k]) continue;
+    // Stiffness as stored: N/m^3 (a per-bond reading was converted when the bond was made).
+    // A grain's bonds join discs within the fill's touch tolerance, not only touching ones:
+    // the bond's present gap is stated so the scene reader accepts it.
+    const std::size_t ia = w.index_of_tag(b.tag_a[k]), ib = w.index_of_tag(b.tag_b[k]);
+    const double gap = std::hypot(d.x[ib] - d.x[ia], d.y[ib] - d.y[ia]) - d.radius[ia] - d.radius[ib];
+    s << "\n[[bond]]\na = " << id_of_tag[static_cast<std::size_t>(b.tag_a[k])]
+      << "\nb = " << id_of_tag[static_cast<std::size_t>(b.tag_b[k])] << "\nkn = " << b.kn[k] << "\nks = " << b.ks[k]
+      << "\ntensile_strength = " << b.tensile_strength[k] << "\nshear_strength = " << b.shear_strength[k]
+      << "\nradius_multiplier = " << b.radius_multiplier[k] << "\ngrain = " << b.grain[k];
+    if (gap > 1e-9) s << "\ngap = " << gap * (1.0 + 1e-9) + 1e-12;
+    s << "\n";
+  }
+  const auto& cl = w.clumps;
+  for (std::size_t k = 0; k < cl.size(); ++k) {
+    s << "\n[[clump]]\nid = " << cl.id[k] << "\ndiscs = [";
+    for (std::int32_t m = cl.member_start[k]; m < cl.member_start[k + 1]; ++m) {
+      s << (m > cl.member_start[k] ? ", " : "") << id_of_tag[static_cast<std::size_t>(cl.member_tag[static_cast<std::size_t>(m)])];
+    }
+    s << "]\n";
+  }
+  if (!s) throw std::runtime_error(dir + "/sample.toml: write failed");
+}
+
+}  // namespace ts::track
