@@ -63,6 +63,15 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   set_tests_properties(demo:quick PROPERTIES TIMEOUT 600
     ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;TRACKSETTLE_DEMO_NO_BUILD=1;TRACKSETTLE_BUILD_DIR=${PROJECT_BINARY_DIR}"
     PASS_REGULAR_EXPRESSION "demo: done")
+  # Sample preparation on the stage runner: stopped twice and resumed equals the uninterrupted
+  # run; SIGKILLs at random points leave a resumable checkpoint and the same final files.
+  add_test(NAME cli:sample_resume
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sample_resume_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/sample_resume_out)
+  add_test(NAME cli:sample_kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sample_kill_test.sh $<TARGET_FILE:tracksettle-offline>
+            ${CMAKE_CURRENT_SOURCE_DIR}/cli ${CMAKE_CURRENT_BINARY_DIR}/sample_kill_out)
+  set_tests_properties(cli:sample_resume cli:sample_kill PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
 
 # The runtime's tests build in the embedded configuration too.
