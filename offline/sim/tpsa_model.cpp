@@ -53,9 +53,17 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   const double plate_kn = w.materials.front().kn, plate_ks = w.materials.front().ks;
   std::erase_if(w.walls, [](const dem::Wall& x) { return x.id == kBaseId || x.id == kPlateId; });
   const double side_top = surface + 0.5 * c.ballast_height;
+  // The side walls are the TPSA's steel box: as stiff as the grains (the sample's soft box walls
+  // let one grain at a wall overlap it by half its radius under the cyclic load).
   for (dem::Wall& x : w.walls) {
-    if (x.id == kLeftId) x.p1 = {0.0, side_top}, x.p2 = {0.0, 0.0};
-    if (x.id == kRightId) x.p1 = {width_, 0.0}, x.p2 = {width_, side_top};
+    // Down into the subgrade: as the FE surface settles, no gap opens under a side wall's end for
+    // a grain to be squeezed into (the servo pushes the walls inward).
+    if (x.id == kLeftId) x.p1 = {0.0, side_top}, x.p2 = {0.0, -c.subgrade_depth};
+    if (x.id == kRightId) x.p1 = {width_, -c.subgrade_depth}, x.p2 = {width_, side_top};
+    if (x.id == kLeftId || x.id == kRightId) {
+      x.kn = plate_kn;
+      x.ks = plate_ks;
+    }
   }
   const int nx = c.nx > 0 ? c.nx : std::max(4, static_cast<int>(std::lround(width_ / 0.025)));
   fem::Mesh mesh = fem::rectangle(width_, c.subgrade_depth, nx, c.ny);
@@ -107,7 +115,10 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
 
   // The step: 1 / (f steps_per_cycle), with DEM mass scaling where it exceeds the stable step.
   dt_ = 1.0 / (c.frequency * static_cast<double>(c.steps_per_cycle));
-  w.settings.dt = dt_;
+  // With mass scaling the step is mass_scaling_dt and the inertial masses are re-derived at every
+  // neighbour rebuild (a grain that gains contacts, or meets the stiff box walls, stays stable);
+  // settings.dt = 0 asks World for that. Without it the step is fixed.
+  w.settings.dt = c.mass_scaling ? 0.0 : dt_;
   w.settings.mass_scaling = c.mass_scaling;
   w.settings.mass_scaling_dt = c.mass_scaling ? dt_ : 0.0;
   w.settings.track_energy = true;

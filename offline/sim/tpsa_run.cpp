@@ -130,19 +130,37 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       "broken_bond_fraction,peak_contact_force_n,mean_contact_force_n,plate_stress_max_kpa,plate_stress_min_kpa,"
       "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel";
   const std::string hyst_header = "cycle,sample,time_s,plate_stress_kpa,axial_strain_pct";
+  // Every term of both ledgers at each cycle's end (J/m, accumulated from t = 0 for the DEM, from
+  // the start of cycling for the FE), and the coupled balance.
+  const std::string energy_header =
+      "cycle,dem_kinetic,dem_strain,dem_bond_strain,dem_friction,dem_rolling,dem_viscous,dem_local_damping,dem_bond_break,"
+      "dem_gravity_work,dem_boundary_work,interface_work_on_discs,fe_kinetic,fe_strain,fe_plastic,fe_dashpot,fe_local_damping,"
+      "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance";
   if (resumed) {
     io::CsvWriter::truncate_after(o.out_dir + "/cycles.csv", static_cast<double>(acc.cycle));
+    io::CsvWriter::truncate_after(o.out_dir + "/energy.csv", static_cast<double>(acc.cycle));
     // Hysteresis rows are written within a cycle: cut at the checkpoint's time (column 2), which
     // is measured from the start of cycling.
     io::CsvWriter::truncate_after(o.out_dir + "/hysteresis.csv", w.time() - m.ref.time, 2);
     db.truncate_after(sum.run_id, acc.cycle, w.time() - m.ref.time);
   } else {
     fs::remove(o.out_dir + "/cycles.csv");
+    fs::remove(o.out_dir + "/energy.csv");
     fs::remove(o.out_dir + "/hysteresis.csv");
     db.truncate_after(sum.run_id, -1);
   }
   io::CsvWriter cyc(o.out_dir + "/cycles.csv", cycles_header, io::CsvWriter::Append{});
   io::CsvWriter hyst(o.out_dir + "/hysteresis.csv", hyst_header, io::CsvWriter::Append{});
+  io::CsvWriter energy(o.out_dir + "/energy.csv", energy_header, io::CsvWriter::Append{});
+  auto energy_row = [&](std::int64_t cycle) {
+    const dem::EnergyLedger e = w.energy();
+    const fem::EnergyLedger f = m.fe().energy();
+    energy << cycle << e.kinetic << e.strain << e.bond_strain << e.friction << e.rolling << e.viscous << e.local_damping
+           << e.bond_break << e.gravity_work << e.boundary_work << m.interface().work_on_discs() << f.kinetic << f.strain
+           << f.plastic << f.dashpot << f.local_damping << f.gravity_work << f.external_work << f.reaction_work
+           << m.coupled_energy().balance;
+    energy.end_row();
+  };
   dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time());
   io::PvdSeries fe_pvd(o.out_dir + "/fem/fem.pvd");
   if (c.vtk) {
@@ -152,6 +170,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   runner.options().before_checkpoint = [&] {
     cyc.flush();
     hyst.flush();
+    energy.flush();
     snap.flush();
   };
 
@@ -197,6 +216,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       cyc << std::int64_t{0} << w.time() << 0.0 << 0.0 << 0.0 << 0.0 << std::int64_t{0} << 0.0 << 0.0 << 0.0 << m.plate_stress() / 1e3
           << m.plate_stress() / 1e3 << 0.0 << 0.0 << 0.0;
       cyc.end_row();
+      energy_row(0);
     };
     runner.add(std::move(s));
   }
@@ -271,6 +291,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
           << r.broken_bonds << r.broken_bond_fraction << r.peak_contact_force_n << r.mean_contact_force_n << r.plate_stress_max_kpa
           << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel;
       cyc.end_row();
+      energy_row(r.cycle);
       acc.stress_max = -1e300;
       acc.stress_min = 1e300;
       sum.cycles_done = acc.cycle;
@@ -305,6 +326,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   const run::Result rr = runner.run();
   cyc.flush();
   hyst.flush();
+  energy.flush();
   snap.flush();
   sum.finished = rr.finished;
   sum.cycles_done = acc.cycle;

@@ -8,7 +8,7 @@ source "$(dirname "$0")/../cli/torn_rows.sh"
 exe=$1; out=$2
 rm -rf "$out"; mkdir -p "$out"; cd "$out"
 export OMP_NUM_THREADS=1
-printf '[sample]\nwidth = 0.3\nheight = 0.1\nseed = 3\n' > sample.toml
+printf '[sample]\nwidth = 0.4\nheight = 0.1\nseed = 3\n' > sample.toml
 "$exe" sample --config sample.toml --out sample --quiet --no-vtk > /dev/null
 cat > track.toml <<'TOML'
 sample = "sample/sample.toml"
@@ -21,13 +21,13 @@ ny = 2
 interface_kn = 3.58e8
 interface_ks = 3.58e8
 [load]
-cycles = 24
+cycles = 60
 [numerics]
 steps_per_cycle = 3000
 settle_max_steps = 30000
 [output]
-snapshots = [12, 24]
-hysteresis = [1, 12, 24]
+snapshots = [30, 60]
+hysteresis = [1, 30, 60]
 hysteresis_samples = 16
 TOML
 "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null

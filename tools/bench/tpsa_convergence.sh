@@ -14,7 +14,7 @@ rm -rf "$out"; mkdir -p "$out"
 if [ -n "${1:-}" ]; then
   config=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 else
-  printf '[sample]\nwidth = 0.3\nheight = 0.1\nseed = 3\n' > "$out/sample.toml"
+  printf '[sample]\nwidth = 0.4\nheight = 0.1\nseed = 3\n' > "$out/sample.toml"
   "$exe" sample --config "$out/sample.toml" --out "$out/sample" --quiet --no-vtk > /dev/null
   cat > "$out/track.toml" <<'TOML'
 sample = "sample/sample.toml"
