@@ -4,7 +4,8 @@
 #      cyclic stress levels, into one results database;
 #   2. the settlement and breakage laws fitted to those runs (`fit --db`, no lab data), stored as
 #      the runtime's calibration in var/tracksettle.sqlite with a demo line of 20 segments;
-#   3. the runtime on udpm loopback, fed two years of heavy-haul traffic at an accelerated clock;
+#   3. the runtime on udpm loopback, fed two years of heavy-haul traffic at an accelerated clock,
+#      and a geometry car's settlement measurements of segments on mixed subgrade;
 #   4. the planner's questions (`plan due`, `plan schedule`) and the line report (HTML);
 #   5. the runtime stopped cleanly.
 # Usage: tools/demo.sh [--quick] [OUT_DIR]   (default out/demo; safe to re-run: it starts afresh)
@@ -73,14 +74,32 @@ EOC
 sqlite3 "$db" "WITH RECURSIVE k(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM k WHERE i + 1 < 20)
   INSERT INTO segments(segment_id, line, chainage_from_m, chainage_to_m, warning_mm, limit_mm)
   SELECT 'seg-' || i, 'Demo line', 200.0 * i, 200.0 * (i + 1), 20, 30 FROM k;"
-# Segments differ only in their traffic position here: the runtime has no per-segment subgrade
-# quality yet (runtime/README.md), so "mixed subgrade quality" is not shown.
 start=$(( ($(date +%s) - 2 * 365 * 86400) * 1000000 ))
+# Mixed subgrade quality: the line's segments are not alike, and the model does not know which is
+# which. A track geometry car measures them (sigma 1.5 mm): seg-5..9 on soft subgrade settle 1.6x
+# the forecast, seg-14..19 on a stiff one 0.7x, the rest as forecast. The runtime learns each
+# segment's scale factor from its measurement (runtime/README.md, measured settlement).
+measure() {
+  local seg s f
+  for seg in $(seq 0 19); do
+    f=1.0; [ "$seg" -ge 5 ] && [ "$seg" -le 9 ] && f=1.6; [ "$seg" -ge 14 ] && f=0.7
+    s=$(sqlite3 "$db" "SELECT printf('%.2f', settlement_mm * $f) FROM segment_state WHERE segment_id = 'seg-$seg'")
+    [ -n "$s" ] || continue
+    if [ "$1" = replay ]; then  # one LCM log per message, replayed at once (no multicast needed)
+      "$b/tools/tracksettle-traffic" --url "file://$out/measurement.log?mode=w" --measurement "seg-$seg:$s" > /dev/null 2>&1
+      "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --replay "$out/measurement.log" --quiet
+    else
+      "$b/tools/tracksettle-traffic" --url "$1" --measurement "seg-$seg:$s" > /dev/null 2>&1
+    fi
+  done
+  echo "demo: geometry car: 20 segments measured (seg-5..9 at 1.6x their forecast, seg-14..19 at 0.7x)"
+}
 if [ $quick = 1 ]; then
   # No multicast needed: the traffic goes to an LCM log that the runtime replays.
   "$b/tools/tracksettle-traffic" --heavy-haul --duration "$duration" --speedup 0 --start-utime "$start" \
     --url "file://$out/traffic.log?mode=w" > /dev/null
   "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --replay "$out/traffic.log" --quiet
+  measure replay
 else
   "$b/runtime/tracksettle-runtime" --config "$out/runtime.toml" --quiet & rt=$!
   "$b/tools/tracksettle-listen" --url "$url" --summary > "$out/listen.txt" & tap=$!
@@ -89,6 +108,8 @@ else
   "$b/tools/tracksettle-traffic" --heavy-haul --duration "$duration" --speedup 0 --start-utime "$start" --url "$url" \
     --rate 20000 2>&1 | tail -2
   sleep 1.5
+  measure "$url"
+  sleep 1
   kill -INT $tap; wait $tap || true
   kill -TERM $rt; wait $rt && echo "demo: runtime stopped cleanly (exit 0)"
 fi
@@ -105,6 +126,8 @@ echo
 echo "== 4. The planner's questions"
 echo "-- plan due --within 2y"
 "$b/tools/tracksettle-plan" --config "$out/runtime.toml" due --within 2y | sed -n 1,12p
+echo "-- plan segment seg-7 (soft subgrade: its measurement beside the forecast)"
+"$b/tools/tracksettle-plan" --config "$out/runtime.toml" segment seg-7 | sed -n 1,45p
 echo "-- plan schedule --crews 1 --per-week 2"
 "$b/tools/tracksettle-plan" --config "$out/runtime.toml" schedule --crews 1 --per-week 2 | sed -n 1,12p
 "$b/tools/tracksettle-report" --config "$out/runtime.toml" --out "$out/report.html" > /dev/null
