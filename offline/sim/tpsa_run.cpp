@@ -15,6 +15,7 @@
 #include "common/svg_plot.hpp"
 #include "common/vtk.hpp"
 #include "dem/output.hpp"
+#include "dem/picture.hpp"
 #include "fem/case.hpp"
 #include "sim/tpsa.hpp"
 
@@ -42,6 +43,41 @@ std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
     << m.plate_width() << ", \"discs\": " << m.world().discs.size() << ", \"bonds\": " << m.world().bonds.size()
     << ", \"fe_elements\": " << m.fe().elements() << "}";
   return j.str();
+}
+
+// The FE zone as SVG, elements filled by sigma_yy (compression darker; blue to red over the
+// zone's range), for the snapshots beside the force chains (the paper's Fig. 4).
+void write_fe_syy_svg(const std::string& path, const fem::Model& fe, const std::string& title) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300, lo = 1e300, hi = -1e300;
+  for (std::size_t i = 0; i < fe.nodes(); ++i) {
+    x0 = std::min(x0, fe.x(static_cast<int>(i)));
+    x1 = std::max(x1, fe.x(static_cast<int>(i)));
+    y0 = std::min(y0, fe.y(static_cast<int>(i)));
+    y1 = std::max(y1, fe.y(static_cast<int>(i)));
+  }
+  for (std::size_t e = 0; e < fe.elements(); ++e) {
+    lo = std::min(lo, fe.element_stress(e)[1]);
+    hi = std::max(hi, fe.element_stress(e)[1]);
+  }
+  const double W = 1000.0, s = W / std::max(1e-12, x1 - x0), H = (y1 - y0) * s;
+  std::ostringstream o;
+  o.precision(6);
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H + 60 << "\">\n<text x=\"5\" y=\"18\" "
+    << "font-family=\"sans-serif\" font-size=\"14\">" << io::xml_escape(title) << ": sigma_yy " << lo / 1e3 << " to " << hi / 1e3
+    << " kPa (blue: most compressive)</text>\n";
+  for (std::size_t e = 0; e < fe.elements(); ++e) {
+    const double t = hi > lo ? (fe.element_stress(e)[1] - lo) / (hi - lo) : 0.5;  // 0: most compressive
+    const int r = static_cast<int>(255 * t), b = static_cast<int>(255 * (1 - t));
+    o << "<polygon fill=\"rgb(" << r << ",80," << b << ")\" stroke=\"#444\" stroke-width=\"0.3\" points=\"";
+    for (int nd : fe.mesh().elements[e]) o << (fe.x(nd) - x0) * s << "," << 30 + (y1 - fe.y(nd)) * s << " ";
+    o << "\"/>\n";
+  }
+  o << "</svg>\n";
+  std::ofstream f(path + ".tmp");
+  f << o.str();
+  f.close();
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  std::filesystem::rename(path + ".tmp", path);
 }
 
 std::string read_file(const std::string& path) {
@@ -306,6 +342,19 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
           fem::write_vtu(o.out_dir + "/fem/" + name, m.fe());
           fe_pvd.add(w.time(), name);
           db.put_snapshot(sum.run_id, {acc.cycle, "dem_vtp", "dem/vtk/discs.pvd"});
+          // Pictures a person opens directly: the force chains over the ballast, sigma_yy in the
+          // FE zone.
+          fs::create_directories(o.out_dir + "/snapshots");
+          char fn[64], sn[64];
+          std::snprintf(fn, sizeof fn, "snapshots/forces_%07lld.svg", static_cast<long long>(acc.cycle));
+          std::snprintf(sn, sizeof sn, "snapshots/fe_syy_%07lld.svg", static_cast<long long>(acc.cycle));
+          dem::PictureOptions po;
+          po.forces = true;
+          po.title = sum.run_id + ", N = " + std::to_string(acc.cycle) + ": contact forces (width proportional to the normal force)";
+          dem::write_picture(o.out_dir + "/" + fn, w, po);
+          write_fe_syy_svg(o.out_dir + "/" + sn, m.fe(), sum.run_id + ", N = " + std::to_string(acc.cycle));
+          db.put_snapshot(sum.run_id, {acc.cycle, "forces_svg", fn});
+          db.put_snapshot(sum.run_id, {acc.cycle, "fe_syy_svg", sn});
           db.put_snapshot(sum.run_id, {acc.cycle, "fem_vtu", std::string("fem/") + name});
         }
       }

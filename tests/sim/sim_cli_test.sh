@@ -38,7 +38,8 @@ hysteresis = [1, 8]
 hysteresis_samples = 16
 TOML
 "$exe" sim --config track.toml --out a --quiet > a.txt || fail "sim exit $?"
-for f in cycles.csv hysteresis.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg hysteresis.svg fem/fem.pvd dem/vtk/discs.pvd; do
+for f in cycles.csv hysteresis.csv energy.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg hysteresis.svg \
+    fem/fem.pvd dem/vtk/discs.pvd snapshots/forces_0000002.svg snapshots/fe_syy_0000008.svg; do
   [ -s "a/$f" ] || fail "a/$f missing"
 done
 [ "$(wc -l < a/cycles.csv)" = 10 ] || fail "cycles.csv: expected a header and cycles 0..8"
