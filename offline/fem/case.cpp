@@ -310,17 +310,16 @@ RunReport run_case(const Case& c, const std::string& out, const RunOptions& opt)
   };
   runner.options().before_checkpoint = [&] {
     if (ld) ld->flush();
-  if (mon) mon->flush();
     if (mon) mon->flush();
   };
+  // The geostatic stage's convergence flag outlives the block that makes the stage: the stage's
+  // functions run later, in runner.run() (AddressSanitizer found it in the block's scope).
+  bool converged = false;
   if (geostatic) {
     run::Stage g;
     g.name = "geostatic";
     g.steps = c.static_max_steps;
-    bool converged = false;
-    g.step = [&, converged_ptr = &converged] {
-      *converged_ptr = m.static_step(runner.position().in_stage, c.static_damping, c.static_ratio, r.dt);
-    };
+    g.step = [&] { converged = m.static_step(runner.position().in_stage, c.static_damping, c.static_ratio, r.dt); };
     g.done = [&converged](std::int64_t) { return converged; };
     g.end = [&] {
       m.finish_static();
