@@ -30,28 +30,11 @@ duration=$([ $quick = 1 ] && echo 26w || echo 2y)
 echo "== 1. Coupled DEM-FEM model (reduced): a bonded ballast sample on a Mohr-Coulomb subgrade"
 "$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet --no-vtk | sed -n 1p
 for level in 420 300; do
-  cat > "$out/track_$level.toml" <<EOT
-# The reduced TPSA model of the demo: the small sample, a 50 mm subgrade, $level kPa at 15 Hz.
-sample = "sample/sample.toml"
-run_id = "demo-${level}kpa"
-[ballast]
-height = 0.1
-[subgrade]
-depth = 0.05
-nx = 12
-ny = 2
-interface_kn = 3.58e8
-interface_ks = 3.58e8
-[load]
-stress_max = ${level}e3
-cycles = $cycles
-[numerics]
-steps_per_cycle = 3000
-settle_max_steps = 30000
-[output]
-snapshots = [$cycles]
-hysteresis = [1, $cycles]
-EOT
+  # The reduced model (offline/examples/reduced_track.toml) at this stress level.
+  sed -e "s/^stress_max = .*/stress_max = ${level}e3/" -e "s/^cycles = .*/cycles = $cycles/" \
+      -e "s/^snapshots = .*/snapshots = [$cycles]/" -e "s/^hysteresis = .*/hysteresis = [1, $cycles]/" \
+      -e "s/^sample = .*/sample = \"sample\/sample.toml\"\nrun_id = \"demo-${level}kpa\"/" \
+      "$root/offline/examples/reduced_track.toml" > "$out/track_$level.toml"
   "$exe" sim --config "$out/track_$level.toml" --out "$out/sim_$level" --db "$out/results.sqlite" --quiet | sed 's/; results in.*//'
 done
 echo

@@ -8,36 +8,12 @@
 # with no lab data.
 set -uo pipefail
 exe=$1; runtime=$2; traffic=$3; dir=$4
+examples=$(cd "$(dirname "$0")/../../offline/examples" && pwd)
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
 fail() { echo "FAIL: $*"; exit 1; }
 export OMP_NUM_THREADS=1
-cat > sample.toml <<'TOML'
-[sample]
-width = 0.4
-height = 0.1
-seed = 3
-TOML
-"$exe" sample --config sample.toml --out sample --quiet --no-vtk > /dev/null || fail "sample exit $?"
-cat > track.toml <<'TOML'
-sample = "sample/sample.toml"
-[ballast]
-height = 0.1
-[subgrade]
-depth = 0.05
-nx = 12
-ny = 2
-interface_kn = 3.58e8
-interface_ks = 3.58e8
-[load]
-cycles = 8
-[numerics]
-steps_per_cycle = 3000
-settle_max_steps = 30000
-[output]
-snapshots = [2, 8]
-hysteresis = [1, 8]
-hysteresis_samples = 16
-TOML
+"$exe" sample --config "$examples/small_sample.toml" --out sample --quiet --no-vtk > /dev/null || fail "sample exit $?"
+cp "$examples/reduced_track.toml" track.toml
 "$exe" sim --config track.toml --out a --quiet > a.txt || fail "sim exit $?"
 for f in cycles.csv hysteresis.csv energy.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg hysteresis.svg \
     fem/fem.pvd dem/vtk/discs.pvd snapshots/forces_0000002.svg snapshots/fe_syy_0000008.svg; do

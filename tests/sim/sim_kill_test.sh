@@ -6,30 +6,14 @@
 set -euo pipefail
 source "$(dirname "$0")/../cli/torn_rows.sh"
 exe=$1; out=$2
+examples=$(cd "$(dirname "$0")/../../offline/examples" && pwd)
 rm -rf "$out"; mkdir -p "$out"; cd "$out"
 export OMP_NUM_THREADS=1
-printf '[sample]\nwidth = 0.4\nheight = 0.1\nseed = 3\n' > sample.toml
-"$exe" sample --config sample.toml --out sample --quiet --no-vtk > /dev/null
-cat > track.toml <<'TOML'
-sample = "sample/sample.toml"
-[ballast]
-height = 0.1
-[subgrade]
-depth = 0.05
-nx = 12
-ny = 2
-interface_kn = 3.58e8
-interface_ks = 3.58e8
-[load]
-cycles = 60
-[numerics]
-steps_per_cycle = 3000
-settle_max_steps = 30000
-[output]
-snapshots = [30, 60]
-hysteresis = [1, 30, 60]
-hysteresis_samples = 16
-TOML
+"$exe" sample --config "$examples/small_sample.toml" --out sample --quiet --no-vtk > /dev/null
+# The reduced model, run long enough (60 cycles, a few seconds) to be killed many times.
+sed -e 's/^cycles = 8$/cycles = 60/' -e 's/^snapshots = .*/snapshots = [30, 60]/' -e 's/^hysteresis = .*/hysteresis = [1, 30, 60]/' \
+  "$examples/reduced_track.toml" > track.toml
+grep -q '^cycles = 60$' track.toml || { echo "FAIL the reduced model's template changed"; exit 1; }
 "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null
 seed=${KILL_SEED:-$RANDOM}
 echo "kill seed $seed"

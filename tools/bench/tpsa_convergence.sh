@@ -14,26 +14,9 @@ rm -rf "$out"; mkdir -p "$out"
 if [ -n "${1:-}" ]; then
   config=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 else
-  printf '[sample]\nwidth = 0.4\nheight = 0.1\nseed = 3\n' > "$out/sample.toml"
-  "$exe" sample --config "$out/sample.toml" --out "$out/sample" --quiet --no-vtk > /dev/null
-  cat > "$out/track.toml" <<'TOML'
-sample = "sample/sample.toml"
-[ballast]
-height = 0.1
-[subgrade]
-depth = 0.05
-nx = 12
-ny = 2
-interface_kn = 3.58e8
-interface_ks = 3.58e8
-[numerics]
-steps_per_cycle = 3000
-settle_max_steps = 30000
-[output]
-snapshots = []
-hysteresis = [1]
-vtk = false
-TOML
+  "$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet --no-vtk > /dev/null
+  sed -e 's/^snapshots = .*/snapshots = []/' -e 's/^hysteresis = .*/hysteresis = [1]/' -e 's/^\[output\]/[output]\nvtk = false/' \
+    "$root/offline/examples/reduced_track.toml" > "$out/track.toml"
   config=$out/track.toml
 fi
 spc=$(sed -n 's/^steps_per_cycle *= *\([0-9]*\).*/\1/p' "$config"); spc=${spc:-2000}
