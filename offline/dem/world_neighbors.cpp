@@ -200,7 +200,9 @@ void World::rebuild() {
   // Automatic: one thread for a small world (a step of a few hundred discs costs less than
   // waking a second thread every step), the OpenMP default from kAutoThreadsMinDiscs on.
   set_threads(settings.threads > 0 ? settings.threads : (n < kAutoThreadsMinDiscs ? 1 : omp_get_max_threads()));
-  if (initialized_ && settings.dt <= 0.0) estimate_dt(false);
+  // An automatic step, or mass scaling (inertial masses follow the contacts a disc gains, the step
+  // stays mass_scaling_dt), is re-derived at every rebuild.
+  if (initialized_ && (settings.dt <= 0.0 || (settings.mass_scaling && settings.mass_scaling_dt > 0.0))) estimate_dt(false);
 }
 
 void World::set_threads(int threads) {

@@ -115,10 +115,9 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
 
   // The step: 1 / (f steps_per_cycle), with DEM mass scaling where it exceeds the stable step.
   dt_ = 1.0 / (c.frequency * static_cast<double>(c.steps_per_cycle));
-  // With mass scaling the step is mass_scaling_dt and the inertial masses are re-derived at every
-  // neighbour rebuild (a grain that gains contacts, or meets the stiff box walls, stays stable);
-  // settings.dt = 0 asks World for that. Without it the step is fixed.
-  w.settings.dt = c.mass_scaling ? 0.0 : dt_;
+  // With mass scaling World re-derives the inertial masses at every neighbour rebuild (a grain that
+  // gains contacts, or meets the stiff box walls, stays stable) and the step stays dt_.
+  w.settings.dt = dt_;
   w.settings.mass_scaling = c.mass_scaling;
   w.settings.mass_scaling_dt = c.mass_scaling ? dt_ : 0.0;
   w.settings.track_energy = true;
