@@ -8,6 +8,19 @@
 
 namespace ts::io {
 
+// Adds the wall time of its scope to `total` (s) however the scope is left: profiles of long runs.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
 class Progress {
  public:
   Progress(std::string what, std::int64_t total, double interval_s = 2.0,

@@ -1,7 +1,7 @@
 #include "coupled/interface.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include "common/progress.hpp"
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -63,12 +63,7 @@ void Interface::step(double dt, double fe_damping) {
 }
 
 void Interface::before_dem_step() {
-  const auto t0 = std::chrono::steady_clock::now();
-  struct Clock {  // books the time however the function returns
-    std::chrono::steady_clock::time_point t0;
-    double& total;
-    ~Clock() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-  } clock{t0, seconds_};
+  const io::ScopedTimer timer(seconds_);
   // The walls advance by v dt in the DEM step: with another dt (World lowers an automatic step
   // at rebuilds) they would drift off the FE nodes.
   const double dt = dt_;

@@ -11,6 +11,7 @@
 
 #include "common/csv.hpp"
 #include "common/input.hpp"
+#include "common/progress.hpp"
 #include "common/stage_runner.hpp"
 #include "common/svg_plot.hpp"
 #include "common/vtk.hpp"
@@ -203,7 +204,16 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     fs::create_directories(o.out_dir + "/fem");
     if (resumed) fe_pvd.restore(w.time());
   }
+  // Hysteresis samples go to the database once a cycle (and before every checkpoint, which takes
+  // them as written), not in a transaction of their own per sample.
+  std::vector<results::HysteresisSample> hbuf;
+  hbuf.reserve(static_cast<std::size_t>(c.hysteresis_samples) + 2);
+  auto flush_hysteresis = [&] {
+    db.put_hysteresis(sum.run_id, hbuf);
+    hbuf.clear();
+  };
   runner.options().before_checkpoint = [&] {
+    flush_hysteresis();
     cyc.flush();
     hyst.flush();
     energy.flush();
@@ -284,15 +294,11 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
         h.axial_strain_pct = 100.0 * axial_strain();
         hyst << h.cycle << h.sample << h.time_s << h.plate_stress_kpa << h.axial_strain_pct;
         hyst.end_row();
-        db.put_hysteresis(sum.run_id, {h});
+        hbuf.push_back(h);
       }
       if (k % spc != 0) return;
-      const auto t_out = std::chrono::steady_clock::now();
-      struct Clock {
-        std::chrono::steady_clock::time_point t0;
-        double& total;
-        ~Clock() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-      } clock{t_out, output_s};
+      flush_hysteresis();
+      const io::ScopedTimer timer(output_s);
       acc.cycle = k / spc;
       results::CycleRecord r;
       r.cycle = acc.cycle;
@@ -373,6 +379,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     runner.add(std::move(s));
   }
   const run::Result rr = runner.run();
+  flush_hysteresis();
   cyc.flush();
   hyst.flush();
   energy.flush();
