@@ -1,3 +1,4 @@
+#include "results/results_db.hpp"
 #include "calibrate/campaign.hpp"
 
 #include <algorithm>
@@ -13,15 +14,6 @@ namespace {
 std::string g4(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return b;
 }
 
@@ -76,7 +68,7 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
   const auto t0 = std::chrono::steady_clock::now();
   Campaign c;
   c.options = opt;
-  c.created_utc = utc_now();
+  c.created_utc = results::utc_now();
 #ifdef TRACKSETTLE_VERSION
   c.code_version = TRACKSETTLE_VERSION;
 #endif

@@ -262,6 +262,16 @@ RunRecord run_from(const Stmt& st) {
   r.error = st.text(c++);
   return r;
 }
+// A version-0 row: the contract's four columns only.
+RunRecord run_from_v0(const Stmt& st) {
+  RunRecord r;
+  r.run_id = st.text(0);
+  r.deviator_kpa = st.real(1);
+  r.confining_kpa = st.real(2);
+  r.frequency_hz = st.real(3);
+  r.status = "";
+  return r;
+}
 std::string run_columns(bool v0) {
   if (v0) return "run_id, deviator_kpa, confining_kpa, frequency_hz";
   std::string s;
@@ -271,22 +281,11 @@ std::string run_columns(bool v0) {
 }  // namespace
 
 std::optional<RunRecord> ResultsDb::find_run(const std::string& run_id) const {
-  if (schema_version() < 1) {
-    Stmt st(db_, "SELECT " + run_columns(true) + " FROM runs WHERE run_id = ?", path_);
-    st.bind(1, run_id);
-    if (!st.row()) return std::nullopt;
-    RunRecord r;
-    r.run_id = st.text(0);
-    r.deviator_kpa = st.real(1);
-    r.confining_kpa = st.real(2);
-    r.frequency_hz = st.real(3);
-    r.status = "";
-    return r;
-  }
-  Stmt st(db_, "SELECT " + run_columns(false) + " FROM runs WHERE run_id = ?", path_);
+  const bool v0 = schema_version() < 1;
+  Stmt st(db_, "SELECT " + run_columns(v0) + " FROM runs WHERE run_id = ?", path_);
   st.bind(1, run_id);
   if (!st.row()) return std::nullopt;
-  return run_from(st);
+  return v0 ? run_from_v0(st) : run_from(st);
 }
 
 void ResultsDb::put_run(const RunRecord& r) {
@@ -375,15 +374,7 @@ std::vector<StoredRun> ResultsDb::read_runs(const std::vector<std::string>& only
     Stmt st(db_, "SELECT " + run_columns(v0) + " FROM runs ORDER BY run_id", path_);
     while (st.row()) {
       StoredRun s;
-      if (v0) {
-        s.run.run_id = st.text(0);
-        s.run.deviator_kpa = st.real(1);
-        s.run.confining_kpa = st.real(2);
-        s.run.frequency_hz = st.real(3);
-        s.run.status = "";
-      } else {
-        s.run = run_from(st);
-      }
+      s.run = v0 ? run_from_v0(st) : run_from(st);
       if (only.empty() || std::find(only.begin(), only.end(), s.run.run_id) != only.end()) out.push_back(std::move(s));
     }
   }
