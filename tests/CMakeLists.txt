@@ -17,6 +17,10 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_compile_options(test_calibrate PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   catch_discover_tests(test_calibrate TEST_PREFIX "calibrate:")
 
+  add_executable(test_common main.cpp common/test_stage_runner.cpp)
+  target_link_libraries(test_common PRIVATE ts_common Catch2::Catch2 ts_warnings)
+  catch_discover_tests(test_common TEST_PREFIX "common:")
+
   add_executable(test_results main.cpp results/test_results_db.cpp)
   target_link_libraries(test_results PRIVATE ts_results Catch2::Catch2 ts_warnings)
   catch_discover_tests(test_results TEST_PREFIX "results:")

@@ -10,6 +10,14 @@
 namespace ts::run {
 
 namespace {
+// The options' 8-character magic as the checkpoint functions take it.
+struct Magic {
+  char text[9] = {};
+  explicit Magic(const char* m) {
+    for (int k = 0; k < 8; ++k) text[k] = m[k];
+  }
+};
+
 template <class IO>
 void position_io(IO& io, Position& p) {
   io.pod(p.stage);
@@ -24,9 +32,8 @@ bool Runner::restore() {
   restored_ = true;
   if (!o_.checkpoint.resume) return false;
   if (!o_.magic || !o_.load) throw std::logic_error("Runner: resuming needs a magic and a load function");
-  char magic[9] = {};
-  for (int k = 0; k < 8; ++k) magic[k] = o_.magic[k];
-  resumed_ = io::read_checkpoint(o_.dir, magic, o_.checkpoint.fingerprint, [&](std::istream& in) {
+  const Magic magic(o_.magic);
+  resumed_ = io::read_checkpoint(o_.dir, magic.text, o_.checkpoint.fingerprint, [&](std::istream& in) {
     io::BinaryReader r{in};
     Position p;
     position_io(r, p);
@@ -49,9 +56,8 @@ const std::string& Runner::stage_name() const {
 void Runner::checkpoint() {
   if (!o_.magic || !o_.save) return;
   if (o_.before_checkpoint) o_.before_checkpoint();
-  char magic[9] = {};
-  for (int k = 0; k < 8; ++k) magic[k] = o_.magic[k];
-  io::write_checkpoint(o_.dir, magic, o_.checkpoint.fingerprint, [&](std::ostream& out) {
+  const Magic magic(o_.magic);
+  io::write_checkpoint(o_.dir, magic.text, o_.checkpoint.fingerprint, [&](std::ostream& out) {
     io::BinaryWriter w{out};
     position_io(w, at_);
     o_.save(out);
