@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "common/input.hpp"
 
@@ -83,10 +84,9 @@ TrackConfig load_track_config(const std::string& file) {
     c.servo_gain = t->number_or("servo_gain", c.servo_gain);
     c.threads = static_cast<int>(t->integer_or("threads", c.threads));
     if (c.steps_per_cycle < 20 || c.steps_per_cycle > 10000000) t->fail("steps_per_cycle", "must be in [20, 1e7]");
-    for (const char* k : {"local_damping", "fe_damping", "settle_damping"}) {
-      const double v = t->number_or(k, 0.0);
+    for (const auto& [k, v] : {std::pair{"local_damping", c.local_damping}, std::pair{"fe_damping", c.fe_damping},
+                               std::pair{"settle_damping", c.settle_damping}})
       if (!(v >= 0.0 && v < 1.0)) t->fail(k, "must be in [0, 1)");
-    }
     if (c.fe_subcycles < 0 || c.fe_subcycles > 1000) t->fail("fe_subcycles", "must be in [1, 1000] (0: automatic)");
     if (!(c.settle_speed > 0.0)) t->fail("settle_speed", "must be > 0 (m/s)");
     if (!(c.settle_ratio > 0.0)) t->fail("settle_ratio", "must be > 0");

@@ -89,6 +89,8 @@ expect2 "ballast.height" tall.toml
 expect2 "numerics.steps_per_cycle" coarse.toml
 expect2 "soil" typo.toml
 expect2 "no such file" nosample.toml
+sed 's/^settle_max_steps = 30000/settle_max_steps = 30000\nlocal_damping = 1.5/' track.toml > damp.toml
+expect2 "numerics.local_damping = 1.5" damp.toml
 "$exe" sim --config track.toml --out a --quiet > /dev/null 2> err.txt; rc=$?
 [ $rc -eq 2 ] && grep -q "already finished" err.txt || fail "rerunning a finished run into its database was not refused (exit $rc)"
 echo "sim: bad configs refused with exit 2 naming the key"
