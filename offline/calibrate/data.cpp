@@ -2,6 +2,7 @@
 
 #include "results/results_db.hpp"
 
+#include <cstdio>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -177,6 +178,13 @@ std::vector<Series> read_results_db(const std::string& path, const std::vector<s
   }
   std::vector<Series> out;
   for (const results::StoredRun& r : stored) {
+    // A run that ended because the ballast failed (sim: the box spread or the strain ran away)
+    // is a collapse, not a settlement law: not fitted.
+    if (r.run.status == "failed") {
+      std::fprintf(stderr, "fit: %s: run %s skipped: its status is failed (%s)\n", path.c_str(), r.run.run_id.c_str(),
+                   r.run.error.empty() ? "the ballast failed" : r.run.error.c_str());
+      continue;
+    }
     Series s, b;
     s.origin = b.origin = path;
     s.source = b.source = r.run.run_id;

@@ -47,6 +47,13 @@ Runner add_sim_command(CLI::App& app) {
                 "(dt %.4g s, DEM mass scale %.4g, FE subcycles %d), %.1f s wall; results in %s and %s/cycles.csv\n",
                 r.run_id.c_str(), static_cast<long long>(r.cycles_done), r.settlement_mm, r.axial_strain_pct,
                 100.0 * r.broken_bond_fraction, r.dt, r.mass_scale, r.fe_subcycles, r.wall_s, r.db_path.c_str(), o->out.c_str());
+    if (!r.failure.empty()) {
+      // Not an error of the input: the model ran and the ballast failed. Exit 5 tells a campaign
+      // script so; the cycles up to the failure are stored with status "failed".
+      std::fprintf(stderr, "sim: the ballast failed: %s; the run is stored with status \"failed\" (fit --db skips it)\n",
+                   r.failure.c_str());
+      return 5;
+    }
     return r.finished ? 0 : stopped_early("sim", o->out);
   };
 }

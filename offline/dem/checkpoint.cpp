@@ -31,6 +31,7 @@ void World::state_io(Self& w, IO& io) {
     io.pod(s.velocity);
     io.pod(s.displacement);
     io.pod(s.measured);
+    io.pod(s.measured_mean);
     io.pod(s.target);
   }
   io.vec(w.bond_events);

@@ -29,7 +29,7 @@ struct View {
 };
 
 View make_view(const World& w, const PictureOptions& o) {
-  View v{o.x_min, o.x_max, o.y_min, o.y_max, 1.0, o.title.empty() ? 0.0 : 24.0};
+  View v{o.x_min, o.x_max, o.y_min, o.y_max, 1.0, o.title.empty() ? 0.0 : (o.subtitle.empty() ? 24.0 : 42.0)};
   if (!(o.x_max > o.x_min) || !(o.y_max > o.y_min)) {
     const auto& d = w.discs;
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
@@ -48,6 +48,8 @@ View make_view(const World& w, const PictureOptions& o) {
         x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
       }
     }
+    for (const PictureShape& sh : o.underlay)
+      for (const Vec2& p : sh.points) x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
     if (!(x1 > x0)) x0 = -0.5, x1 = 0.5;
     if (!(y1 > y0)) y0 = -0.5, y1 = 0.5;
     const double pad = 0.03 * std::max(x1 - x0, y1 - y0);
@@ -68,12 +70,24 @@ std::string picture_svg(const World& w, const PictureOptions& o) {
     << wpx << ' ' << hpx << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   if (!o.title.empty())
     s << "<text x=\"6\" y=\"17\" font-family=\"sans-serif\" font-size=\"14\">" << o.title << "</text>\n";
+  if (!o.subtitle.empty())
+    s << "<text x=\"6\" y=\"35\" font-family=\"sans-serif\" font-size=\"12\">" << o.subtitle << "</text>\n";
   s << "<defs><clipPath id=\"view\"><rect x=\"0\" y=\"" << v.top_px << "\" width=\"" << wpx << "\" height=\""
-    << hpx - v.top_px << "\"/></clipPath></defs>\n<g clip-path=\"url(#view)\">\n<g stroke=\"#333\" stroke-width=\"0.4\">\n";
+    << hpx - v.top_px << "\"/></clipPath></defs>\n<g clip-path=\"url(#view)\">\n";
+  if (!o.underlay.empty()) {
+    s << "<g stroke=\"#666\" stroke-width=\"0.3\">\n";
+    for (const PictureShape& sh : o.underlay) {
+      s << "<polygon fill=\"" << sh.fill << "\" points=\"";
+      for (const Vec2& p : sh.points) s << v.px(p.x) << ',' << v.py(p.y) << ' ';
+      s << "\"/>\n";
+    }
+    s << "</g>\n";
+  }
+  s << "<g stroke=\"" << (o.faint_discs ? "#bbb" : "#333") << "\" stroke-width=\"0.4\">\n";
   const auto& d = w.discs;
   for (std::size_t i = 0; i < d.size(); ++i) {
     s << "<circle cx=\"" << v.px(d.x[i]) << "\" cy=\"" << v.py(d.y[i]) << "\" r=\"" << d.radius[i] * v.scale
-      << "\" fill=\"" << grain_colour(d.grain[i]) << "\"/>\n";
+      << "\" fill=\"" << (o.faint_discs ? std::string("#eeeeee") : grain_colour(d.grain[i])) << "\"/>\n";
   }
   s << "</g>\n<g stroke=\"#555\" stroke-width=\"4\" stroke-linecap=\"round\">\n";
   for (const Wall& x : w.walls) {
@@ -92,6 +106,13 @@ std::string picture_svg(const World& w, const PictureOptions& o) {
       s << "<line x1=\"" << v.px(k.xi) << "\" y1=\"" << v.py(k.yi) << "\" x2=\"" << v.px(k.xj) << "\" y2=\""
         << v.py(k.yj) << "\" stroke-width=\"" << width << "\"/>\n";
     }
+    s << "</g>\n";
+  }
+  if (!o.marks.empty()) {
+    s << "<g stroke=\"none\">\n";
+    for (const PictureMark& m : o.marks)
+      s << "<circle cx=\"" << v.px(m.at.x) << "\" cy=\"" << v.py(m.at.y) << "\" r=\"" << o.mark_px << "\" fill=\"" << m.colour
+        << "\"/>\n";
     s << "</g>\n";
   }
   s << "</g>\n</svg>\n";

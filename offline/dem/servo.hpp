@@ -37,6 +37,15 @@ struct Servo {
   double gain = 0.5;
   double max_speed = 1.0;         // m/s
   double mass = 0.0;              // kg/m (Force)
+  // A slow confining system (Stress, Haversine): one that holds a mean pressure and does not
+  // follow each load pulse, as a laboratory's hydraulic confinement. With slow_speed > 0 the
+  // wall acts on the measured stress averaged over average_time (an exponential filter):
+  // v = slow_speed clamp((target - mean) / (0.1 target), -1, 1), full speed when the mean is off
+  // by 10 % or more. (A gain on the contact stiffness, as the per-step servo has, would be far
+  // too slow here: a packing is much softer than its wall contacts, and a per-step servo only
+  // works because it corrects every step.) 0: the per-step servo (PFC practice).
+  double slow_speed = 0.0;    // m/s
+  double average_time = 0.0;  // s
   std::vector<double> history_t, history_f;  // s, N/m (Force)
   // Loaded length for the stress: the wall's length, or, when set, the current distance
   // between two other walls, by id (e.g. the side walls of a box whose top is servo-controlled).
@@ -48,6 +57,7 @@ struct Servo {
   double velocity = 0.0;          // along direction (m/s)
   double displacement = 0.0;      // along direction since t = 0 (m)
   double measured = 0.0;          // Pa
+  double measured_mean = 0.0;     // Pa, the averaged stress a slow servo acts on
   double target = 0.0;            // Pa (Force: applied force per length / length)
 
   double target_at(double t) const;

@@ -54,6 +54,8 @@ class TpsaModel {
   double plate_settlement() const;
   double subgrade_settlement() const;  // mean of the FE surface nodes under the plate
   double plate_stress() const;         // Pa, measured on the plate
+  double box_width() const;            // m, between the side walls (they follow the confinement)
+  double plate_x0() const;             // m, the plate's left end
   double rms_speed() const;            // m/s, DEM discs
   // The coupled energy ledger (J/m): DEM and FE ledgers with the interface internal, i.e. the DEM
   // ledger's balance plus the interface walls' share of its boundary work, plus the FE ledger's
@@ -71,6 +73,7 @@ class TpsaModel {
     double gravity_work = 0.0, boundary_work = 0.0;  // DEM ledger
     double interface_work = 0.0;   // the interface walls' work on the discs (DEM booking)
     double coupled_balance = 0.0;  // the coupled ledger's balance
+    double box_width = 0.0;        // between the side walls
   };
   Reference ref;
   std::vector<double> surface_uy0;  // FE surface nodes' uy at the reference
@@ -88,7 +91,7 @@ class TpsaModel {
   std::unique_ptr<fem::Model> fe_;
   std::unique_ptr<coupled::Interface> iface_;
   std::vector<int> plate_nodes_;  // FE surface nodes under the plate
-  std::size_t plate_ = 0;
+  std::size_t plate_ = 0, left_ = 0, right_ = 0;
   double dt_ = 0.0, width_ = 0.0, plate_width_ = 0.0, mass_scale_ = 1.0;
   int subcycles_ = 1;
 };
@@ -110,6 +113,7 @@ struct SimSummary {
   double wall_s = 0.0, dt = 0.0, mass_scale = 1.0;
   int fe_subcycles = 1;
   std::string run_id, db_path;
+  std::string failure;  // non-empty: the run stopped because the ballast failed (status "failed")
 };
 
 SimSummary run_sim(const TrackConfig& c, const SimOptions& o);

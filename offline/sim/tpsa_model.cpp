@@ -71,6 +71,8 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   fe_ = std::make_unique<fem::Model>(std::move(mesh), c.soil);
   fe_->set_edges(fem::EdgeBc::RollerViscous, fem::EdgeBc::RollerViscous, fem::EdgeBc::Fixed, fem::EdgeBc::Free);
   fe_->set_gravity(w.settings.gravity.x, w.settings.gravity.y);
+  left_ = wall_index(w, kLeftId, c.sample);
+  right_ = wall_index(w, kRightId, c.sample);
   iface_ = std::make_unique<coupled::Interface>(w, *fe_, c.interface_kn > 0.0 ? c.interface_kn : side_kn,
                                                 c.interface_ks > 0.0 ? c.interface_ks : side_ks, c.interface_friction);
   // The plate (sleeper), centred, just above the highest disc under it.
@@ -192,6 +194,10 @@ double TpsaModel::subgrade_settlement() const {
 
 double TpsaModel::plate_stress() const { return w_->servos[0].measured; }
 
+double TpsaModel::box_width() const { return w_->walls[right_].p1.x - w_->walls[left_].p1.x; }
+
+double TpsaModel::plate_x0() const { return std::min(w_->walls[plate_].p1.x, w_->walls[plate_].p2.x); }
+
 double TpsaModel::rms_speed() const {
   const dem::Discs& d = w_->discs;
   double v2 = 0.0;
@@ -210,6 +216,7 @@ void TpsaModel::take_reference() {
   surf /= static_cast<double>(std::max<std::size_t>(1, plate_nodes_.size()));
   ref.ballast_height = w_->walls[plate_].p1.y - surf;
   ref.bonds_intact = static_cast<std::int64_t>(w_->bonds.intact());
+  ref.box_width = box_width();
   const dem::EnergyLedger e = w_->energy();
   ref.gravity_work = e.gravity_work;
   ref.boundary_work = e.boundary_work;
@@ -233,6 +240,10 @@ void TpsaModel::settle_settings(const TrackConfig& c) {
   dem::Servo& p = w_->servos[0];
   p.mode = dem::Servo::Mode::Stress;
   p.stress = c.stress_min;
+  for (std::size_t k = 1; k < w_->servos.size(); ++k) {
+    w_->servos[k].slow_speed = 0.0;
+    w_->servos[k].max_speed = 0.5;
+  }
   w_->settings.local_damping = c.settle_damping;
   iface_->set_step(dt_, c.settle_damping);
 }
@@ -245,6 +256,12 @@ void TpsaModel::cyclic_settings(const TrackConfig& c) {
   p.frequency = c.frequency;
   p.cycles = 0.0;
   p.t0 = ref.time;
+  for (std::size_t k = 1; k < w_->servos.size(); ++k) {
+    w_->servos[k].slow_speed = c.sides == "held" ? 0.0 : c.confinement_speed;
+    w_->servos[k].average_time = 1.0 / c.frequency;
+    // Held: a servo that may not move is a fixed wall that still measures its stress.
+    w_->servos[k].max_speed = c.sides == "held" ? 0.0 : 0.5;
+  }
   w_->settings.local_damping = c.local_damping;
   iface_->set_step(dt_, c.fe_damping);
 }
@@ -260,6 +277,7 @@ void ref_io(IO& io, Ref& r) {
   io.pod(r.boundary_work);
   io.pod(r.interface_work);
   io.pod(r.coupled_balance);
+  io.pod(r.box_width);
 }
 }  // namespace
 

@@ -30,6 +30,7 @@ constexpr char kMagic[9] = "TSSIMCK1";
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {
   double stress_max = -1e300, stress_min = 1e300;
+  double side_stress_sum = 0.0;  // the side walls' measured stress, summed over the cycle's steps
   std::int64_t cycle = 0;  // cycles completed
 };
 
@@ -79,6 +80,36 @@ void write_fe_syy_svg(const std::string& path, const fem::Model& fe, const std::
   f.close();
   if (!f) throw std::runtime_error(path + ": cannot write");
   std::filesystem::rename(path + ".tmp", path);
+}
+
+// The FE zone's elements as a picture underlay, filled by sigma_yy on a fixed scale from white
+// (0 or tension) to dark blue (compression of `full_scale` or more), so snapshots compare.
+std::vector<dem::PictureShape> fe_underlay(const fem::Model& fe, double full_scale) {
+  std::vector<dem::PictureShape> out;
+  out.reserve(fe.elements());
+  for (std::size_t e = 0; e < fe.elements(); ++e) {
+    const double t = std::clamp(-fe.element_stress(e)[1] / full_scale, 0.0, 1.0);  // 1: most compressive
+    char col[40];
+    std::snprintf(col, sizeof col, "rgb(%d,%d,%d)", static_cast<int>(255 - 225 * t), static_cast<int>(255 - 190 * t),
+                  static_cast<int>(255 - 95 * t));
+    dem::PictureShape sh;
+    for (int nd : fe.mesh().elements[e]) sh.points.push_back({fe.x(nd), fe.y(nd)});
+    sh.fill = col;
+    out.push_back(std::move(sh));
+  }
+  return out;
+}
+
+// The cycle a break at time t (from the start of cycling) belongs to.
+std::int64_t break_cycle(double t, double frequency) { return static_cast<std::int64_t>(std::floor(t * frequency)) + 1; }
+
+// Broken-bond marks, coloured by when they broke (the paper's Fig. 5 snapshots: 100, 500,
+// 1,000, 2,000, 5,000, 10,000 cycles).
+const char* break_colour(std::int64_t cycle) {
+  if (cycle <= 100) return "#d62728";   // red: the first 100 cycles
+  if (cycle <= 1000) return "#ff7f0e";  // orange
+  if (cycle <= 5000) return "#1f77b4";  // blue
+  return "#7b3294";                     // purple
 }
 
 std::string read_file(const std::string& path) {
@@ -165,7 +196,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   const std::string cycles_header =
       "cycle,time_s,settlement_mm,ballast_compression_mm,axial_strain_pct,subgrade_settlement_mm,broken_bonds,"
       "broken_bond_fraction,peak_contact_force_n,mean_contact_force_n,plate_stress_max_kpa,plate_stress_min_kpa,"
-      "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel";
+      "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel,box_width_mm,side_stress_kpa";
   const std::string hyst_header = "cycle,sample,time_s,plate_stress_kpa,axial_strain_pct";
   // Every term of both ledgers at each cycle's end (J/m, accumulated from t = 0 for the DEM, from
   // the start of cycling for the FE), and the coupled balance.
@@ -221,6 +252,24 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   };
 
   auto axial_strain = [&] { return m.ref.ballast_height > 0.0 ? (m.plate_settlement() - m.subgrade_settlement()) / m.ref.ballast_height : 0.0; };
+  // Bonds broken since cycling began, and how many of them under the plate (the paper: "within
+  // the first 100 cycles the majority of the bond breakage happens below the loading plate").
+  struct BreakCounts {
+    std::int64_t total = 0, under_plate = 0, first_100 = 0, first_100_under_plate = 0;
+  };
+  auto count_breaks = [&] {
+    BreakCounts b;
+    const double x0 = m.plate_x0(), x1 = x0 + m.plate_width();
+    for (const dem::BondEvent& ev : w.bond_events) {
+      if (ev.time < m.ref.time) continue;
+      const bool under = ev.x >= x0 && ev.x <= x1, early = break_cycle(ev.time - m.ref.time, c.frequency) <= 100;
+      ++b.total;
+      b.under_plate += under;
+      b.first_100 += early;
+      b.first_100_under_plate += early && under;
+    }
+    return b;
+  };
   auto stage_record = [&](std::int64_t index, const std::string& name, std::int64_t steps, const std::string& note) {
     results::StageRecord s;
     s.stage = index;
@@ -260,7 +309,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       r0.time_s = w.time();
       db.put_cycles(sum.run_id, {r0});
       cyc << std::int64_t{0} << w.time() << 0.0 << 0.0 << 0.0 << 0.0 << std::int64_t{0} << 0.0 << 0.0 << 0.0 << m.plate_stress() / 1e3
-          << m.plate_stress() / 1e3 << 0.0 << 0.0 << 0.0;
+          << m.plate_stress() / 1e3 << 0.0 << 0.0 << 0.0 << 1e3 * m.box_width()
+          << 0.5 * (w.servos[1].measured + w.servos[2].measured) / 1e3;
       cyc.end_row();
       energy_row(0);
     };
@@ -277,11 +327,28 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     s.begin = [&] { m.cyclic_settings(c); };
     s.resume = s.begin;
     s.step = [&] { w.step(); };
+    // The ballast has failed: the run ends at this cycle, status "failed" (TRACK.toml [load]
+    // failure_spread, failure_strain).
+    s.done = [&](std::int64_t k) {
+      if (k % spc != 0) return false;
+      const double spread = m.box_width() / m.ref.box_width - 1.0, strain = axial_strain();
+      char why[200];
+      if (spread > c.failure_spread)
+        std::snprintf(why, sizeof why, "the ballast spread sideways: the box is %.1f %% wider than at the start (load.failure_spread %.3g)",
+                      100.0 * spread, c.failure_spread);
+      else if (strain > c.failure_strain)
+        std::snprintf(why, sizeof why, "the axial strain reached %.1f %% (load.failure_strain %.3g)", 100.0 * strain, c.failure_strain);
+      else
+        return false;
+      sum.failure = std::string(why) + " at cycle " + std::to_string(k / spc);
+      return true;
+    };
     s.observe = [&](std::int64_t k, bool) {
       if (cycles_at_start < 0) cycles_at_start = acc.cycle;
       const double sp = m.plate_stress();
       acc.stress_max = std::max(acc.stress_max, sp);
       acc.stress_min = std::min(acc.stress_min, sp);
+      acc.side_stress_sum += w.servos[1].measured + w.servos[2].measured;
       const std::int64_t cycle_now = (k - 1) / spc + 1;  // the cycle this step belongs to
       const std::int64_t in_cycle = (k - 1) % spc + 1;
       if (std::binary_search(c.hysteresis.begin(), c.hysteresis.end(), cycle_now) &&
@@ -295,6 +362,28 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
         hyst << h.cycle << h.sample << h.time_s << h.plate_stress_kpa << h.axial_strain_pct;
         hyst.end_row();
         hbuf.push_back(h);
+      }
+      // The paper's Fig. 4 at the peak load of a snapshot cycle: the force chains over sigma_yy in
+      // the FE zone, in one picture (and the FE map alone).
+      if (in_cycle == spc / 2 && (std::binary_search(c.snapshots.begin(), c.snapshots.end(), cycle_now) || cycle_now == c.cycles)) {
+        const io::ScopedTimer timer(output_s);
+        fs::create_directories(o.out_dir + "/snapshots");
+        char fn[64], sn[64];
+        std::snprintf(fn, sizeof fn, "snapshots/forces_%07lld.svg", static_cast<long long>(cycle_now));
+        std::snprintf(sn, sizeof sn, "snapshots/fe_syy_%07lld.svg", static_cast<long long>(cycle_now));
+        dem::PictureOptions po;
+        po.forces = true;
+        po.faint_discs = true;
+        po.underlay = fe_underlay(m.fe(), 0.5 * c.stress_max);
+        char sub[200];
+        std::snprintf(sub, sizeof sub, "plate stress %.0f kPa; FE zone: sigma_yy from 0 (white) to -%.0f kPa or less (dark blue)",
+                      sp / 1e3, 0.5 * c.stress_max / 1e3);
+        po.title = sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load: contact forces (width proportional to the normal force)";
+        po.subtitle = sub;
+        dem::write_picture(o.out_dir + "/" + fn, w, po);
+        write_fe_syy_svg(o.out_dir + "/" + sn, m.fe(), sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load");
+        db.put_snapshot(sum.run_id, {cycle_now, "forces_svg", fn});
+        db.put_snapshot(sum.run_id, {cycle_now, "fe_syy_svg", sn});
       }
       if (k % spc != 0) return;
       flush_hysteresis();
@@ -331,11 +420,13 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       db.put_cycles(sum.run_id, {r});
       cyc << r.cycle << r.time_s << r.settlement_mm << r.ballast_compression_mm << r.axial_strain_pct << r.subgrade_settlement_mm
           << r.broken_bonds << r.broken_bond_fraction << r.peak_contact_force_n << r.mean_contact_force_n << r.plate_stress_max_kpa
-          << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel;
+          << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel << 1e3 * m.box_width()
+          << acc.side_stress_sum / (2.0 * static_cast<double>(spc)) / 1e3;
       cyc.end_row();
       energy_row(r.cycle);
       acc.stress_max = -1e300;
       acc.stress_min = 1e300;
+      acc.side_stress_sum = 0.0;
       sum.cycles_done = acc.cycle;
       sum.settlement_mm = r.settlement_mm;
       sum.axial_strain_pct = r.axial_strain_pct;
@@ -348,21 +439,26 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
           fem::write_vtu(o.out_dir + "/fem/" + name, m.fe());
           fe_pvd.add(w.time(), name);
           db.put_snapshot(sum.run_id, {acc.cycle, "dem_vtp", "dem/vtk/discs.pvd"});
-          // Pictures a person opens directly: the force chains over the ballast, sigma_yy in the
-          // FE zone.
-          fs::create_directories(o.out_dir + "/snapshots");
-          char fn[64], sn[64];
-          std::snprintf(fn, sizeof fn, "snapshots/forces_%07lld.svg", static_cast<long long>(acc.cycle));
-          std::snprintf(sn, sizeof sn, "snapshots/fe_syy_%07lld.svg", static_cast<long long>(acc.cycle));
-          dem::PictureOptions po;
-          po.forces = true;
-          po.title = sum.run_id + ", N = " + std::to_string(acc.cycle) + ": contact forces (width proportional to the normal force)";
-          dem::write_picture(o.out_dir + "/" + fn, w, po);
-          write_fe_syy_svg(o.out_dir + "/" + sn, m.fe(), sum.run_id + ", N = " + std::to_string(acc.cycle));
-          db.put_snapshot(sum.run_id, {acc.cycle, "forces_svg", fn});
-          db.put_snapshot(sum.run_id, {acc.cycle, "fe_syy_svg", sn});
           db.put_snapshot(sum.run_id, {acc.cycle, "fem_vtu", std::string("fem/") + name});
         }
+        // The paper's Fig. 5: where the bonds broken since cycling began are, coloured by when.
+        fs::create_directories(o.out_dir + "/snapshots");
+        char bn[64];
+        std::snprintf(bn, sizeof bn, "snapshots/bonds_%07lld.svg", static_cast<long long>(acc.cycle));
+        const BreakCounts bc = count_breaks();
+        dem::PictureOptions po;
+        po.faint_discs = true;
+        po.mark_px = 3.5;
+        for (const dem::BondEvent& ev : w.bond_events)
+          if (ev.time >= m.ref.time) po.marks.push_back({{ev.x, ev.y}, break_colour(break_cycle(ev.time - m.ref.time, c.frequency))});
+        char sub[240];
+        std::snprintf(sub, sizeof sub, "%lld broken, %lld (%.0f %%) under the plate; red: in cycles 1-100, orange 101-1,000, blue 1,001-5,000, purple later",
+                      static_cast<long long>(bc.total), static_cast<long long>(bc.under_plate),
+                      bc.total ? 100.0 * static_cast<double>(bc.under_plate) / static_cast<double>(bc.total) : 0.0);
+        po.title = sum.run_id + ", N = " + std::to_string(acc.cycle) + ": broken bonds";
+        po.subtitle = sub;
+        dem::write_picture(o.out_dir + "/" + bn, w, po);
+        db.put_snapshot(sum.run_id, {acc.cycle, "bonds_svg", bn});
       }
       const auto now = std::chrono::steady_clock::now();
       if (o.progress && (std::chrono::duration<double>(now - last_print).count() > 2.0 || acc.cycle == c.cycles)) {
@@ -375,7 +471,11 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
                      100.0 * r.broken_bond_fraction);
       }
     };
-    s.end = [&] { stage_record(1, "cyclic", cyclic_steps, std::to_string(c.cycles) + " cycles"); };
+    s.end = [&] {
+      stage_record(1, "cyclic", runner.position().in_stage,
+                   std::to_string(acc.cycle) + " cycles" + (sum.failure.empty() ? std::string() : "; failed: " + sum.failure));
+      if (!sum.failure.empty()) log("stage cyclic: the ballast failed: " + sum.failure);
+    };
     runner.add(std::move(s));
   }
   const run::Result rr = runner.run();
@@ -390,7 +490,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   sum.mass_scale = m.mass_scale();
   sum.fe_subcycles = m.fe_subcycles();
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  db.set_status(sum.run_id, rr.finished ? "finished" : "stopped", acc.cycle, sum.wall_s);
+  db.set_status(sum.run_id, !sum.failure.empty() ? "failed" : rr.finished ? "finished" : "stopped", acc.cycle, sum.wall_s, sum.failure);
 
   // Plots of what is stored: settlement and axial strain vs N (linear and log), broken bonds.
   const std::vector<results::CycleRecord> rows = db.read_cycles(sum.run_id);
@@ -436,14 +536,17 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       p.write(o.out_dir + "/hysteresis.svg");
     }
   }
+  const BreakCounts bc_end = count_breaks();
   std::ofstream j(o.out_dir + "/run.json");
   j.precision(10);
   j << "{\n  \"run_id\": \"" << sum.run_id << "\",\n  \"finished\": " << (sum.finished ? "true" : "false")
-    << ",\n  \"cycles\": " << sum.cycles_done << ",\n  \"cycles_planned\": " << c.cycles << ",\n  \"settlement_mm\": " << sum.settlement_mm
+    << ",\n  \"failure\": \"" << sum.failure << "\",\n  \"cycles\": " << sum.cycles_done << ",\n  \"cycles_planned\": " << c.cycles << ",\n  \"settlement_mm\": " << sum.settlement_mm
     << ",\n  \"axial_strain_pct\": " << sum.axial_strain_pct << ",\n  \"broken_bond_fraction\": " << sum.broken_bond_fraction
     << ",\n  \"resumed_from_step\": " << rr.resumed_from << ",\n  \"wall_s\": " << sum.wall_s << ",\n  \"settings\": "
     << settings_json(c, m) << ",\n  \"interface_work_walls_j\": " << m.interface().work_walls()
-    << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
+    << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"bond_breaks\": {\"total\": " << bc_end.total
+    << ", \"under_plate\": " << bc_end.under_plate << ", \"first_100_cycles\": " << bc_end.first_100
+    << ", \"first_100_cycles_under_plate\": " << bc_end.first_100_under_plate << "}" << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
     << ", \"fe_and_coupling\": " << m.interface().seconds() << ", \"cycle_records_and_snapshots\": " << output_s
     << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << "}" << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
   if (o.progress)

@@ -63,12 +63,21 @@ TrackConfig load_track_config(const std::string& file) {
     c.frequency = t->number_or("frequency", c.frequency);
     c.cycles = t->integer_or("cycles", c.cycles);
     c.confinement = t->number_or("confinement", c.confinement);
+    c.confinement_speed = t->number_or("confinement_speed", c.confinement_speed);
+    c.sides = t->string_or("sides", c.sides);
+    c.failure_spread = t->number_or("failure_spread", c.failure_spread);
+    c.failure_strain = t->number_or("failure_strain", c.failure_strain);
+    if (c.sides != "servo" && c.sides != "held") t->fail("sides", "\"" + c.sides + "\": expected \"servo\" or \"held\"");
+    if (!(c.failure_spread > 0.0 && c.failure_spread <= 1.0)) t->fail("failure_spread", "must be in (0, 1] (a fraction of the box width)");
+    if (!(c.failure_strain > 0.0 && c.failure_strain <= 1.0)) t->fail("failure_strain", "must be in (0, 1] (a strain, not per cent)");
     if (!(c.plate_width >= 0.0)) t->fail("plate_width", "must be > 0 (m; 0: the box width less 10 mm each side)");
     if (!(c.stress_min >= 0.0)) t->fail("stress_min", "must be >= 0 (Pa)");
     if (!(c.stress_max > c.stress_min)) t->fail("stress_max", "must exceed stress_min (Pa)");
     if (!(c.frequency > 0.0 && c.frequency <= 200.0)) t->fail("frequency", "must be in (0, 200] Hz");
     if (c.cycles < 1) t->fail("cycles", "must be >= 1");
     if (!(c.confinement > 0.0)) t->fail("confinement", "must be > 0 (Pa)");
+    if (!(c.confinement_speed >= 0.0 && c.confinement_speed <= 1.0))
+      t->fail("confinement_speed", "must be in [0, 1] m/s (0: the side walls answer every step)");
     t->finish();
   }
   if (auto t = top.table("numerics")) {

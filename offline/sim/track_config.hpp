@@ -33,6 +33,17 @@ struct TrackConfig {
   double frequency = 15.0;    // Hz
   std::int64_t cycles = 10000;
   double confinement = 10e3;  // Pa, lateral servo walls on the ballast
+  // The side walls while cycling (README: why it decides the response): "servo" holds the
+  // confinement (the paper's statement); "held" fixes them where the confinement left them at
+  // the end of settling (a rigid box: the lateral stress then follows the load).
+  std::string sides = "servo";
+  // m/s, "servo" only: the side walls hold the confinement averaged over a load cycle, moving at
+  // most this fast (a slow confining system); 0: they answer every step.
+  double confinement_speed = 0.0;
+  // The run stops, status "failed", when the ballast has failed: the box between the side walls
+  // wider than its start by this fraction (the ballast spreads off the subgrade), or the axial
+  // strain above this.
+  double failure_spread = 0.05, failure_strain = 0.25;
 
   // Numerics (README: the tractability decisions; all printed at start, stored in the results).
   std::int64_t steps_per_cycle = 2000;  // sets dt = 1 / (f steps_per_cycle)

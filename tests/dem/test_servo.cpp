@@ -133,3 +133,49 @@ TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
   CHECK(w.servos[0].displacement == Approx(a * dt * dt * n * (n + 1) / 2).epsilon(1e-9));
   CHECK(-w.walls[0].p1.y == Approx(a * dt * dt * n * (n + 1) / 2).epsilon(1e-9));
 }
+
+TEST_CASE("a slow servo holds the cycle-mean stress and does not follow each pulse", "[dem][servo]") {
+  // The top platen cycles 5-20 kPa at 5 Hz; the side (right) wall holds 10 kPa. A per-step side
+  // servo follows each pulse: its measured stress stays at the target while the wall moves with
+  // the pulse. A slow one (response_time 0.5 s, the stress averaged over one 0.2 s cycle) keeps
+  // its position through a pulse, so the side stress swings with the load, while its mean over
+  // whole cycles still comes to the target (servo.hpp: the error closes over ~response_time /
+  // gain = 1 s).
+  auto run = [](double slow_speed) {
+    dem::World w = servo_box(10e3);
+    w.run(30000);  // consolidate at 10 kPa
+    dem::Servo& side = w.servos[0];
+    side.slow_speed = slow_speed;
+    side.average_time = 0.2;
+    dem::Servo& top = w.servos[1];
+    top.mode = dem::Servo::Mode::Haversine;
+    top.stress_min = 5e3;
+    top.stress_max = 20e3;
+    top.frequency = 5.0;
+    top.t0 = w.time();
+    const double t0 = w.time();
+    struct Out {
+      double mean = 0.0, lo = 1e300, hi = -1e300, x_lo = 1e300, x_hi = -1e300;
+    } o;
+    int n = 0;
+    while (w.time() < t0 + 6.0) {
+      w.step();
+      if (w.time() > t0 + 5.6) {  // the last two cycles
+        o.mean += side.measured;
+        ++n;
+        o.lo = std::min(o.lo, side.measured), o.hi = std::max(o.hi, side.measured);
+        o.x_lo = std::min(o.x_lo, side.displacement), o.x_hi = std::max(o.x_hi, side.displacement);
+      }
+    }
+    o.mean /= n;
+    return o;
+  };
+  const auto fast = run(0.0), slow = run(5e-4);
+  INFO("per step: mean " << fast.mean << " Pa, range " << fast.lo << ".." << fast.hi << ", wall travel " << fast.x_hi - fast.x_lo);
+  INFO("slow: mean " << slow.mean << " Pa, range " << slow.lo << ".." << slow.hi << ", wall travel " << slow.x_hi - slow.x_lo);
+  CHECK(slow.mean == Approx(10e3).epsilon(0.1));
+  CHECK(fast.hi - fast.lo < 0.3 * (slow.hi - slow.lo));   // the slow wall's stress swings with the load
+  // Its travel is bounded by slow_speed over the 0.4 s watched; the per-step wall moves more.
+  CHECK(slow.x_hi - slow.x_lo <= 5e-4 * 0.4 * (1.0 + 1e-9));
+  CHECK(fast.x_hi - fast.x_lo > slow.x_hi - slow.x_lo);
+}

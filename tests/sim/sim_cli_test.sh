@@ -16,9 +16,16 @@ export OMP_NUM_THREADS=1
 cp "$examples/reduced_track.toml" track.toml
 "$exe" sim --config track.toml --out a --quiet > a.txt || fail "sim exit $?"
 for f in cycles.csv hysteresis.csv energy.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg hysteresis.svg \
-    fem/fem.pvd dem/vtk/discs.pvd snapshots/forces_0000002.svg snapshots/fe_syy_0000008.svg; do
+    fem/fem.pvd dem/vtk/discs.pvd snapshots/forces_0000002.svg snapshots/fe_syy_0000008.svg snapshots/bonds_0000008.svg; do
   [ -s "a/$f" ] || fail "a/$f missing"
 done
+# The Fig. 4 picture is drawn at the peak load, over the FE zone's sigma_yy; the Fig. 5 map marks
+# one point per bond broken since cycling began (run.json counts them).
+grep -q "at the peak load" a/snapshots/forces_0000002.svg && grep -q "<polygon" a/snapshots/forces_0000002.svg \
+  || fail "forces picture: not at the peak or without the FE zone"
+nb=$(sed -n 's/.*"bond_breaks": {"total": \([0-9]*\).*/\1/p' a/run.json)
+[ -n "$nb" ] && [ "$(grep -c '<circle cx=[^>]*r="3.5"' a/snapshots/bonds_0000008.svg)" = "$nb" ] || fail "bonds map: not one mark per break ($nb)"
+[ "$nb" = "$(tail -1 a/cycles.csv | cut -d, -f7)" ] || fail "run.json breaks $nb != cycles.csv's broken_bonds"
 [ "$(wc -l < a/cycles.csv)" = 10 ] || fail "cycles.csv: expected a header and cycles 0..8"
 [ "$(grep -c '^1,' a/hysteresis.csv)" = 16 ] || fail "hysteresis.csv: expected 16 samples of cycle 1"
 # The plate settles (cycle 8 below cycle 1), broken bonds never decrease, stress peaks reach 420 kPa
@@ -93,12 +100,27 @@ sed 's/^settle_max_steps = 30000/settle_max_steps = 30000\nlocal_damping = 1.5/'
 expect2 "numerics.local_damping = 1.5" damp.toml
 "$exe" sim --config track.toml --out a --quiet > /dev/null 2> err.txt; rc=$?
 [ $rc -eq 2 ] && grep -q "already finished" err.txt || fail "rerunning a finished run into its database was not refused (exit $rc)"
+sed 's/^cycles = 8/cycles = 8\nsides = "loose"/' track.toml > sides.toml
+expect2 'load.sides' sides.toml
+sed 's/^cycles = 8/cycles = 8\nfailure_strain = 5/' track.toml > fstrain.toml
+expect2 'load.failure_strain' fstrain.toml
 echo "sim: bad configs refused with exit 2 naming the key"
+
+# A ballast that fails (here: an axial strain limit of 0.1 %) stops the run at that cycle with
+# exit 5 and status "failed"; fit --db skips the run (it is a collapse, not a settlement law).
+sed 's/^cycles = 8/cycles = 8\nfailure_strain = 0.001/' track.toml > failing.toml
+"$exe" sim --config failing.toml --out f --db chain.sqlite --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 5 ] && grep -q "axial strain reached" err.txt || { cat err.txt; fail "a failing ballast: exit $rc (expected 5)"; }
+[ "$(sqlite3 chain.sqlite "SELECT status FROM runs WHERE run_id = 'f'")" = failed ] || fail "the failed run is not marked failed"
+nf=$(sqlite3 chain.sqlite "SELECT cycles_done FROM runs WHERE run_id = 'f'")
+[ "$nf" -ge 1 ] && [ "$nf" -lt 8 ] && [ "$(($(wc -l < f/cycles.csv) - 2))" = "$nf" ] || fail "the failed run: $nf cycles done"
+echo "sim: a failing ballast stops at cycle $nf with exit 5, stored as failed"
 
 # The chain: fit --db on the two model runs (no lab data), stored for the runtime, which then
 # predicts from a replayed traffic log with that calibration.
 "$exe" fit --db chain.sqlite --out fit --store rt.sqlite --bootstrap 0 --no-jackknife --allow-extrapolation --quiet > fit.txt \
-  || { cat fit.txt; fail "fit --db exit $?"; }
+  2> fit.err || { cat fit.txt fit.err; fail "fit --db exit $?"; }
+grep -q "run f skipped: its status is failed" fit.err || fail "fit --db did not skip the failed run"
 src=$(sqlite3 rt.sqlite "SELECT count(*) FROM calibration")
 [ "$src" -ge 1 ] || fail "no calibration row stored"
 cat > rt.toml <<EOC
