@@ -100,6 +100,30 @@ std::vector<dem::PictureShape> fe_underlay(const fem::Model& fe, double full_sca
   return out;
 }
 
+// sigma_yy through the FE zone's depth: per row of elements (by centroid depth below the
+// surface), the mean over the row, the most compressive, and the mean over the elements under
+// the plate (kPa, compression negative). The paper: "greater mainly around the interface ...
+// and decreases with depth".
+void write_fe_syy_profile(const std::string& path, const fem::Model& fe, double plate_x0, double plate_x1) {
+  struct Row {
+    double sum = 0.0, min = 1e300, plate_sum = 0.0;
+    int n = 0, plate_n = 0;
+  };
+  std::map<long long, Row> rows;  // by depth in 0.1 mm
+  for (std::size_t e = 0; e < fe.elements(); ++e) {
+    double xc = 0.0, yc = 0.0;
+    for (int nd : fe.mesh().elements[e])  // the undeformed mesh: rows stay rows
+      xc += 0.25 * fe.mesh().x[static_cast<std::size_t>(nd)], yc += 0.25 * fe.mesh().y[static_cast<std::size_t>(nd)];
+    const double syy = fe.element_stress(e)[1];
+    Row& r = rows[std::llround(-yc * 1e4)];
+    r.sum += syy, r.min = std::min(r.min, syy), ++r.n;
+    if (xc >= plate_x0 && xc <= plate_x1) r.plate_sum += syy, ++r.plate_n;
+  }
+  io::CsvWriter f(path, "depth_m,syy_mean_kpa,syy_min_kpa,syy_under_plate_kpa");
+  for (const auto& [d, r] : rows)
+    f << static_cast<double>(d) * 1e-4 << r.sum / r.n / 1e3 << r.min / 1e3 << (r.plate_n ? r.plate_sum / r.plate_n / 1e3 : 0.0), f.end_row();
+}
+
 // The cycle a break at time t (from the start of cycling) belongs to.
 std::int64_t break_cycle(double t, double frequency) { return static_cast<std::int64_t>(std::floor(t * frequency)) + 1; }
 
@@ -256,6 +280,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   // the first 100 cycles the majority of the bond breakage happens below the loading plate").
   struct BreakCounts {
     std::int64_t total = 0, under_plate = 0, first_100 = 0, first_100_under_plate = 0;
+    std::int64_t thirds[3] = {0, 0, 0};  // by height in the ballast: top, middle, bottom third
   };
   auto count_breaks = [&] {
     BreakCounts b;
@@ -267,6 +292,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       b.under_plate += under;
       b.first_100 += early;
       b.first_100_under_plate += early && under;
+      const double h = m.ref.ballast_height > 0.0 ? ev.y / m.ref.ballast_height : 0.0;  // the FE surface at y = 0
+      ++b.thirds[h >= 2.0 / 3.0 ? 0 : h >= 1.0 / 3.0 ? 1 : 2];
     }
     return b;
   };
@@ -374,16 +401,20 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
         dem::PictureOptions po;
         po.forces = true;
         po.faint_discs = true;
-        po.underlay = fe_underlay(m.fe(), 0.5 * c.stress_max);
+        po.underlay = fe_underlay(m.fe(), c.stress_max);
         char sub[200];
         std::snprintf(sub, sizeof sub, "plate stress %.0f kPa; FE zone: sigma_yy from 0 (white) to -%.0f kPa or less (dark blue)",
-                      sp / 1e3, 0.5 * c.stress_max / 1e3);
+                      sp / 1e3, c.stress_max / 1e3);
         po.title = sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load: contact forces (width proportional to the normal force)";
         po.subtitle = sub;
         dem::write_picture(o.out_dir + "/" + fn, w, po);
         write_fe_syy_svg(o.out_dir + "/" + sn, m.fe(), sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load");
         db.put_snapshot(sum.run_id, {cycle_now, "forces_svg", fn});
         db.put_snapshot(sum.run_id, {cycle_now, "fe_syy_svg", sn});
+        char pn[64];
+        std::snprintf(pn, sizeof pn, "snapshots/fe_syy_profile_%07lld.csv", static_cast<long long>(cycle_now));
+        write_fe_syy_profile(o.out_dir + "/" + pn, m.fe(), m.plate_x0(), m.plate_x0() + m.plate_width());
+        db.put_snapshot(sum.run_id, {cycle_now, "fe_syy_profile_csv", pn});
       }
       if (k % spc != 0) return;
       flush_hysteresis();
@@ -451,10 +482,12 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
         po.mark_px = 3.5;
         for (const dem::BondEvent& ev : w.bond_events)
           if (ev.time >= m.ref.time) po.marks.push_back({{ev.x, ev.y}, break_colour(break_cycle(ev.time - m.ref.time, c.frequency))});
-        char sub[240];
-        std::snprintf(sub, sizeof sub, "%lld broken, %lld (%.0f %%) under the plate; red: in cycles 1-100, orange 101-1,000, blue 1,001-5,000, purple later",
-                      static_cast<long long>(bc.total), static_cast<long long>(bc.under_plate),
-                      bc.total ? 100.0 * static_cast<double>(bc.under_plate) / static_cast<double>(bc.total) : 0.0);
+        char sub[320];
+        std::snprintf(sub, sizeof sub,
+                      "%lld broken, %lld under the plate; top / middle / bottom third of the layer %lld / %lld / %lld; red: cycles 1-100, "
+                      "orange 101-1,000, blue 1,001-5,000, purple later",
+                      static_cast<long long>(bc.total), static_cast<long long>(bc.under_plate), static_cast<long long>(bc.thirds[0]),
+                      static_cast<long long>(bc.thirds[1]), static_cast<long long>(bc.thirds[2]));
         po.title = sum.run_id + ", N = " + std::to_string(acc.cycle) + ": broken bonds";
         po.subtitle = sub;
         dem::write_picture(o.out_dir + "/" + bn, w, po);
@@ -546,7 +579,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     << settings_json(c, m) << ",\n  \"interface_work_walls_j\": " << m.interface().work_walls()
     << ",\n  \"interface_work_nodes_j\": " << m.interface().work_nodes() << ",\n  \"bond_breaks\": {\"total\": " << bc_end.total
     << ", \"under_plate\": " << bc_end.under_plate << ", \"first_100_cycles\": " << bc_end.first_100
-    << ", \"first_100_cycles_under_plate\": " << bc_end.first_100_under_plate << "}" << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
+    << ", \"first_100_cycles_under_plate\": " << bc_end.first_100_under_plate << ", \"top_third\": " << bc_end.thirds[0]
+    << ", \"middle_third\": " << bc_end.thirds[1] << ", \"bottom_third\": " << bc_end.thirds[2] << "}" << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
     << ", \"fe_and_coupling\": " << m.interface().seconds() << ", \"cycle_records_and_snapshots\": " << output_s
     << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << "}" << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
   if (o.progress)
