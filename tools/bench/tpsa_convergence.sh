@@ -22,17 +22,21 @@ fi
 spc=$(sed -n 's/^steps_per_cycle *= *\([0-9]*\).*/\1/p' "$config"); spc=${spc:-2000}
 run() {  # name, extra TOML lines replacing [numerics] keys
   local name=$1 s=$2 ms=$3
+  # Beside the config (its sample path is relative to it), removed after the run.
+  local cfg; cfg=$(dirname "$config")/.conv_$$_$name.toml
   sed -e "s/^steps_per_cycle *=.*/steps_per_cycle = $s/" -e "/^mass_scaling *=/d" \
-      -e "s/^\[numerics\]/[numerics]\nmass_scaling = $ms/" "$config" > "$(dirname "$config")/conv_$name.toml"
-  grep -q '^\[numerics\]' "$config" || printf '[numerics]\nsteps_per_cycle = %s\nmass_scaling = %s\n' "$s" "$ms" >> "$(dirname "$config")/conv_$name.toml"
+      -e "s/^\[numerics\]/[numerics]\nmass_scaling = $ms/" "$config" > "$cfg"
+  grep -q '^\[numerics\]' "$config" || printf '[numerics]\nsteps_per_cycle = %s\nmass_scaling = %s\n' "$s" "$ms" >> "$cfg"
+  cp "$cfg" "$out/$name.toml"
   local t0=$SECONDS
-  "$exe" sim --config "$(dirname "$config")/conv_$name.toml" --out "$out/$name" --cycles "$cycles" --quiet > "$out/$name.txt" 2>&1 \
-    || { echo "$name: failed: $(tail -2 "$out/$name.txt")"; return 1; }
+  "$exe" sim --config "$cfg" --out "$out/$name" --cycles "$cycles" --quiet > "$out/$name.txt" 2>&1 \
+    || { rm -f "$cfg"; echo "$name: failed: $(tail -2 "$out/$name.txt")"; return 1; }
+  rm -f "$cfg"
   local row; row=$(tail -1 "$out/$name/cycles.csv")
   local scale; scale=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/$name/run.json")
-  echo "$name,$s,$scale,$(echo "$row" | cut -d, -f3),$(echo "$row" | cut -d, -f8),$((SECONDS - t0))"
+  echo "$name,$s,$scale,$(echo "$row" | cut -d, -f3),$(echo "$row" | cut -d, -f8),$((SECONDS - t0)),$(echo "$row" | cut -d, -f5)"
 }
-echo "case,steps_per_cycle,mass_scale,settlement_mm,broken_bond_fraction,wall_s" | tee "$out/convergence.csv"
+echo "case,steps_per_cycle,mass_scale,settlement_mm,broken_bond_fraction,wall_s,axial_strain_pct" | tee "$out/convergence.csv"
 run default "$spc" true | tee -a "$out/convergence.csv"
 run double "$((2 * spc))" true | tee -a "$out/convergence.csv"
 # Without scaling: steps per cycle so that dt is within the DEM's stable step (from the default run).
