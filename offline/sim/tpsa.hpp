@@ -55,6 +55,11 @@ class TpsaModel {
   double subgrade_settlement() const;  // mean of the FE surface nodes under the plate
   double plate_stress() const;         // Pa, measured on the plate
   double box_width() const;            // m, between the side walls (they follow the confinement)
+  // The smallest FE element area over its original (signed: < 0 is a folded element), and where.
+  struct ElementArea {
+    double ratio = 1.0, x = 0.0, y = 0.0;
+  };
+  ElementArea min_element_area() const;
   double plate_x0() const;             // m, the plate's left end
   double rms_speed() const;            // m/s, DEM discs
   // The coupled energy ledger (J/m): DEM and FE ledgers with the interface internal, i.e. the DEM

@@ -196,6 +196,26 @@ double TpsaModel::plate_stress() const { return w_->servos[0].measured; }
 
 double TpsaModel::box_width() const { return w_->walls[right_].p1.x - w_->walls[left_].p1.x; }
 
+TpsaModel::ElementArea TpsaModel::min_element_area() const {
+  ElementArea worst;
+  const fem::Mesh& mesh = fe_->mesh();
+  for (std::size_t e = 0; e < fe_->elements(); ++e) {
+    const auto& q = mesh.elements[e];
+    double a = 0.0, a0 = 0.0, xc = 0.0, yc = 0.0;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      const int i = q[k], j = q[(k + 1) % q.size()];
+      a += fe_->x(i) * fe_->y(j) - fe_->x(j) * fe_->y(i);
+      a0 += mesh.x[static_cast<std::size_t>(i)] * mesh.y[static_cast<std::size_t>(j)] -
+            mesh.x[static_cast<std::size_t>(j)] * mesh.y[static_cast<std::size_t>(i)];
+      xc += fe_->x(i) / static_cast<double>(q.size());
+      yc += fe_->y(i) / static_cast<double>(q.size());
+    }
+    const double r = a0 != 0.0 ? a / a0 : 1.0;
+    if (r < worst.ratio) worst = {r, xc, yc};
+  }
+  return worst;
+}
+
 double TpsaModel::plate_x0() const { return std::min(w_->walls[plate_].p1.x, w_->walls[plate_].p2.x); }
 
 double TpsaModel::rms_speed() const {

@@ -359,12 +359,16 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     s.done = [&](std::int64_t k) {
       if (k % spc != 0) return false;
       const double spread = m.box_width() / m.ref.box_width - 1.0, strain = axial_strain();
-      char why[200];
+      char why[256];
       if (spread > c.failure_spread)
         std::snprintf(why, sizeof why, "the ballast spread sideways: the box is %.1f %% wider than at the start (load.failure_spread %.3g)",
                       100.0 * spread, c.failure_spread);
       else if (strain > c.failure_strain)
         std::snprintf(why, sizeof why, "the axial strain reached %.1f %% (load.failure_strain %.3g)", 100.0 * strain, c.failure_strain);
+      else if (const TpsaModel::ElementArea a = m.min_element_area(); a.ratio < c.failure_element_area)
+        std::snprintf(why, sizeof why,
+                      "the subgrade has flowed: the FE element at (%.3f, %.3f) m is down to %.2f of its area (load.failure_element_area %.3g)",
+                      a.x, a.y, a.ratio, c.failure_element_area);
       else
         return false;
       sum.failure = std::string(why) + " at cycle " + std::to_string(k / spc);

@@ -67,6 +67,9 @@ TrackConfig load_track_config(const std::string& file) {
     c.sides = t->string_or("sides", c.sides);
     c.failure_spread = t->number_or("failure_spread", c.failure_spread);
     c.failure_strain = t->number_or("failure_strain", c.failure_strain);
+    c.failure_element_area = t->number_or("failure_element_area", c.failure_element_area);
+    if (!(c.failure_element_area >= 0.0 && c.failure_element_area < 1.0))
+      t->fail("failure_element_area", "must be in [0, 1) (a fraction of an element's original area; 0: never)");
     if (c.sides != "servo" && c.sides != "held") t->fail("sides", "\"" + c.sides + "\": expected \"servo\" or \"held\"");
     if (!(c.failure_spread > 0.0 && c.failure_spread <= 1.0)) t->fail("failure_spread", "must be in (0, 1] (a fraction of the box width)");
     if (!(c.failure_strain > 0.0 && c.failure_strain <= 1.0)) t->fail("failure_strain", "must be in (0, 1] (a strain, not per cent)");

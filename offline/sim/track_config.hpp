@@ -44,6 +44,10 @@ struct TrackConfig {
   // wider than its start by this fraction (the ballast spreads off the subgrade), or the axial
   // strain above this.
   double failure_spread = 0.05, failure_strain = 0.25;
+  // ... or when an FE element's area has fallen below this fraction of its original: the soil has
+  // flowed (a small-strain mesh folds over; the Mohr-Coulomb subgrade under a load past its
+  // strength, docs/tpsa.md).
+  double failure_element_area = 0.2;
 
   // Numerics (README: the tractability decisions; all printed at start, stored in the results).
   std::int64_t steps_per_cycle = 2000;  // sets dt = 1 / (f steps_per_cycle)

@@ -115,6 +115,10 @@ sed 's/^cycles = 8/cycles = 8\nfailure_strain = 0.001/' track.toml > failing.tom
 nf=$(sqlite3 chain.sqlite "SELECT cycles_done FROM runs WHERE run_id = 'f'")
 [ "$nf" -ge 1 ] && [ "$nf" -lt 8 ] && [ "$(($(wc -l < f/cycles.csv) - 2))" = "$nf" ] || fail "the failed run: $nf cycles done"
 echo "sim: a failing ballast stops at cycle $nf with exit 5, stored as failed"
+# A subgrade that flows (here: any element squeezed below 99.99 % of its area) stops it too.
+sed 's/^cycles = 8/cycles = 8\nfailure_element_area = 0.9999/' track.toml > flowing.toml
+"$exe" sim --config flowing.toml --out fl --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 5 ] && grep -q "the subgrade has flowed" err.txt || { cat err.txt; fail "a flowing subgrade: exit $rc (expected 5)"; }
 
 # The chain: fit --db on the two model runs (no lab data), stored for the runtime, which then
 # predicts from a replayed traffic log with that calibration.
