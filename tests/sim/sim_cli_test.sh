@@ -53,6 +53,16 @@ sqlite3 a/results.sqlite "SELECT config_toml FROM runs" | grep -q "steps_per_cyc
 s8=$(sqlite3 a/results.sqlite "SELECT settlement_mm FROM cycles WHERE run_id = 'a' AND cycle = 8")
 awk -F, -v s="$s8" 'END { d = $3 - s; if (d < 0) d = -d; exit !(d < 1e-9) }' a/cycles.csv || fail "database and CSV differ at cycle 8"
 echo "sim: reduced model ran: $(tail -1 a.txt | cut -c1-120)"
+# tools/tpsa_summary.sh (the numbers of docs/tpsa.md) on this run: the cycle-1 row, both loops,
+# the FE profile; the loop area by the shoelace formula is positive and below the stress range x
+# the strain range (a loop lies inside its bounding box).
+summary=$(dirname "$0")/../../tools/tpsa_summary.sh
+"$summary" a > summary.md || fail "tpsa_summary exit $?"
+grep -q '^| 1 | ' summary.md && grep -q 'sigma_yy down the FE zone' summary.md || { cat summary.md; fail "summary tables missing"; }
+awk -F'|' '/^\| [0-9]+ \| [0-9.]+ \| [0-9.]+ \| [0-9]+ \|$/ { n++; a = $3 + 0; box = $4 / 100 * $5; if (!(a > 0 && a < box)) { print "loop " $2 ": area " a " box " box; exit 1 } }
+  END { exit !(n == 2) }' summary.md || { cat summary.md; fail "hysteresis loop areas"; }
+"$summary" > /dev/null 2>&1; [ $? -eq 2 ] || fail "tpsa_summary without a directory: not exit 2"
+"$summary" --help | grep -q "tpsa_summary.sh DIR" || fail "tpsa_summary --help"
 
 # Stopped twice (SIGTERM-like stops via --stop-after) and resumed: the same files.
 "$exe" sim --config track.toml --out b --quiet --checkpoint-every 1 --stop-after 3 > /dev/null || fail "split 1"
