@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The numbers docs/tpsa.md compares with the paper, from one `tracksettle-offline sim` output
 # directory: strain, settlement and breakage at the paper's cycle counts, the rate per decade,
-# the hysteresis loops (area and resilient strain), where bonds broke, and sigma_yy down the FE
-# zone at the snapshots. Markdown on stdout.
+# the hysteresis loops (area and the strain range within the cycle), where bonds broke, and
+# sigma_yy down the FE zone at the snapshots. Markdown on stdout.
 #   tools/tpsa_summary.sh DIR
 set -euo pipefail
 if [ "${1:-}" = --help ] || [ "${1:-}" = -h ]; then
@@ -31,6 +31,10 @@ echo
 
 if [ -f "$dir/hysteresis.csv" ]; then
   echo "### Hysteresis loops ($dir/hysteresis.csv)"
+  echo
+  echo "(The area closes each cycle's samples from the last back to the first. A ratcheting loop is"
+  echo "open, so this is the net work put in over the cycle, its permanent strain's share included,"
+  echo "not the dissipation alone; the strain range includes that cycle's permanent strain.)"
   echo
   echo "| N | loop area (kJ/m^3 = kPa x strain) | strain range in the cycle (%) | stress range (kPa) |"
   echo "|---|---|---|---|"

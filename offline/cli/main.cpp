@@ -2,7 +2,9 @@
 // the coupled TPSA model, calibration and campaigns).
 //
 // Exit codes: 0 success; 2 usage or input error (message names the input); 3 the simulation
-// became unstable (message names the body and the likely cause); 1 any other failure.
+// became unstable (message names the body and the likely cause); 4 `sample`: the sample is not
+// prepared; 5 `sim`: the ballast or the subgrade failed (the run is stored with status
+// "failed"); 130 stopped by a signal (checkpointed); 1 any other failure.
 #include <unistd.h>
 
 #include <cstdio>

@@ -27,6 +27,10 @@ Runner add_sim_command(CLI::App& app) {
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides numerics.threads)")->check(CLI::NonNegativeNumber);
   sub->add_flag("--quiet", o->quiet, "No progress output");
   add_checkpoint_flags(sub, o->checkpoint, "cycles");
+  sub->footer(
+      "Exit codes: 0 done; 2 a bad config or option (the message names the key); 3 the model became unstable; "
+      "5 the ballast or the subgrade failed (the run is stored with status \"failed\"); 130 stopped by a signal "
+      "(checkpointed: rerun with --resume).");
   return [sub, o]() -> int {
     if (!sub->parsed()) return -1;
     const sim::TrackConfig c = sim::load_track_config(o->config);

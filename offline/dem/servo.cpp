@@ -65,7 +65,7 @@ void update_servos(World& w, std::vector<Servo>& servos) {
       if (s.slow_speed > 0.0) {
         s.measured_mean += std::min(1.0, s.average_time > 0.0 ? dt / s.average_time : 1.0) * (s.measured - s.measured_mean);
         const double scale = std::max(0.1 * std::fabs(s.target), 1e-300);
-        v = s.slow_speed * std::clamp((s.target - s.measured_mean) / scale, -1.0, 1.0);
+        v = std::min(s.slow_speed, s.max_speed) * std::clamp((s.target - s.measured_mean) / scale, -1.0, 1.0);
       } else {
         s.measured_mean = s.measured;
         const double G = s.gain * length / (k * contacts * dt);

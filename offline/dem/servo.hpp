@@ -39,8 +39,9 @@ struct Servo {
   double mass = 0.0;              // kg/m (Force)
   // A slow confining system (Stress, Haversine): one that holds a mean pressure and does not
   // follow each load pulse, as a laboratory's hydraulic confinement. With slow_speed > 0 the
-  // wall acts on the measured stress averaged over average_time (an exponential filter):
-  // v = slow_speed clamp((target - mean) / (0.1 target), -1, 1), full speed when the mean is off
+  // wall acts on the measured stress averaged over average_time (an exponential filter, time
+  // constant average_time: over one load cycle it passes ~16 % of a haversine's swing):
+  // v = min(slow_speed, max_speed) clamp((target - mean) / (0.1 target), -1, 1), full speed when the mean is off
   // by 10 % or more. (A gain on the contact stiffness, as the per-step servo has, would be far
   // too slow here: a packing is much softer than its wall contacts, and a per-step servo only
   // works because it corrects every step.) 0: the per-step servo (PFC practice).

@@ -1,6 +1,7 @@
 // `tracksettle-offline sim`: the TPSA model's stages on the shared runner, its per-cycle
 // records (cycles.csv, hysteresis.csv, the results database), snapshots and plots.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,8 +25,8 @@ namespace ts::sim {
 namespace {
 
 // The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
-// audit sums, the cycling reference and the per-cycle accumulators (layout 1).
-constexpr char kMagic[9] = "TSSIMCK1";
+// audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 2).
+constexpr char kMagic[9] = "TSSIMCK2";
 
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {
@@ -125,7 +126,10 @@ void write_fe_syy_profile(const std::string& path, const fem::Model& fe, double 
 }
 
 // The cycle a break at time t (from the start of cycling) belongs to.
-std::int64_t break_cycle(double t, double frequency) { return static_cast<std::int64_t>(std::floor(t * frequency)) + 1; }
+// (A break in the step that ends cycle N, at t = N / f up to round-off, is in cycle N.)
+std::int64_t break_cycle(double t, double frequency) {
+  return std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(t * frequency - 1e-6)));
+}
 
 // Broken-bond marks, coloured by when they broke (the paper's Fig. 5 snapshots: 100, 500,
 // 1,000, 2,000, 5,000, 10,000 cycles).
@@ -204,11 +208,15 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     m.save(out);
     io::BinaryWriter b{out};
     b.pod(acc);
+    b.vec(std::vector<char>(sum.failure.begin(), sum.failure.end()));  // a failed run stays failed on --resume
   };
   ro.load = [&](std::istream& in) {
     m.load(in);
     io::BinaryReader b{in};
     b.pod(acc);
+    std::vector<char> failure;
+    b.vec(failure);
+    sum.failure.assign(failure.begin(), failure.end());
   };
   run::Runner runner(ro);
   const bool resumed = runner.restore();
@@ -228,6 +236,16 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       "cycle,dem_kinetic,dem_strain,dem_bond_strain,dem_friction,dem_rolling,dem_viscous,dem_local_damping,dem_bond_break,"
       "dem_gravity_work,dem_boundary_work,interface_work_on_discs,fe_kinetic,fe_strain,fe_plastic,fe_dashpot,fe_local_damping,"
       "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance";
+  // The files of a snapshot taken at the peak load of cycle n (the paper's Fig. 4).
+  auto peak_snapshot = [](std::int64_t n) {
+    char fn[64], sn[64], pn[64];
+    std::snprintf(fn, sizeof fn, "snapshots/forces_%07lld.svg", static_cast<long long>(n));
+    std::snprintf(sn, sizeof sn, "snapshots/fe_syy_%07lld.svg", static_cast<long long>(n));
+    std::snprintf(pn, sizeof pn, "snapshots/fe_syy_profile_%07lld.csv", static_cast<long long>(n));
+    return std::array<results::SnapshotRecord, 3>{
+        {{n, "forces_svg", fn}, {n, "fe_syy_svg", sn}, {n, "fe_syy_profile_csv", pn}}};
+  };
+  auto is_snapshot = [&](std::int64_t n) { return std::binary_search(c.snapshots.begin(), c.snapshots.end(), n) || n == c.cycles; };
   if (resumed) {
     io::CsvWriter::truncate_after(o.out_dir + "/cycles.csv", static_cast<double>(acc.cycle));
     io::CsvWriter::truncate_after(o.out_dir + "/energy.csv", static_cast<double>(acc.cycle));
@@ -235,6 +253,12 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     // is measured from the start of cycling.
     io::CsvWriter::truncate_after(o.out_dir + "/hysteresis.csv", w.time() - m.ref.time, 2);
     db.truncate_after(sum.run_id, acc.cycle, w.time() - m.ref.time);
+    // A checkpoint past the peak of the cycle in progress keeps that peak's snapshot (taken
+    // before it; the database rows of cycles after the checkpoint's were just cut).
+    const run::Position at = runner.position();
+    if (at.stage == 1 && at.in_stage % spc >= spc / 2 && is_snapshot(acc.cycle + 1))
+      for (const results::SnapshotRecord& r : peak_snapshot(acc.cycle + 1))
+        if (fs::exists(o.out_dir + "/" + r.path)) db.put_snapshot(sum.run_id, r);
   } else {
     fs::remove(o.out_dir + "/cycles.csv");
     fs::remove(o.out_dir + "/energy.csv");
@@ -365,7 +389,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
                       100.0 * spread, c.failure_spread);
       else if (strain > c.failure_strain)
         std::snprintf(why, sizeof why, "the axial strain reached %.1f %% (load.failure_strain %.3g)", 100.0 * strain, c.failure_strain);
-      else if (const TpsaModel::ElementArea a = m.min_element_area(); a.ratio < c.failure_element_area)
+      else if (const TpsaModel::ElementArea a = c.failure_element_area > 0.0 ? m.min_element_area() : TpsaModel::ElementArea{};
+               a.ratio < c.failure_element_area)
         std::snprintf(why, sizeof why,
                       "the subgrade has flowed: the FE element at (%.3f, %.3f) m is down to %.2f of its area (load.failure_element_area %.3g)",
                       a.x, a.y, a.ratio, c.failure_element_area);
@@ -396,12 +421,10 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       }
       // The paper's Fig. 4 at the peak load of a snapshot cycle: the force chains over sigma_yy in
       // the FE zone, in one picture (and the FE map alone).
-      if (in_cycle == spc / 2 && (std::binary_search(c.snapshots.begin(), c.snapshots.end(), cycle_now) || cycle_now == c.cycles)) {
+      if (in_cycle == spc / 2 && is_snapshot(cycle_now)) {
         const io::ScopedTimer timer(output_s);
         fs::create_directories(o.out_dir + "/snapshots");
-        char fn[64], sn[64];
-        std::snprintf(fn, sizeof fn, "snapshots/forces_%07lld.svg", static_cast<long long>(cycle_now));
-        std::snprintf(sn, sizeof sn, "snapshots/fe_syy_%07lld.svg", static_cast<long long>(cycle_now));
+        const auto files = peak_snapshot(cycle_now);
         dem::PictureOptions po;
         po.forces = true;
         po.faint_discs = true;
@@ -411,14 +434,10 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
                       sp / 1e3, c.stress_max / 1e3);
         po.title = sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load: contact forces (width proportional to the normal force)";
         po.subtitle = sub;
-        dem::write_picture(o.out_dir + "/" + fn, w, po);
-        write_fe_syy_svg(o.out_dir + "/" + sn, m.fe(), sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load");
-        db.put_snapshot(sum.run_id, {cycle_now, "forces_svg", fn});
-        db.put_snapshot(sum.run_id, {cycle_now, "fe_syy_svg", sn});
-        char pn[64];
-        std::snprintf(pn, sizeof pn, "snapshots/fe_syy_profile_%07lld.csv", static_cast<long long>(cycle_now));
-        write_fe_syy_profile(o.out_dir + "/" + pn, m.fe(), m.plate_x0(), m.plate_x0() + m.plate_width());
-        db.put_snapshot(sum.run_id, {cycle_now, "fe_syy_profile_csv", pn});
+        dem::write_picture(o.out_dir + "/" + files[0].path, w, po);
+        write_fe_syy_svg(o.out_dir + "/" + files[1].path, m.fe(), sum.run_id + ", N = " + std::to_string(cycle_now) + " at the peak load");
+        write_fe_syy_profile(o.out_dir + "/" + files[2].path, m.fe(), m.plate_x0(), m.plate_x0() + m.plate_width());
+        for (const results::SnapshotRecord& r : files) db.put_snapshot(sum.run_id, r);
       }
       if (k % spc != 0) return;
       flush_hysteresis();
@@ -466,7 +485,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       sum.settlement_mm = r.settlement_mm;
       sum.axial_strain_pct = r.axial_strain_pct;
       sum.broken_bond_fraction = r.broken_bond_fraction;
-      if (std::binary_search(c.snapshots.begin(), c.snapshots.end(), acc.cycle) || acc.cycle == c.cycles) {
+      if (is_snapshot(acc.cycle) || !sum.failure.empty()) {
         snap.write_vtk(w);
         if (c.vtk) {
           char name[64];
@@ -577,7 +596,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   std::ofstream j(o.out_dir + "/run.json");
   j.precision(10);
   j << "{\n  \"run_id\": \"" << sum.run_id << "\",\n  \"finished\": " << (sum.finished ? "true" : "false")
-    << ",\n  \"failure\": \"" << sum.failure << "\",\n  \"cycles\": " << sum.cycles_done << ",\n  \"cycles_planned\": " << c.cycles << ",\n  \"settlement_mm\": " << sum.settlement_mm
+    << ",\n  \"status\": \"" << (!sum.failure.empty() ? "failed" : sum.finished ? "finished" : "stopped") << "\",\n  \"failure\": \""
+    << sum.failure << "\",\n  \"cycles\": " << sum.cycles_done << ",\n  \"cycles_planned\": " << c.cycles << ",\n  \"settlement_mm\": " << sum.settlement_mm
     << ",\n  \"axial_strain_pct\": " << sum.axial_strain_pct << ",\n  \"broken_bond_fraction\": " << sum.broken_bond_fraction
     << ",\n  \"resumed_from_step\": " << rr.resumed_from << ",\n  \"wall_s\": " << sum.wall_s << ",\n  \"settings\": "
     << settings_json(c, m) << ",\n  \"interface_work_walls_j\": " << m.interface().work_walls()

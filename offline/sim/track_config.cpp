@@ -71,6 +71,8 @@ TrackConfig load_track_config(const std::string& file) {
     if (!(c.failure_element_area >= 0.0 && c.failure_element_area < 1.0))
       t->fail("failure_element_area", "must be in [0, 1) (a fraction of an element's original area; 0: never)");
     if (c.sides != "servo" && c.sides != "held") t->fail("sides", "\"" + c.sides + "\": expected \"servo\" or \"held\"");
+    if (c.sides == "held" && c.confinement_speed > 0.0)
+      t->fail("confinement_speed", "applies to sides = \"servo\" only (held walls do not move)");
     if (!(c.failure_spread > 0.0 && c.failure_spread <= 1.0)) t->fail("failure_spread", "must be in (0, 1] (a fraction of the box width)");
     if (!(c.failure_strain > 0.0 && c.failure_strain <= 1.0)) t->fail("failure_strain", "must be in (0, 1] (a strain, not per cent)");
     if (!(c.plate_width >= 0.0)) t->fail("plate_width", "must be > 0 (m; 0: the box width less 10 mm each side)");

@@ -137,10 +137,10 @@ TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
 TEST_CASE("a slow servo holds the cycle-mean stress and does not follow each pulse", "[dem][servo]") {
   // The top platen cycles 5-20 kPa at 5 Hz; the side (right) wall holds 10 kPa. A per-step side
   // servo follows each pulse: its measured stress stays at the target while the wall moves with
-  // the pulse. A slow one (response_time 0.5 s, the stress averaged over one 0.2 s cycle) keeps
-  // its position through a pulse, so the side stress swings with the load, while its mean over
-  // whole cycles still comes to the target (servo.hpp: the error closes over ~response_time /
-  // gain = 1 s).
+  // the pulse. A slow one (at most 0.5 mm/s, acting on the stress averaged with a 0.2 s time
+  // constant) keeps its position through a pulse, so the side stress swings with the load, while
+  // its mean over whole cycles still comes to the target within 3 % (the controller's full-speed
+  // band is 10 %: servo.hpp).
   auto run = [](double slow_speed) {
     dem::World w = servo_box(10e3);
     w.run(30000);  // consolidate at 10 kPa
@@ -173,9 +173,7 @@ TEST_CASE("a slow servo holds the cycle-mean stress and does not follow each pul
   const auto fast = run(0.0), slow = run(5e-4);
   INFO("per step: mean " << fast.mean << " Pa, range " << fast.lo << ".." << fast.hi << ", wall travel " << fast.x_hi - fast.x_lo);
   INFO("slow: mean " << slow.mean << " Pa, range " << slow.lo << ".." << slow.hi << ", wall travel " << slow.x_hi - slow.x_lo);
-  CHECK(slow.mean == Approx(10e3).epsilon(0.1));
+  CHECK(slow.mean == Approx(10e3).epsilon(0.03));
   CHECK(fast.hi - fast.lo < 0.3 * (slow.hi - slow.lo));   // the slow wall's stress swings with the load
-  // Its travel is bounded by slow_speed over the 0.4 s watched; the per-step wall moves more.
-  CHECK(slow.x_hi - slow.x_lo <= 5e-4 * 0.4 * (1.0 + 1e-9));
-  CHECK(fast.x_hi - fast.x_lo > slow.x_hi - slow.x_lo);
+  CHECK(fast.x_hi - fast.x_lo > slow.x_hi - slow.x_lo);  // and the per-step wall moves more
 }

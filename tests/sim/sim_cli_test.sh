@@ -21,8 +21,13 @@ for f in cycles.csv hysteresis.csv energy.csv run.json results.sqlite settlement
 done
 # The Fig. 4 picture is drawn at the peak load, over the FE zone's sigma_yy; the Fig. 5 map marks
 # one point per bond broken since cycling began (run.json counts them).
-grep -q "at the peak load" a/snapshots/forces_0000002.svg && grep -q "<polygon" a/snapshots/forces_0000002.svg \
-  || fail "forces picture: not at the peak or without the FE zone"
+# The stress it names is the plate's at that instant: near the 420 kPa peak (the servo lags the
+# haversine by a few per cent), far above the 10 kPa trough a cycle's end would show.
+ps=$(sed -n 's/.*plate stress \([0-9.]*\) kPa.*/\1/p' a/snapshots/forces_0000002.svg)
+awk -v p="$ps" 'BEGIN { exit !(p > 0.85 * 420 && p < 1.1 * 420) }' || fail "forces picture at $ps kPa, not at the peak load"
+grep -q "<polygon" a/snapshots/forces_0000002.svg || fail "forces picture without the FE zone"
+[ -s a/snapshots/fe_syy_profile_0000002.csv ] && [ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM snapshots WHERE cycle = 2 AND kind IN ('forces_svg', 'fe_syy_svg', 'fe_syy_profile_csv')")" = 3 ] \
+  || fail "snapshot rows of cycle 2 (forces, FE map, FE profile)"
 nb=$(sed -n 's/.*"bond_breaks": {"total": \([0-9]*\).*/\1/p' a/run.json)
 [ -n "$nb" ] && [ "$(grep -c '<circle cx=[^>]*r="3.5"' a/snapshots/bonds_0000008.svg)" = "$nb" ] || fail "bonds map: not one mark per break ($nb)"
 [ "$nb" = "$(tail -1 a/cycles.csv | cut -d, -f7)" ] || fail "run.json breaks $nb != cycles.csv's broken_bonds"
@@ -59,10 +64,24 @@ echo "sim: reduced model ran: $(tail -1 a.txt | cut -c1-120)"
 summary=$(dirname "$0")/../../tools/tpsa_summary.sh
 "$summary" a > summary.md || fail "tpsa_summary exit $?"
 grep -q '^| 1 | ' summary.md && grep -q 'sigma_yy down the FE zone' summary.md || { cat summary.md; fail "summary tables missing"; }
-awk -F'|' '/^\| [0-9]+ \| [0-9.]+ \| [0-9.]+ \| [0-9]+ \|$/ { n++; a = $3 + 0; box = $4 / 100 * $5; if (!(a > 0 && a < box)) { print "loop " $2 ": area " a " box " box; exit 1 } }
-  END { exit !(n == 2) }' summary.md || { cat summary.md; fail "hysteresis loop areas"; }
+awk -F'|' '/^\| [0-9]+ \| [0-9.]+ \| [0-9.]+ \| [0-9]+ \|$/ { n++ } END { exit !(n == 2) }' summary.md \
+  || { cat summary.md; fail "hysteresis loops: expected 2"; }
+# Against a known loop: a parallelogram (0, 0) (0.1 %, 100) (0.3 %, 100) (0.2 %, 0) kPa, traversed
+# as a cycle: area = base 0.2 % x height 100 kPa = 0.2 kJ/m^3; strain range 0.3 %.
+mkdir -p known && printf 'cycle,time_s,settlement_mm
+0,0,0
+1,1,1
+' > known/cycles.csv
+printf 'cycle,sample,time_s,plate_stress_kpa,axial_strain_pct
+1,1,0,0,0
+1,2,0,100,0.1
+1,3,0,100,0.3
+1,4,0,0,0.2
+' > known/hysteresis.csv
+"$summary" known > known.md || fail "tpsa_summary on a known loop: exit $?"
+grep -q '^| 1 | 0.200 | 0.300 | 100 |$' known.md || { cat known.md; fail "loop area of a known parallelogram"; }
 "$summary" > /dev/null 2>&1; [ $? -eq 2 ] || fail "tpsa_summary without a directory: not exit 2"
-"$summary" --help | grep -q "tpsa_summary.sh DIR" || fail "tpsa_summary --help"
+"$summary" --help > help.txt && grep -q "tpsa_summary.sh DIR" help.txt || fail "tpsa_summary --help"
 
 # Stopped twice (SIGTERM-like stops via --stop-after) and resumed: the same files.
 "$exe" sim --config track.toml --out b --quiet --checkpoint-every 1 --stop-after 3 > /dev/null || fail "split 1"
@@ -125,6 +144,22 @@ sed 's/^cycles = 8/cycles = 8\nfailure_strain = 0.001/' track.toml > failing.tom
 nf=$(sqlite3 chain.sqlite "SELECT cycles_done FROM runs WHERE run_id = 'f'")
 [ "$nf" -ge 1 ] && [ "$nf" -lt 8 ] && [ "$(($(wc -l < f/cycles.csv) - 2))" = "$nf" ] || fail "the failed run: $nf cycles done"
 echo "sim: a failing ballast stops at cycle $nf with exit 5, stored as failed"
+# Resumed, a failed run stays failed (exit 5 again, nothing rerun).
+"$exe" sim --config failing.toml --out f --db chain.sqlite --quiet --resume > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 5 ] && [ "$(sqlite3 chain.sqlite "SELECT status FROM runs WHERE run_id = 'f'")" = failed ] \
+  || { cat err.txt; fail "a resumed failed run: exit $rc, status $(sqlite3 chain.sqlite "SELECT status FROM runs WHERE run_id = 'f'")"; }
+# Side walls that hold 10 kPa and must not move more than 1e-6 of the width: the spread stops it.
+sed 's/^cycles = 8/cycles = 8\nfailure_spread = 1e-6/' track.toml > spreading.toml
+"$exe" sim --config spreading.toml --out sp --quiet > /dev/null 2> err.txt; rc=$?
+[ $rc -eq 5 ] && grep -q "spread sideways" err.txt || { cat err.txt; fail "a spreading ballast: exit $rc (expected 5)"; }
+# Held side walls: the box keeps its width through the cycles while the side stress rises above
+# the 10 kPa that set it (the lateral stress follows the load).
+sed 's/^cycles = 8/cycles = 2\nsides = "held"/' track.toml > held.toml
+"$exe" sim --config held.toml --out h --quiet > /dev/null || fail "held sides: exit $?"
+awk -F, 'NR == 2 { w = $16 } NR > 2 && $16 != w { print "box width " $16 " != " w; exit 1 }
+  NR == 3 && !($17 > 12) { print "side stress " $17 " kPa in cycle 1"; exit 1 }' h/cycles.csv || fail "held sides"
+sed 's/^cycles = 8/cycles = 2\nsides = "held"\nconfinement_speed = 0.01/' track.toml > heldspeed.toml
+expect2 'load.confinement_speed' heldspeed.toml
 # A subgrade that flows (here: any element squeezed below 99.99 % of its area) stops it too.
 sed 's/^cycles = 8/cycles = 8\nfailure_element_area = 0.9999/' track.toml > flowing.toml
 "$exe" sim --config flowing.toml --out fl --quiet > /dev/null 2> err.txt; rc=$?
