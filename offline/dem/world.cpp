@@ -135,7 +135,10 @@ void World::setup() {
 // One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
 // force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
 void World::step() {
+  const bool prof = settings.profile;
+  ProfileClock clock(prof);
   for (const FixPtr& f : fixes_) f->before_step(*this);
+  clock.lap(profile.fixes);
   bool finite = true;
 #pragma omp parallel num_threads(threads_)
   {
@@ -146,13 +149,18 @@ void World::step() {
 #pragma omp single
     {
       finite = finish_integrate();
+      clock.lap(profile.integrate);
       if (finite && needs_rebuild()) rebuild();
+      clock.lap(profile.rebuild);
     }
-    if (finite) force_part(t, T);
+    if (finite) force_part(t, T, t == 0 ? &clock : nullptr);
   }
   if (!finite) report_blow_up();
   finish_forces();
+  clock.lap(profile.finish);
   for (std::size_t k = kBuiltinFixes; k < fixes_.size(); ++k) fixes_[k]->after_forces(*this);
+  clock.lap(profile.fixes);
+  if (prof) ++profile.steps;
 }
 
 namespace {

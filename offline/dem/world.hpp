@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <iosfwd>
 #include <stdexcept>
@@ -53,6 +54,41 @@ struct SolverSettings {
   // OpenMP threads for this world; 0 = automatic: 1 below kAutoThreadsMinDiscs discs, else
   // OMP_NUM_THREADS (or the OpenMP default).
   int threads = 0;
+  // Time the phases of each step into World::profile (thread 0's view: a phase's wall time, load
+  // imbalance included in the phase that waits). Off by default; two clock reads per phase.
+  bool profile = false;
+};
+
+// Where a step's time goes (seconds, accumulated while SolverSettings::profile is on).
+struct StepProfile {
+  double fixes = 0.0;      // before_step and after_forces fixes (servos, the DEM-FE interface)
+  double integrate = 0.0;  // velocity and position update, finite check
+  double rebuild = 0.0;    // neighbour lists (when a disc moved half the skin) and reordering
+  double pairs = 0.0;      // disc-disc contact forces
+  double walls = 0.0;      // disc-wall contact forces
+  double bonds = 0.0;      // parallel bonds
+  double reduce = 0.0;     // summing the forces per disc
+  double finish = 0.0;     // bond-break events, wall resultants, ledger totals
+  std::int64_t steps = 0;
+  double total() const { return fixes + integrate + rebuild + pairs + walls + bonds + reduce + finish; }
+};
+
+// Laps of a steady clock into StepProfile fields; does nothing when off.
+class ProfileClock {
+ public:
+  explicit ProfileClock(bool on) : on_(on) {
+    if (on_) last_ = std::chrono::steady_clock::now();
+  }
+  void lap(double& into) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    into += std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  bool on_;
+  std::chrono::steady_clock::time_point last_{};
 };
 
 // Energy ledger (Woo EnergyTracker style). Stored energies are evaluated at the current step;
@@ -111,6 +147,7 @@ class World {
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
   std::vector<BondEvent> bond_events;
+  StepProfile profile;  // filled while settings.profile is on
 
   // Call once after setup: derives contact parameters, the time step and the first contact
   // forces. Throws std::invalid_argument for an unusable set-up.
@@ -179,7 +216,8 @@ class World {
   void rebuild();
   void reorder();
   void compute_forces();  // force pass between steps: springs take no increment
-  void force_part(std::size_t t, std::size_t T);
+  // clock: thread 0's, to time the phases (null: not timed).
+  void force_part(std::size_t t, std::size_t T, ProfileClock* clock = nullptr);
   void finish_forces();
   void integrate_part(std::size_t t, std::size_t T);
   bool finish_integrate();

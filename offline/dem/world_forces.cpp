@@ -334,7 +334,7 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 
 // The parallel part of the force pass, run by thread t of T inside a parallel region: pair and
 // wall kernels on a 1/T share each, a barrier, then the gather for a 1/T share of the discs.
-void World::force_part(std::size_t t, std::size_t T) {
+void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
   using Kernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
   constexpr unsigned kOpt = ContactLaw::kOptionalCombinations;
   // Pair kernels by index ((periodic * 2 + energy) * 2 + single material) * kOpt + optional
@@ -372,12 +372,15 @@ void World::force_part(std::size_t t, std::size_t T) {
   acc.contacts = acc.wall_contacts = 0;
   acc.bond_break = 0.0;
   (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
+  if (clock) clock->lap(profile.pairs);
   if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
+  if (clock) clock->lap(profile.walls);
   const std::size_t nb = bonds.size();
   if (nb > 0) {
     settings.track_energy ? bond_forces<true>(nb * t / T, nb * (t + 1) / T, acc)
                           : bond_forces<false>(nb * t / T, nb * (t + 1) / T, acc);
   }
+  if (clock) clock->lap(profile.bonds);
 #pragma omp barrier
   for (std::size_t k = n * t / T; k < n * (t + 1) / T; ++k) {
     double sx = 0.0, sy = 0.0, sm = 0.0;
@@ -414,6 +417,7 @@ void World::force_part(std::size_t t, std::size_t T) {
     fy[k] = sy;
     mz[k] = sm;
   }
+  if (clock) clock->lap(profile.reduce);
 }
 
 void World::compute_forces() {

@@ -606,10 +606,22 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     << ", \"first_100_cycles_under_plate\": " << bc_end.first_100_under_plate << ", \"top_third\": " << bc_end.thirds[0]
     << ", \"middle_third\": " << bc_end.thirds[1] << ", \"bottom_third\": " << bc_end.thirds[2] << "}" << ",\n  \"profile_s\": {\"stepping\": " << rr.seconds
     << ", \"fe_and_coupling\": " << m.interface().seconds() << ", \"cycle_records_and_snapshots\": " << output_s
-    << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << "}" << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
-  if (o.progress)
+    << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << ", \"dem_pairs\": " << w.profile.pairs
+    << ", \"dem_walls\": " << w.profile.walls << ", \"dem_bonds\": " << w.profile.bonds << ", \"dem_reduce\": " << w.profile.reduce
+    << ", \"dem_integrate\": " << w.profile.integrate << ", \"dem_rebuild\": " << w.profile.rebuild << ", \"dem_finish\": " << w.profile.finish
+    << ", \"fixes_servos_and_interface\": " << w.profile.fixes << ", \"steps_timed\": " << w.profile.steps << "}"
+    << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
+  if (o.progress) {
     std::fprintf(stderr, "sim: profile of this run: %.3g s stepping = DEM %.3g s + FE and coupling %.3g s + cycle records %.3g s\n", rr.seconds,
                  rr.seconds - m.interface().seconds() - output_s, m.interface().seconds(), output_s);
+    const dem::StepProfile& p = w.profile;
+    const double tot = std::max(1e-12, p.total());
+    std::fprintf(stderr,
+                 "sim: per step (thread 0): pairs %.0f %%, walls %.0f %%, bonds %.0f %%, force sums %.0f %%, integration %.0f %%, "
+                 "neighbour lists %.0f %%, breaks and totals %.0f %%, fixes (servos, FE and coupling) %.0f %%\n",
+                 100 * p.pairs / tot, 100 * p.walls / tot, 100 * p.bonds / tot, 100 * p.reduce / tot, 100 * p.integrate / tot,
+                 100 * p.rebuild / tot, 100 * p.finish / tot, 100 * p.fixes / tot);
+  }
   return sum;
 }
 
