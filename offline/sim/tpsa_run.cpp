@@ -609,7 +609,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     << ", \"dem\": " << rr.seconds - m.interface().seconds() - output_s << ", \"dem_pairs\": " << w.profile.pairs
     << ", \"dem_walls\": " << w.profile.walls << ", \"dem_bonds\": " << w.profile.bonds << ", \"dem_reduce\": " << w.profile.reduce
     << ", \"dem_integrate\": " << w.profile.integrate << ", \"dem_rebuild\": " << w.profile.rebuild << ", \"dem_finish\": " << w.profile.finish
-    << ", \"fixes_servos_and_interface\": " << w.profile.fixes << ", \"steps_timed\": " << w.profile.steps << "}"
+    << ", \"fixes_servos_and_interface\": " << w.profile.fixes << ", \"steps_timed\": " << w.profile.steps
+    << ", \"neighbour_rebuilds\": " << w.rebuilds() << "}"
     << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
   if (o.progress) {
     std::fprintf(stderr, "sim: profile of this run: %.3g s stepping = DEM %.3g s + FE and coupling %.3g s + cycle records %.3g s\n", rr.seconds,
@@ -618,9 +619,10 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     const double tot = std::max(1e-12, p.total());
     std::fprintf(stderr,
                  "sim: per step (thread 0): pairs %.0f %%, walls %.0f %%, bonds %.0f %%, force sums %.0f %%, integration %.0f %%, "
-                 "neighbour lists %.0f %%, breaks and totals %.0f %%, fixes (servos, FE and coupling) %.0f %%\n",
+                 "neighbour lists %.0f %% (%lld rebuilds in %lld steps), breaks and totals %.0f %%, fixes (servos, FE and coupling) %.0f %%\n",
                  100 * p.pairs / tot, 100 * p.walls / tot, 100 * p.bonds / tot, 100 * p.reduce / tot, 100 * p.integrate / tot,
-                 100 * p.rebuild / tot, 100 * p.finish / tot, 100 * p.fixes / tot);
+                 100 * p.rebuild / tot, static_cast<long long>(w.rebuilds()), static_cast<long long>(w.step_index()), 100 * p.finish / tot,
+                 100 * p.fixes / tot);
   }
   return sum;
 }

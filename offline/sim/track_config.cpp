@@ -96,6 +96,8 @@ TrackConfig load_track_config(const std::string& file) {
     c.settle_ratio = t->number_or("settle_ratio", c.settle_ratio);
     c.settle_max_steps = t->integer_or("settle_max_steps", c.settle_max_steps);
     c.servo_gain = t->number_or("servo_gain", c.servo_gain);
+    c.skin = t->number_or("skin", c.skin);
+    if (!(c.skin >= 0.0 && c.skin < 0.1)) t->fail("skin", "must be in [0, 0.1) m (0: automatic)");
     c.threads = static_cast<int>(t->integer_or("threads", c.threads));
     if (c.steps_per_cycle < 20 || c.steps_per_cycle > 10000000) t->fail("steps_per_cycle", "must be in [20, 1e7]");
     for (const auto& [k, v] : {std::pair{"local_damping", c.local_damping}, std::pair{"fe_damping", c.fe_damping},

@@ -59,6 +59,7 @@ struct TrackConfig {
   double settle_speed = 0.002;      // m/s rms disc speed that ends the settling stage
   double settle_ratio = 1e-3;       // FE unbalanced-force ratio that ends it too
   std::int64_t settle_max_steps = 200000;
+  double skin = 0.0;  // m, the DEM neighbour-list skin; 0: automatic (0.25 x the smallest radius)
   double servo_gain = 1.0;  // the plate lags the haversine less (README: measured)
   int threads = 0;
 
