@@ -149,7 +149,7 @@ echo "sim: a failing ballast stops at cycle $nf with exit 5, stored as failed"
 [ $rc -eq 5 ] && [ "$(sqlite3 chain.sqlite "SELECT status FROM runs WHERE run_id = 'f'")" = failed ] \
   || { cat err.txt; fail "a resumed failed run: exit $rc, status $(sqlite3 chain.sqlite "SELECT status FROM runs WHERE run_id = 'f'")"; }
 # Side walls that hold 10 kPa and must not move more than 1e-6 of the width: the spread stops it.
-sed 's/^cycles = 8/cycles = 8\nfailure_spread = 1e-6/' track.toml > spreading.toml
+sed 's/^failure_spread = .*/failure_spread = 1e-6/' track.toml > spreading.toml
 "$exe" sim --config spreading.toml --out sp --quiet > /dev/null 2> err.txt; rc=$?
 [ $rc -eq 5 ] && grep -q "spread sideways" err.txt || { cat err.txt; fail "a spreading ballast: exit $rc (expected 5)"; }
 # Held side walls: the box keeps its width through the cycles while the side stress rises above
