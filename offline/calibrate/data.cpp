@@ -178,10 +178,11 @@ std::vector<Series> read_results_db(const std::string& path, const std::vector<s
   }
   std::vector<Series> out;
   for (const results::StoredRun& r : stored) {
-    // A run that ended because the ballast failed (sim: the box spread or the strain ran away)
-    // is a collapse, not a settlement law: not fitted.
-    if (r.run.status == "failed") {
-      std::fprintf(stderr, "fit: %s: run %s skipped: its status is failed (%s)\n", path.c_str(), r.run.run_id.c_str(),
+    // A run that ended because the ballast failed (sim: the box spread, the strain ran away, the
+    // subgrade flowed) is a collapse, not a settlement law; one that ended on an error (a
+    // blow-up) is not a result: neither is fitted.
+    if (r.run.status == "failed" || r.run.status == "error") {
+      std::fprintf(stderr, "fit: %s: run %s skipped: its status is %s (%s)\n", path.c_str(), r.run.run_id.c_str(), r.run.status.c_str(),
                    r.run.error.empty() ? "the ballast failed" : r.run.error.c_str());
       continue;
     }

@@ -534,7 +534,19 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     };
     runner.add(std::move(s));
   }
-  const run::Result rr = runner.run();
+  run::Result rr;
+  try {
+    rr = runner.run();
+  } catch (const std::exception& e) {
+    // A blow-up or a write failure: the rows so far stay, and the run says why it ended.
+    flush_hysteresis();
+    cyc.flush();
+    hyst.flush();
+    energy.flush();
+    db.set_status(sum.run_id, "error", acc.cycle, std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(),
+                  e.what());
+    throw;
+  }
   flush_hysteresis();
   cyc.flush();
   hyst.flush();
