@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/svg_plot.hpp"
 #include "dem/world.hpp"
 
 namespace ts::dem {
@@ -27,13 +28,6 @@ struct View {
   double px(double x) const { return (x - x0) * scale; }
   double py(double y) const { return top_px + (y1 - y) * scale; }
 };
-
-// Text for an SVG element: &, < and > escaped.
-std::string escaped(const std::string& t) {
-  std::string out;
-  for (char ch : t) out += ch == '&' ? std::string("&amp;") : ch == '<' ? std::string("&lt;") : ch == '>' ? std::string("&gt;") : std::string(1, ch);
-  return out;
-}
 
 View make_view(const World& w, const PictureOptions& o) {
   View v{o.x_min, o.x_max, o.y_min, o.y_max, 1.0, o.title.empty() ? 0.0 : (o.subtitle.empty() ? 24.0 : 42.0)};
@@ -76,9 +70,9 @@ std::string picture_svg(const World& w, const PictureOptions& o) {
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << wpx << "\" height=\"" << hpx << "\" viewBox=\"0 0 "
     << wpx << ' ' << hpx << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   if (!o.title.empty())
-    s << "<text x=\"6\" y=\"17\" font-family=\"sans-serif\" font-size=\"14\">" << escaped(o.title) << "</text>\n";
+    s << "<text x=\"6\" y=\"17\" font-family=\"sans-serif\" font-size=\"14\">" << io::xml_escape(o.title) << "</text>\n";
   if (!o.subtitle.empty())
-    s << "<text x=\"6\" y=\"35\" font-family=\"sans-serif\" font-size=\"12\">" << escaped(o.subtitle) << "</text>\n";
+    s << "<text x=\"6\" y=\"35\" font-family=\"sans-serif\" font-size=\"12\">" << io::xml_escape(o.subtitle) << "</text>\n";
   s << "<defs><clipPath id=\"view\"><rect x=\"0\" y=\"" << v.top_px << "\" width=\"" << wpx << "\" height=\""
     << hpx - v.top_px << "\"/></clipPath></defs>\n<g clip-path=\"url(#view)\">\n";
   if (!o.underlay.empty()) {
