@@ -54,3 +54,25 @@ TEST_CASE("1 and 2 threads give the same trajectories", "[dem][threads]") {
   CHECK(worst <= 1e-15);
   CHECK(a.active_contacts() == b.active_contacts());
 }
+
+TEST_CASE("the step profile times every step and changes nothing", "[dem][threads]") {
+  // SolverSettings::profile only reads a clock: the trajectory is bit for bit the same with it
+  // on, every step is counted, and each phase gets a non-negative share of the time.
+  for (int threads : {1, 2}) {
+    dem::World a = settling_packing(threads), b = settling_packing(threads);
+    b.settings.profile = true;
+    a.run(3000);
+    b.run(3000);
+    for (std::size_t i = 0; i < a.discs.size(); ++i) {
+      REQUIRE(a.discs.x[i] == b.discs.x[i]);
+      REQUIRE(a.discs.y[i] == b.discs.y[i]);
+    }
+    const dem::StepProfile& p = b.profile;
+    CHECK(p.steps == 3000);
+    CHECK(a.profile.steps == 0);
+    for (double t : {p.fixes, p.integrate, p.rebuild, p.pairs, p.walls, p.bonds, p.reduce, p.finish}) CHECK(t >= 0.0);
+    CHECK(p.pairs > 0.0);
+    CHECK(p.rebuild > 0.0);  // a settling packing rebuilds its lists
+    CHECK(b.rebuilds() > 0);
+  }
+}
