@@ -47,6 +47,12 @@ struct SolverSettings {
   // so never use it for wave, impact or cyclic-inertia studies. Gravity keeps the true mass.
   bool mass_scaling = false;
   double mass_scaling_dt = 0.0;
+  // false: the inertial masses are re-derived at every neighbour rebuild from the pairs then
+  // listed (a disc that gains contacts stays stable; the inertia then depends on the skin and
+  // changes without work). true: derived once, at initialize / reconfigure, from a conservative
+  // stiffness (the listed pairs and bonds, but at least 6 of the stiffest contact the disc's
+  // material can meet) and kept.
+  bool mass_scaling_fixed = false;
   double max_overlap_ratio = 0.5;  // blow-up when overlap > ratio x the smaller radius
   bool track_energy = true;
   int reorder_every = 16;  // neighbour rebuilds between Morton reorderings (0 = never)

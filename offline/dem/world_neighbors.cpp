@@ -202,7 +202,9 @@ void World::rebuild() {
   set_threads(settings.threads > 0 ? settings.threads : (n < kAutoThreadsMinDiscs ? 1 : omp_get_max_threads()));
   // An automatic step, or mass scaling (inertial masses follow the contacts a disc gains, the step
   // stays mass_scaling_dt), is re-derived at every rebuild.
-  if (initialized_ && (settings.dt <= 0.0 || (settings.mass_scaling && settings.mass_scaling_dt > 0.0))) estimate_dt(false);
+  if (initialized_ &&
+      (settings.dt <= 0.0 || (settings.mass_scaling && settings.mass_scaling_dt > 0.0 && !settings.mass_scaling_fixed)))
+    estimate_dt(false);
 }
 
 void World::set_threads(int threads) {

@@ -82,7 +82,12 @@ void World::estimate_dt(bool first) {
     for (std::size_t b = 0; b < m; ++b) partner(a, pair_table_[a * m + b]);
     for (std::size_t w = 0; w < walls.size(); ++w) partner(a, wall_table_[w * m + a]);
   }
-  const double zmin = std::max(1, settings.min_coordination);
+  // A fixed scaling must stay stable as a disc gains contacts: it assumes at least a close-packed
+  // ring's worth of the stiffest contact (6 in 2D).
+  constexpr double kFixedScalingCoordination = 6.0;
+  const double zmin = settings.mass_scaling && settings.mass_scaling_fixed
+                          ? std::max<double>(kFixedScalingCoordination, settings.min_coordination)
+                          : std::max(1, settings.min_coordination);
   const double z = max_damping_ratio_;
   // Dashpots lower the stable step of an oscillator by sqrt(1 + zeta^2) - zeta.
   const double damping_factor = std::sqrt(1.0 + z * z) - z;

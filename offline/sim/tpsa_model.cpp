@@ -121,6 +121,7 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   // gains contacts, or meets the stiff box walls, stays stable) and the step stays dt_.
   w.settings.dt = dt_;
   w.settings.mass_scaling = c.mass_scaling;
+  w.settings.mass_scaling_fixed = c.mass_scaling_fixed;
   w.settings.mass_scaling_dt = c.mass_scaling ? dt_ : 0.0;
   w.settings.track_energy = true;
   w.settings.profile = true;  // run.json profile_s: where the step's time goes

@@ -88,6 +88,7 @@ TrackConfig load_track_config(const std::string& file) {
   if (auto t = top.table("numerics")) {
     c.steps_per_cycle = t->integer_or("steps_per_cycle", c.steps_per_cycle);
     c.mass_scaling = t->boolean_or("mass_scaling", c.mass_scaling);
+    c.mass_scaling_fixed = t->boolean_or("mass_scaling_fixed", c.mass_scaling_fixed);
     c.local_damping = t->number_or("local_damping", c.local_damping);
     c.fe_damping = t->number_or("fe_damping", c.fe_damping);
     c.fe_subcycles = static_cast<int>(t->integer_or("fe_subcycles", c.fe_subcycles));

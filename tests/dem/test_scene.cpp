@@ -1,4 +1,6 @@
 // Scene files: valid input builds the world; bad input is an InputError naming the key path.
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -13,7 +15,9 @@ using namespace ts;
 namespace {
 
 std::string write_scene(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "tracksettle_scene_tests";
+  // One directory per process: ctest runs the test cases as concurrent processes, and two that
+  // wrote the same scene name into one directory read each other's half-written files.
+  const auto dir = std::filesystem::temp_directory_path() / ("tracksettle_scene_tests_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream(path) << text;

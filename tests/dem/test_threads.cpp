@@ -76,3 +76,26 @@ TEST_CASE("the step profile times every step and changes nothing", "[dem][thread
     CHECK(b.rebuilds() > 0);
   }
 }
+
+TEST_CASE("fixed mass scaling derives the inertial masses once; the default follows the rebuilds", "[dem][threads]") {
+  // SolverSettings::mass_scaling_fixed: the scaled masses of initialize() are kept through the
+  // neighbour rebuilds of a settling packing (and the run stays stable at the scaled step); without
+  // it they are re-derived from the pairs listed at each rebuild, so they change as the packing
+  // closes up.
+  auto run = [](bool fixed) {
+    dem::World w = settling_packing(1);
+    w.settings.mass_scaling = true;
+    w.settings.mass_scaling_dt = 4.0 * w.dt();  // well above the stable step: every disc is scaled
+    w.settings.mass_scaling_fixed = fixed;
+    w.reconfigure();
+    const std::vector<double> m0 = w.discs.inv_mass;
+    const std::int64_t r0 = w.rebuilds();
+    w.run(4000);
+    REQUIRE(w.rebuilds() > r0 + 5);
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < m0.size(); ++i) changed += w.discs.inv_mass[i] != m0[i];
+    return changed;
+  };
+  CHECK(run(true) == 0);
+  CHECK(run(false) > 0);
+}
