@@ -23,7 +23,9 @@ fail=0
 for round in $(seq 1 8); do
   "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null 2> "err_$round.txt" &
   pid=$!
-  sleep "$((RANDOM % 2)).$(printf '%03d' $((RANDOM % 1000)))"
+  # 0-1 s: the 60-cycle run takes ~4 s alone, so it is still alive to be killed in most rounds
+  # (with 0-2 s it often finished by the fourth, and a seed could leave fewer than 3 kills).
+  sleep "0.$(printf '%03d' $((RANDOM % 1000)))"
   if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   set +e; wait "$pid" 2> /dev/null; set -e
   torn=$(torn_rows killed)
