@@ -12,22 +12,13 @@ sed -e 's/^steps = 6000$/steps = 400000/' -e 's/^output_every = 500$/output_ever
     -e 's/^vtk_every = 1500$/vtk_every = 6000/' "$scenes/resume.toml" > "$out/long.toml"
 grep -q '^steps = 400000$' "$out/long.toml" || { echo "FAIL the scene template changed"; exit 1; }
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500 > /dev/null
-seed=${KILL_SEED:-$RANDOM}
-echo "kill seed $seed"
-RANDOM=$seed
-kills=0
 fail=0
-for round in $(seq 1 8); do
-  OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 \
-    > /dev/null 2> "$out/err_$round.txt" &
-  pid=$!
-  sleep "0.$(printf '%03d' $((RANDOM % 300 + 20)))"
-  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
-  set +e; wait "$pid" 2> /dev/null; set -e
-  # No torn rows: every CSV line has the header's number of fields.
-  torn=$(torn_rows "$out"/killed)
-  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
-done
+round_check() {  # no torn rows: every CSV line has the header's number of fields
+  local torn; torn=$(torn_rows "$out"/killed)
+  if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi
+}
+ERR_DIR=$out kill_rounds 319 round_check env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet \
+  --resume --checkpoint-every 1500
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 > /dev/null
 for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv monitor.csv contacts.csv vtk/discs.pvd; do
   cmp -s "$out/full/$f" "$out/killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }

@@ -31,20 +31,12 @@ gravity = [0.0, -9.81]
 output_every = 200
 TOML
 "$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500 > /dev/null
-seed=${KILL_SEED:-$RANDOM}
-echo "kill seed $seed"
-RANDOM=$seed
-kills=0
 fail=0
-for round in $(seq 1 8); do
-  "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null 2>&1 &
-  pid=$!
-  sleep "0.$(printf '%03d' $((RANDOM % 400 + 20)))"
-  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
-  set +e; wait "$pid" 2> /dev/null; set -e
-  torn=$(torn_rows killed)
-  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
-done
+round_check() {
+  local torn; torn=$(torn_rows killed)
+  if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi
+}
+kill_rounds 419 round_check "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500
 "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null
 for f in nodes.csv elements.csv load_displacement.csv; do
   cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }

@@ -12,19 +12,11 @@ cfg="$dir/sample_small.toml"
 export OMP_NUM_THREADS=1
 args=(sample --config "$cfg" --quiet --no-vtk --keep --checkpoint-every 1500)
 "$exe" "${args[@]}" --out "$out/full" > /dev/null
-seed=${KILL_SEED:-$RANDOM}
-echo "kill seed $seed"
-RANDOM=$seed
-kills=0
 fail=0
-for round in $(seq 1 8); do
-  "$exe" "${args[@]}" --out "$out/killed" --resume > /dev/null 2> "$out/err_$round.txt" &
-  pid=$!  # the program itself (not a subshell), so the kill reaches it
-  sleep "0.$(printf '%03d' $((RANDOM % 400 + 20)))"
-  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
-  set +e; wait "$pid" 2> /dev/null; set -e
-  if grep -q "error" "$out/err_$round.txt"; then echo "FAIL round $round: $(cat "$out/err_$round.txt")"; fail=1; fi
-done
+round_check() {
+  if grep -q "error" "$out/err_$1.txt"; then echo "FAIL round $1: $(cat "$out/err_$1.txt")"; fail=1; fi
+}
+ERR_DIR=$out kill_rounds 419 round_check "$exe" "${args[@]}" --out "$out/killed" --resume
 # The sample's files are written once, at the end (a kill while writing them is repaired by the
 # next resume, which rewrites them from the finished checkpoint): checked after the last run.
 "$exe" "${args[@]}" --out "$out/killed" --resume > /dev/null

@@ -15,24 +15,17 @@ sed -e 's/^cycles = 8$/cycles = 60/' -e 's/^snapshots = .*/snapshots = [30, 60]/
   "$examples/reduced_track.toml" > track.toml
 grep -q '^cycles = 60$' track.toml || { echo "FAIL the reduced model's template changed"; exit 1; }
 "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null
-seed=${KILL_SEED:-$RANDOM}
-echo "kill seed $seed"
-RANDOM=$seed
-kills=0
 fail=0
-for round in $(seq 1 8); do
-  "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null 2> "err_$round.txt" &
-  pid=$!
-  # 0-1 s: the 60-cycle run takes ~4 s alone, so it is still alive to be killed in most rounds
-  # (with 0-2 s it often finished by the fourth, and a seed could leave fewer than 3 kills).
-  sleep "0.$(printf '%03d' $((RANDOM % 1000)))"
-  if kill -9 "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
-  set +e; wait "$pid" 2> /dev/null; set -e
-  torn=$(torn_rows killed)
-  [ -z "$torn" ] || { echo "FAIL round $round: torn rows in $torn"; fail=1; }
-  [ ! -f killed/results.sqlite ] || sqlite3 killed/results.sqlite "SELECT count(*) FROM cycles" > /dev/null \
-    || { echo "FAIL round $round: the database does not open"; fail=1; }
-done
+round_check() {
+  local torn; torn=$(torn_rows killed)
+  if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi
+  if [ -f killed/results.sqlite ] && ! sqlite3 killed/results.sqlite "SELECT count(*) FROM cycles" > /dev/null; then
+    echo "FAIL round $1: the database does not open"; fail=1
+  fi
+}
+# Up to 1 s: the 60-cycle run takes ~4 s alone, so it is still alive to be killed in most rounds
+# (with up to 2 s it often finished by the fourth, and a seed could leave fewer than 3 kills).
+kill_rounds 1000 round_check "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1
 "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null
 for f in cycles.csv hysteresis.csv; do
   cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
