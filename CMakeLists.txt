@@ -26,6 +26,7 @@ endif()
 
 option(TRACKSETTLE_RUNTIME_ONLY "Build only msgs/ and runtime/ (embedded daemon)" OFF)
 option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native)" ON)
+option(TRACKSETTLE_MPI "Build campaigns with MPI when libopenmpi-dev is installed (optional)" ON)
 option(TRACKSETTLE_WERROR "Treat warnings in project code as errors" ON)
 
 # Warnings for project code only (generated LCM headers and third-party headers are excluded

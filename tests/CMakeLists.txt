@@ -25,6 +25,22 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   target_link_libraries(test_results PRIVATE ts_results Catch2::Catch2 ts_warnings)
   catch_discover_tests(test_results TEST_PREFIX "results:")
 
+  add_executable(test_campaign main.cpp campaign/test_plan.cpp campaign/test_farm.cpp)
+  target_link_libraries(test_campaign PRIVATE ts_campaign ts_sim Catch2::Catch2 ts_warnings)
+  catch_discover_tests(test_campaign TEST_PREFIX "campaign:")
+  # Campaigns on the reduced model: local workers, a killed case, a killed campaign; and under
+  # mpirun (exit 77, skipped, where this build has no MPI).
+  add_test(NAME campaign:cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/campaign_cli_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/campaign_cli_out)
+  add_test(NAME campaign:kill
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/campaign_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/campaign_kill_out local)
+  add_test(NAME campaign:mpi
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/campaign/campaign_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/campaign_mpi_out mpi)
+  set_tests_properties(campaign:cli campaign:kill campaign:mpi PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  set_tests_properties(campaign:mpi PROPERTIES SKIP_RETURN_CODE 77)
+  # Two campaign tests at once would each run 2-3 processes on the 2 cores: they run alone.
+  set_tests_properties(campaign:kill campaign:mpi PROPERTIES RUN_SERIAL TRUE)
+
   add_executable(test_fem main.cpp fem/test_fem.cpp)
   target_link_libraries(test_fem PRIVATE ts_fem Catch2::Catch2 ts_warnings ts_native)
   catch_discover_tests(test_fem TEST_PREFIX "fem:" PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -2,6 +2,8 @@
 #include "calibrate/campaign.hpp"
 
 #include <algorithm>
+#include <map>
+#include <tuple>
 #include <cstdio>
 #include <chrono>
 #include <cmath>
@@ -88,7 +90,7 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
     all.insert(all.end(), s.begin(), s.end());
   }
   if (!opt.db.empty()) {
-    std::vector<Series> s = read_results_db(opt.db, opt.runs);
+    std::vector<Series> s = read_results_db(opt.db, opt.runs, opt.campaign_name);
     if (s.empty()) throw DataError(opt.db + ": no cycles in the selected runs");
     all.insert(all.end(), s.begin(), s.end());
   }
@@ -201,6 +203,23 @@ Campaign run_campaign(const CampaignOptions& opt, const std::function<void(const
     ho.family = best.family;
     c.holdout = holdout(c.settlement, ho);
     if (log) log("held-out checks: " + std::to_string(c.holdout.rows.size()) + " predictions");
+  }
+  {
+    std::map<std::tuple<double, double, double>, std::vector<double>> last;
+    for (const Series& s : c.settlement)
+      if (!s.y.empty()) last[{s.deviator_kpa, s.confining_kpa, s.frequency_hz}].push_back(s.y.back());
+    double sum = 0.0;
+    for (const auto& [cond, v] : last) {
+      if (v.size() < 2) continue;
+      double m = 0.0, q = 0.0;
+      for (double y : v) m += y / static_cast<double>(v.size());
+      for (double y : v) q += (y - m) * (y - m) / static_cast<double>(v.size() - 1);
+      if (m > 0.0) {
+        sum += std::sqrt(q) / m;
+        ++c.replicate_conditions;
+      }
+    }
+    c.replicate_spread = c.replicate_conditions > 0 ? sum / static_cast<double>(c.replicate_conditions) : std::nan("");
   }
   c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return c;

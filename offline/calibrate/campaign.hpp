@@ -20,6 +20,7 @@ struct CampaignOptions {
   std::vector<std::string> csv_files;
   std::string db;                      // results database of the coupled model (optional)
   std::vector<std::string> runs;       // runs in it (empty = all)
+  std::string campaign_name;           // only the runs of this campaign (`campaign`'s runs.campaign)
   std::string law = "auto";            // auto | log | power | sato | hyperbolic
   std::string factors = "auto";        // auto | power | stress-ratio (condition factor family)
   std::string breakage = "auto";       // auto | hyperbolic | log | none
@@ -68,6 +69,12 @@ struct Campaign {
   Holdout holdout;                           // when options.holdout
   std::string created_utc, code_version;
   double seconds = 0.0;
+  // Replicates: conditions (q, s3', f) fitted with more than one series (a campaign's sample
+  // seeds). Each series is a block of the bootstrap, so the seed-to-seed scatter is in the bands;
+  // this measures it: the mean over those conditions of the s.d. / mean of their series' last
+  // settlement (NaN: no replicates).
+  std::size_t replicate_conditions = 0;
+  double replicate_spread = 0.0;
   const Fit& best() const { return fits[chosen]; }
 };
 

@@ -168,7 +168,7 @@ std::vector<Series> read_csv(const std::string& path, const ReadOptions& opt) {
   return out;
 }
 
-std::vector<Series> read_results_db(const std::string& path, const std::vector<std::string>& runs) {
+std::vector<Series> read_results_db(const std::string& path, const std::vector<std::string>& runs, const std::string& campaign) {
   std::vector<results::StoredRun> stored;
   try {
     stored = results::ResultsDb::open_read(path).read_runs(runs);
@@ -177,6 +177,13 @@ std::vector<Series> read_results_db(const std::string& path, const std::vector<s
                     "frequency_hz) and cycles(run_id, cycle, settlement_mm, broken_bond_fraction)");
   }
   std::vector<Series> out;
+  if (!campaign.empty()) {
+    std::vector<results::StoredRun> kept;
+    for (results::StoredRun& r : stored)
+      if (r.run.campaign == campaign) kept.push_back(std::move(r));
+    if (kept.empty()) throw DataError(path + ": --campaign " + campaign + ": no run of that campaign in table runs");
+    stored = std::move(kept);
+  }
   for (const results::StoredRun& r : stored) {
     // A run that ended because the ballast failed (sim: the box spread, the strain ran away, the
     // subgrade flowed) is a collapse, not a settlement law; one that ended on an error (a

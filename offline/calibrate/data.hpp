@@ -49,7 +49,9 @@ std::vector<Series> read_csv(const std::string& path, const ReadOptions& opt);
 //   runs(run_id TEXT PRIMARY KEY, deviator_kpa REAL, confining_kpa REAL, frequency_hz REAL, ...)
 //   cycles(run_id TEXT, cycle INTEGER, settlement_mm REAL, broken_bond_fraction REAL, ...)
 // One settlement series (and one breakage series) per run; `runs` empty = all runs.
-std::vector<Series> read_results_db(const std::string& path, const std::vector<std::string>& runs);
+// `campaign`, when not empty: only the runs whose runs.campaign is that name.
+std::vector<Series> read_results_db(const std::string& path, const std::vector<std::string>& runs,
+                                    const std::string& campaign = "");
 
 // The checks a series must pass before a fit with `n_params` parameters: finite values, N > 0,
 // at least n_params + 1 distinct N, and for settlement and breakage (monotone laws) no drop of

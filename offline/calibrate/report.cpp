@@ -119,7 +119,8 @@ std::string fit_json(const Fit& f, const std::string& indent) {
 std::string data_text(const Campaign& c) {
   std::string d;
   for (const std::string& f : c.options.csv_files) d += (d.empty() ? "" : ", ") + f;
-  if (!c.options.db.empty()) d += (d.empty() ? "" : ", ") + c.options.db;
+  if (!c.options.db.empty())
+    d += (d.empty() ? "" : ", ") + c.options.db + (c.options.campaign_name.empty() ? "" : " campaign " + c.options.campaign_name);
   return d + " (" + std::to_string(c.settlement.size()) + " settlement conditions, " +
          std::to_string(c.breakage.size()) + " breakage)";
 }
@@ -138,14 +139,17 @@ std::string record_json(const Campaign& c) {
   j << "  \"optimizer\": {\"global\": "
     << jstr(o.fit.global == Global::DirectL ? "GN_DIRECT_L" : o.fit.global == Global::Crs2 ? "GN_CRS2_LM" : "none")
     << ", \"local\": " << jstr(o.fit.local == Local::Lbfgs ? "LD_LBFGS (analytic gradient)" : "LN_BOBYQA") << ", \"seed\": " << o.fit.seed << "},\n";
-  j << "  \"data\": {\"inputs\": " << jstr(data_text(c)) << ", \"settlement\": [";
+  j << "  \"data\": {\"inputs\": " << jstr(data_text(c)) << ", \"campaign\": " << jstr(o.campaign_name) << ", \"settlement\": [";
   for (std::size_t i = 0; i < c.settlement.size(); ++i)
     j << (i ? ", " : "") << "{\"label\": " << jstr(c.settlement[i].label) << ", \"points\": " << c.settlement[i].n.size()
       << ", \"origin\": " << jstr(c.settlement[i].origin) << "}";
   j << "], \"breakage\": [";
   for (std::size_t i = 0; i < c.breakage.size(); ++i)
     j << (i ? ", " : "") << "{\"label\": " << jstr(c.breakage[i].label) << ", \"points\": " << c.breakage[i].n.size() << "}";
-  j << "], \"excluded\": [";
+  j << "], \"replicates\": {\"conditions\": " << c.replicate_conditions << ", \"mean_cv_last_settlement\": " << jnum(c.replicate_spread)
+    << ", \"in_bands\": " << (c.bands.by_condition ? "true" : "false")
+    << ", \"note\": \"in_bands: each series is a block of the bootstrap (5 or more series), so the seed-to-seed scatter is in the P10/P90 bands\"}";
+  j << ", \"excluded\": [";
   for (std::size_t i = 0; i < c.skipped.size(); ++i) j << (i ? ", " : "") << jstr(c.skipped[i]);
   j << "]},\n";
   j << "  \"extrapolation\": {\"reference_inside_data\": " << (c.extrapolation.empty() ? "true" : "false")

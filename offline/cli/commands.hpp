@@ -15,5 +15,6 @@ Runner add_sample_command(CLI::App& app);
 Runner add_fit_command(CLI::App& app);
 Runner add_fem_command(CLI::App& app);
 Runner add_sim_command(CLI::App& app);
+Runner add_campaign_command(CLI::App& app);
 
 }  // namespace ts::cli

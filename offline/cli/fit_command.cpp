@@ -25,6 +25,8 @@ Runner add_fit_command(CLI::App& app) {
   sub->add_option("--data", o->csv_files, "calibration_data CSV file(s)")->check(CLI::ExistingFile);
   sub->add_option("--db", o->db, "Results database of the coupled model (tables runs, cycles)")->check(CLI::ExistingFile);
   sub->add_option("--runs", o->runs, "Runs of --db to use (default: all)");
+  sub->add_option("--campaign", o->campaign_name, "Only the runs of this campaign in --db (tracksettle-offline campaign)")
+      ->needs("--db");
   sub->add_option("--law", o->law, "Settlement law: auto (lowest AIC), log, power, sato, hyperbolic")->capture_default_str();
   sub->add_option("--breakage", o->breakage, "Breakage law: auto, hyperbolic, log, none")->capture_default_str();
   sub->add_option("--out", x->out, "Output directory (record.json, summary.txt, CSVs, SVG plots)")->required();
@@ -101,6 +103,12 @@ Runner add_fit_command(CLI::App& app) {
     }
     calibrate::write_outputs(c, x->out);
     std::fputs(calibrate::summary_table(c).c_str(), stdout);
+    if (c.replicate_conditions > 0)
+      std::printf("replicates: %zu condition(s) with several series (sample seeds); seed-to-seed spread of the last settlement "
+                  "%.3g %% (mean s.d./mean); %s\n",
+                  c.replicate_conditions, 100.0 * c.replicate_spread,
+                  c.bands.by_condition ? "it is inside the P10/P90 bands (each series is a block of the bootstrap)"
+                                       : "NOT in the bands: fewer than 5 series, so the bootstrap resamples residuals within each series");
     if (!x->store.empty()) {
       std::int64_t id = 0;
       try {

@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   runners.push_back(ts::cli::add_fit_command(app));
   runners.push_back(ts::cli::add_fem_command(app));
   runners.push_back(ts::cli::add_sim_command(app));
+  runners.push_back(ts::cli::add_campaign_command(app));
   // `tracksettle-offline NOSUCH --help` would print the top help: an unknown subcommand is a
   // usage error whatever follows it.
   if (argc > 1 && argv[1][0] != '-') {

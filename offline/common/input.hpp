@@ -52,6 +52,10 @@ class Table {
   std::optional<double> number_or_word(std::string_view key, std::string_view word,
                                        double fallback) const;
 
+  // The node itself, of any type (nullptr when absent), marked as read: for values whose type
+  // the caller decides (an array of numbers, strings or booleans).
+  const toml::node* raw(std::string_view key) const { return node(key); }
+
   std::optional<Table> table(std::string_view key) const;
   std::vector<Table> tables(std::string_view key) const;  // array of tables, may be empty
 

@@ -231,6 +231,13 @@ void ResultsDb::migrate() {
        "wall_s REAL, note TEXT, PRIMARY KEY(run_id, stage))");
   exec("CREATE TABLE IF NOT EXISTS snapshots(run_id TEXT, cycle INTEGER, kind TEXT, path TEXT, "
        "PRIMARY KEY(run_id, cycle, kind))");
+  // 1 -> 2: the campaign tables.
+  exec("CREATE TABLE IF NOT EXISTS campaigns(name TEXT PRIMARY KEY, plan_file TEXT, plan_toml TEXT, design TEXT, "
+       "cases INTEGER, code_version TEXT, created_utc TEXT, status TEXT)");
+  exec("CREATE TABLE IF NOT EXISTS campaign_tasks(campaign TEXT, task_id TEXT, seq INTEGER, kind TEXT, run_id TEXT, depends_on TEXT, "
+       "point INTEGER, sample_seed INTEGER, params_json TEXT, config_toml TEXT, status TEXT, attempts INTEGER, "
+       "exit_code INTEGER, error TEXT, worker TEXT, cycles_done INTEGER, cycles_planned INTEGER, wall_s REAL, "
+       "PRIMARY KEY(campaign, task_id))");
   exec("PRAGMA user_version = " + std::to_string(kSchemaVersion));
   tx.commit();
 }
@@ -423,6 +430,146 @@ std::vector<CycleRecord> ResultsDb::read_cycles(const std::string& run_id) const
     out.push_back(r);
   }
   return out;
+}
+
+std::optional<CampaignRecord> ResultsDb::find_campaign(const std::string& name) const {
+  if (schema_version() < 2) return std::nullopt;
+  Stmt st(db_, "SELECT name, plan_file, plan_toml, design, cases, code_version, created_utc, status FROM campaigns WHERE name = ?", path_);
+  st.bind(1, name);
+  if (!st.row()) return std::nullopt;
+  CampaignRecord c;
+  c.name = st.text(0);
+  c.plan_file = st.text(1);
+  c.plan_toml = st.text(2);
+  c.design = st.text(3);
+  c.cases = st.integer(4);
+  c.code_version = st.text(5);
+  c.created_utc = st.text(6);
+  c.status = st.text(7);
+  return c;
+}
+
+void ResultsDb::put_campaign(const CampaignRecord& c) {
+  Stmt st(db_, "INSERT OR REPLACE INTO campaigns(name, plan_file, plan_toml, design, cases, code_version, created_utc, status) "
+               "VALUES(?, ?, ?, ?, ?, ?, ?, ?)", path_);
+  st.add(c.name).add(c.plan_file).add(c.plan_toml).add(c.design).add(c.cases).add(c.code_version).add(c.created_utc).add(c.status);
+  st.run();
+}
+
+void ResultsDb::set_campaign_status(const std::string& name, const std::string& status) {
+  Stmt st(db_, "UPDATE campaigns SET status = ? WHERE name = ?", path_);
+  st.bind(1, status).bind(2, name);
+  st.run();
+}
+
+namespace {
+const char* kTaskColumns =
+    "campaign, task_id, seq, kind, run_id, depends_on, point, sample_seed, params_json, config_toml, status, attempts, exit_code, "
+    "error, worker, cycles_done, cycles_planned, wall_s";
+void put_task(sqlite3* db, const std::string& path, const TaskRecord& t) {
+  Stmt st(db, std::string("INSERT OR REPLACE INTO campaign_tasks(") + kTaskColumns + ") VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", path);
+  st.add(t.campaign).add(t.task_id).add(t.seq).add(t.kind).add(t.run_id).add(t.depends_on).add(t.point).add(t.sample_seed);
+  st.add(t.params_json).add(t.config_toml).add(t.status).add(t.attempts).add(t.exit_code).add(t.error).add(t.worker);
+  st.add(t.cycles_done).add(t.cycles_planned).add(t.wall_s);
+  st.run();
+}
+}  // namespace
+
+void ResultsDb::put_tasks(const std::vector<TaskRecord>& tasks) {
+  Transaction tx(db_, path_);
+  for (const TaskRecord& t : tasks) put_task(db_, path_, t);
+  tx.commit();
+}
+
+std::vector<TaskRecord> ResultsDb::read_tasks(const std::string& campaign) const {
+  std::vector<TaskRecord> out;
+  if (schema_version() < 2) return out;
+  Stmt st(db_, std::string("SELECT ") + kTaskColumns + " FROM campaign_tasks WHERE campaign = ? ORDER BY seq", path_);
+  st.bind(1, campaign);
+  while (st.row()) {
+    TaskRecord t;
+    int c = 0;
+    t.campaign = st.text(c++);
+    t.task_id = st.text(c++);
+    t.seq = st.integer(c++);
+    t.kind = st.text(c++);
+    t.run_id = st.text(c++);
+    t.depends_on = st.text(c++);
+    t.point = st.integer(c++);
+    t.sample_seed = st.integer(c++);
+    t.params_json = st.text(c++);
+    t.config_toml = st.text(c++);
+    t.status = st.text(c++);
+    t.attempts = st.integer(c++);
+    t.exit_code = st.integer(c++);
+    t.error = st.text(c++);
+    t.worker = st.text(c++);
+    t.cycles_done = st.integer(c++);
+    t.cycles_planned = st.integer(c++);
+    t.wall_s = st.real(c++);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+void ResultsDb::end_task(const TaskRecord& t, const std::string& case_db, const std::string& run_status) {
+  // ATTACH and DETACH cannot run inside a transaction: attach first, copy in one transaction.
+  bool attached = false;
+  if (!case_db.empty() && !t.run_id.empty()) {
+    Stmt st(db_, "ATTACH DATABASE ? AS casedb", path_);
+    st.bind(1, case_db);
+    st.run();
+    attached = true;
+  }
+  struct Detach {
+    ResultsDb* self;
+    bool on;
+    ~Detach() {
+      if (on) sqlite3_exec(self->db_, "DETACH DATABASE casedb", nullptr, nullptr, nullptr);
+    }
+  } detach{this, attached};
+  Transaction tx(db_, path_);
+  if (attached) {
+    bool has_run = false;
+    {
+      Stmt q(db_, "SELECT count(*) FROM casedb.sqlite_master WHERE type = 'table' AND name = 'runs'", path_);
+      has_run = q.row() && q.integer(0) > 0;
+    }
+    if (has_run) {
+      Stmt q(db_, "SELECT count(*) FROM casedb.runs WHERE run_id = ?", path_);
+      q.bind(1, t.run_id);
+      has_run = q.row() && q.integer(0) > 0;
+    }
+    if (has_run) {
+      for (const char* table : {"runs", "cycles", "hysteresis", "stages", "snapshots"}) {
+        Stmt del(db_, std::string("DELETE FROM main.") + table + " WHERE run_id = ?", path_);
+        del.bind(1, t.run_id);
+        del.run();
+        // The columns both hold (the case database is written by the same build; an older one
+        // may lack the newest columns, which then read NULL).
+        std::vector<std::string> mine, theirs;
+        for (auto& [schema, cols] : {std::pair{"main", &mine}, std::pair{"casedb", &theirs}}) {
+          Stmt ti(db_, std::string("PRAGMA ") + schema + ".table_info(" + table + ")", path_);
+          while (ti.row()) cols->push_back(ti.text(1));
+        }
+        std::string cols;
+        for (const std::string& c : mine)
+          if (std::find(theirs.begin(), theirs.end(), c) != theirs.end()) cols += (cols.empty() ? "" : ", ") + c;
+        if (cols.empty()) continue;
+        Stmt ins(db_, std::string("INSERT INTO main.") + table + "(" + cols + ") SELECT " + cols + " FROM casedb." + table +
+                          " WHERE run_id = ?", path_);
+        ins.bind(1, t.run_id);
+        ins.run();
+      }
+      if (!run_status.empty()) {
+        Stmt up(db_, "UPDATE main.runs SET status = ?, error = ? WHERE run_id = ?", path_);
+        up.bind(1, run_status).bind(2, t.error).bind(3, t.run_id);
+        up.run();
+      }
+    }
+  }
+  put_task(db_, path_, t);
+  tx.commit();
 }
 
 }  // namespace ts::results

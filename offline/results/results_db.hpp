@@ -9,7 +9,8 @@
 //
 // Versions (PRAGMA user_version): 0 = the bare contract tables (databases written by hand or by
 // other tools: still readable, upgraded in place on the first write); 1 = run provenance,
-// status and timings, per-cycle model outputs, stages, hysteresis samples, snapshots.
+// status and timings, per-cycle model outputs, stages, hysteresis samples, snapshots; 2 = the
+// campaign tables (campaigns, campaign_tasks) of `tracksettle-offline campaign`.
 #pragma once
 
 #include <cstdint>
@@ -21,7 +22,7 @@ struct sqlite3;
 
 namespace ts::results {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 // One row of `runs` (the run's identity, load case, provenance and outcome).
 struct RunRecord {
@@ -78,6 +79,30 @@ struct SnapshotRecord {
   std::string path;  // relative to the run's output directory
 };
 
+// One row of `campaigns`: a campaign's plan as it was first run.
+struct CampaignRecord {
+  std::string name, plan_file, plan_toml, design, code_version, created_utc;
+  std::string status = "running";  // running | stopped | finished (every task ended)
+  std::int64_t cases = 0;
+};
+
+// One row of `campaign_tasks`: a sample to prepare or a case to run, and where it stands.
+struct TaskRecord {
+  std::string campaign, task_id;
+  std::int64_t seq = 0;             // the task's place in the plan (the order it is handed out)
+  std::string kind;                 // "sample" | "case"
+  std::string run_id;               // case: its run in `runs`
+  std::string depends_on;           // case: the task_id of its sample ("" none)
+  std::int64_t point = -1, sample_seed = 0;
+  std::string params_json, config_toml;  // case: the varied values, the TRACK.toml it runs
+  std::string status = "pending";   // pending | running | finished | failed
+  std::int64_t attempts = 0;        // ends that counted against it (a crash, a kill)
+  std::int64_t exit_code = 0;       // of its last process (128 + signal when killed)
+  std::string error, worker;
+  std::int64_t cycles_done = 0, cycles_planned = 0;
+  double wall_s = 0.0;              // summed over its processes
+};
+
 // A run's curves as `fit --db` reads them.
 struct StoredRun {
   RunRecord run;
@@ -121,6 +146,20 @@ class ResultsDb {
   // Runs (all, or those named) with their curves, ordered by run_id; an unknown name throws.
   std::vector<StoredRun> read_runs(const std::vector<std::string>& only = {}) const;
   std::vector<CycleRecord> read_cycles(const std::string& run_id) const;
+
+  // Campaigns (schema 2).
+  std::optional<CampaignRecord> find_campaign(const std::string& name) const;
+  void put_campaign(const CampaignRecord& c);
+  void set_campaign_status(const std::string& name, const std::string& status);
+  // Tasks are keyed by (campaign, task_id): writing one again replaces it. One transaction.
+  void put_tasks(const std::vector<TaskRecord>& tasks);
+  std::vector<TaskRecord> read_tasks(const std::string& campaign) const;
+  // A task's row and, when `case_db` names a database that holds run `t.run_id` (the case's own
+  // results, written by `sim`), that run's rows (runs, cycles, hysteresis, stages, snapshots)
+  // copied in place of any this database held for it: all in one transaction, so the campaign
+  // database never holds a half-copied run. `run_status`, when not empty, overrides the copied
+  // run's status and error (a case that failed twice: "error").
+  void end_task(const TaskRecord& t, const std::string& case_db, const std::string& run_status = "");
 
  private:
   ResultsDb(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}

@@ -190,6 +190,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   rec.config_toml = read_file(c.file);
   rec.config_fingerprint = o.checkpoint.fingerprint;
   rec.code_version = TRACKSETTLE_VERSION;
+  rec.campaign = c.campaign;
+  rec.sample_seed = c.sample_seed;
   rec.ballast_height_m = c.ballast_height;
   rec.plate_width_m = m.plate_width();
   rec.box_width_m = m.width();

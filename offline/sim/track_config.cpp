@@ -22,6 +22,9 @@ TrackConfig load_track_config(const std::string& file) {
   c.sample = relative(top.string("sample"));
   if (!std::filesystem::exists(c.sample)) top.fail("sample", "no such file: " + c.sample);
   c.run_id = top.string_or("run_id", "");
+  c.campaign = top.string_or("campaign", "");
+  c.sample_seed = top.integer_or("sample_seed", 0);
+  if (c.sample_seed < 0) top.fail("sample_seed", "must be >= 0 (the prepared sample's seed, provenance only)");
   if (auto t = top.table("ballast")) {
     c.ballast_height = t->number_or("height", c.ballast_height);
     if (!(c.ballast_height > 0.0)) t->fail("height", "must be > 0 (m)");

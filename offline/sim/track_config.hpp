@@ -70,6 +70,9 @@ struct TrackConfig {
   int hysteresis_samples = 64;       // per recorded cycle
   bool vtk = true;
   std::string run_id;                // default: the output directory's name
+  // Provenance a campaign writes into each case (runs.campaign, runs.sample_seed).
+  std::string campaign;
+  std::int64_t sample_seed = 0;
 };
 
 // Throws io::InputError "FILE: key = value: problem" (exit 2).

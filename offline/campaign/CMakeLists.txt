@@ -1,0 +1,16 @@
+# Calibration campaigns (`tracksettle-offline campaign`): plans, the task farm, local and MPI workers.
+add_library(ts_campaign STATIC plan.cpp farm.cpp task_process.cpp campaign.cpp mpi_farm.cpp)
+target_include_directories(ts_campaign PUBLIC ${PROJECT_SOURCE_DIR}/offline)
+target_link_libraries(ts_campaign PUBLIC ts_results ts_common PRIVATE ts_warnings)
+target_compile_definitions(ts_campaign PRIVATE TRACKSETTLE_VERSION="${TRACKSETTLE_VERSION}")
+# MPI is optional: without it `campaign` runs on local workers and says so under mpirun.
+if(TRACKSETTLE_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND)
+  target_link_libraries(ts_campaign PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(ts_campaign PUBLIC TS_HAVE_MPI=1)
+  message(STATUS "tracksettle: campaigns with MPI (${MPI_CXX_LIBRARY_VERSION_STRING})")
+else()
+  message(STATUS "tracksettle: campaigns without MPI (local workers only)")
+endif()

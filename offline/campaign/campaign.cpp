@@ -1,0 +1,393 @@
+#include "campaign/campaign.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "campaign/farm.hpp"
+#include "campaign/plan.hpp"
+#include "common/input.hpp"
+#include "results/results_db.hpp"
+
+namespace ts::campaign {
+namespace fs = std::filesystem;
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_campaign_signal(int) { g_stop = 1; }
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Writes `text` to `p` unless it already holds it (atomically: a temporary, then rename).
+void write_if_changed(const fs::path& p, const std::string& text) {
+  if (fs::exists(p) && read_text(p) == text) return;
+  const fs::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    o << text;
+    if (!o.flush()) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, p);
+}
+
+// One coordinator per campaign directory: a second one waits for the first one's task
+// processes to stop (they hold the lock too: the descriptor is inherited), then gives up.
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& p) {
+    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);  // no O_CLOEXEC: the task processes keep it
+    if (fd_ < 0) throw std::runtime_error(p.string() + ": cannot open the campaign's lock file");
+    for (int k = 0; ::flock(fd_, LOCK_EX | LOCK_NB) != 0; ++k) {
+      if (k == 0) std::fprintf(stderr, "campaign: %s is in use (another campaign process, or task processes still stopping); waiting up to 60 s\n", p.parent_path().c_str());
+      if (k >= 600) throw std::runtime_error(p.parent_path().string() + ": the campaign directory is in use by another campaign process");
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  ~DirLock() { ::close(fd_); }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+std::int64_t track_cycles(const Plan& p) {
+  if (p.cycles > 0) return p.cycles;
+  const toml::table t = io::parse_toml_file(p.track);
+  return t["load"]["cycles"].value_or<std::int64_t>(10000);
+}
+
+std::string sample_task_id(std::int64_t seed) { return "sample-s" + std::to_string(seed); }
+
+// The tasks of a plan: one sample per seed, then the cases.
+std::vector<results::TaskRecord> tasks_of(const Plan& p) {
+  std::vector<results::TaskRecord> out;
+  for (std::int64_t seed : p.seeds) {
+    results::TaskRecord t;
+    t.campaign = p.name;
+    t.task_id = sample_task_id(seed);
+    t.kind = "sample";
+    t.sample_seed = seed;
+    t.params_json = "{\"seed\": " + std::to_string(seed) + "}";
+    toml::table s = io::parse_toml_file(p.sample);
+    if (!s.contains("sample")) s.insert("sample", toml::table{});
+    toml::table* st = s["sample"].as_table();
+    if (st == nullptr) throw io::InputError(p.file + ": sample = " + p.sample + ": `sample` there is not a table");
+    st->insert_or_assign("seed", seed);
+    std::ostringstream o;
+    o << "# Sample of campaign " << p.name << ", seed " << seed << " (from " << fs::path(p.sample).filename().string() << ")\n" << s << "\n";
+    t.config_toml = o.str();
+    out.push_back(std::move(t));
+  }
+  const std::int64_t cycles = track_cycles(p);
+  std::string own_sample;
+  if (p.seeds.empty()) {
+    const toml::table t = io::parse_toml_file(p.track);
+    const auto s = t["sample"].value<std::string>();
+    if (!s) throw io::InputError(p.file + ": track = " + p.track + ": it names no `sample` (give the plan a `sample` to prepare)");
+    fs::path sp = *s;
+    if (sp.is_relative()) sp = fs::path(p.track).parent_path() / sp;
+    own_sample = fs::absolute(sp).lexically_normal().string();
+  }
+  for (const Case& c : p.cases) {
+    results::TaskRecord t;
+    t.campaign = p.name;
+    t.task_id = c.id;
+    t.kind = "case";
+    t.run_id = run_id(p, c);
+    t.point = c.point;
+    t.sample_seed = c.sample_seed;
+    t.params_json = values_json(p, c);
+    if (c.sample_seed > 0) t.depends_on = sample_task_id(c.sample_seed);
+    // Relative to the case's config file (DIR/cases/c001.toml): the campaign directory moves whole.
+    const std::string sample = c.sample_seed > 0 ? "../samples/seed-" + std::to_string(c.sample_seed) + "/sample.toml" : own_sample;
+    t.config_toml = case_track_toml(p, c, sample);
+    t.cycles_planned = cycles;
+    out.push_back(std::move(t));
+  }
+  for (std::size_t k = 0; k < out.size(); ++k) out[k].seq = static_cast<std::int64_t>(k);
+  return out;
+}
+
+Launch launch_of(const results::TaskRecord& t, const fs::path& dir, const Plan& p) {
+  Launch l;
+  if (t.kind == "sample") {
+    const fs::path d = dir / "samples" / ("seed-" + std::to_string(t.sample_seed));
+    l.args = {"sample", "--config", d.string() + ".toml", "--out", d.string(), "--quiet", "--no-vtk"};
+    if (p.keep_samples) l.args.push_back("--keep");
+    l.out_dir = d.string();
+    l.checkpoint = (d / "checkpoint.bin").string();
+    l.log = d.string() + ".log";
+  } else {
+    const fs::path d = dir / "cases" / t.task_id;
+    l.args = {"sim", "--config", d.string() + ".toml", "--out", d.string(), "--quiet", "--threads", std::to_string(p.threads),
+              "--checkpoint-every", std::to_string(p.checkpoint_every)};
+    l.out_dir = d.string();
+    l.checkpoint = (d / "checkpoint.bin").string();
+    l.log = d.string() + ".log";
+    l.result_db = (d / "results.sqlite").string();
+    l.run_id = t.run_id;
+  }
+  l.threads = p.threads;
+  return l;
+}
+
+std::string format_duration(double s) {
+  char buf[32];
+  if (!std::isfinite(s)) return "?";
+  if (s < 90) std::snprintf(buf, sizeof buf, "%.0f s", s);
+  else if (s < 5400) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  return buf;
+}
+
+class LocalWorkers final : public Workers {
+ public:
+  explicit LocalWorkers(int jobs) : exe_(self_exe()), slots_(static_cast<std::size_t>(jobs)) {}
+  std::optional<std::string> free_slot() override {
+    for (std::size_t k = 0; k < slots_.size(); ++k)
+      if (!slots_[k]) return "local-" + std::to_string(k + 1);
+    return std::nullopt;
+  }
+  void start(const std::string& slot, const Launch& l) override {
+    slots_[std::stoul(slot.substr(6)) - 1] = std::make_unique<TaskProcess>(l, exe_);
+  }
+  std::vector<Ended> poll() override {
+    std::vector<Ended> out;
+    for (auto& s : slots_) {
+      if (!s) continue;
+      const std::optional<int> rc = s->poll();
+      if (!rc) continue;
+      Ended e;
+      e.task = s->launch().task;
+      e.exit_code = *rc;
+      e.stopped = s->stopped_by_campaign();
+      e.wall_s = s->wall_s();
+      e.message = log_message(s->launch().log);
+      e.case_db = s->launch().result_db;
+      out.push_back(std::move(e));
+      s.reset();
+    }
+    return out;
+  }
+  std::vector<std::pair<std::int64_t, std::int64_t>> progress() override {
+    std::vector<std::pair<std::int64_t, std::int64_t>> out;
+    for (auto& s : slots_)
+      if (s) out.emplace_back(s->launch().task, s->cycles_done());
+    return out;
+  }
+  void stop_all() override {
+    for (auto& s : slots_)
+      if (s) s->stop();
+  }
+  std::size_t busy() const override {
+    std::size_t n = 0;
+    for (const auto& s : slots_) n += s ? 1 : 0;
+    return n;
+  }
+  std::string describe() const override { return std::to_string(slots_.size()) + " local worker(s)"; }
+
+ private:
+  std::string exe_;
+  std::vector<std::unique_ptr<TaskProcess>> slots_;
+};
+
+std::string exit_text(int code) {
+  if (code > 128) return "killed by signal " + std::to_string(code - 128);
+  return "exit " + std::to_string(code);
+}
+
+}  // namespace
+
+std::unique_ptr<Workers> local_workers(int jobs) { return std::make_unique<LocalWorkers>(jobs); }
+
+bool under_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE", "MPI_LOCALNRANKS"})
+    if (std::getenv(v) != nullptr) return true;
+  return false;
+}
+
+int run_campaign(const Options& o, Workers& workers) {
+  auto log = [&](const std::string& s) {
+    if (o.progress) std::fprintf(stderr, "campaign: %s\n", s.c_str());
+  };
+  const Plan plan = load_plan(o.plan);
+  const fs::path dir = fs::absolute(o.out.empty() ? fs::absolute(o.db).parent_path() / plan.name : fs::path(o.out)).lexically_normal();
+  fs::create_directories(dir / "samples");
+  fs::create_directories(dir / "cases");
+  DirLock lock(dir / "campaign.lock");
+  std::vector<results::TaskRecord> want = tasks_of(plan);
+
+  results::ResultsDb db = results::ResultsDb::open(o.db);
+  std::vector<results::TaskRecord> stored;
+  if (auto prior = db.find_campaign(plan.name)) {
+    stored = db.read_tasks(plan.name);
+    bool same = stored.size() == want.size();
+    std::string first;
+    for (std::size_t k = 0; same && k < want.size(); ++k) {
+      same = stored[k].task_id == want[k].task_id && stored[k].config_toml == want[k].config_toml;
+      if (!same) first = want[k].task_id;
+    }
+    if (!same)
+      throw io::InputError(o.plan + ": the plan differs from the one campaign \"" + plan.name + "\" began with in " + o.db +
+                           (first.empty() ? " (another number of tasks)" : " (task " + first + " differs)") +
+                           "; give the changed plan another name");
+    const std::size_t ended = static_cast<std::size_t>(std::count_if(stored.begin(), stored.end(), [](const results::TaskRecord& t) {
+      return t.status == "finished" || t.status == "failed";
+    }));
+    log("resuming campaign " + plan.name + ": " + std::to_string(ended) + " of " + std::to_string(stored.size()) + " tasks ended");
+  } else {
+    results::CampaignRecord c;
+    c.name = plan.name;
+    c.plan_file = fs::absolute(o.plan).string();
+    c.plan_toml = plan.text;
+    c.design = plan.design;
+    c.cases = static_cast<std::int64_t>(plan.cases.size());
+    c.code_version = TRACKSETTLE_VERSION;
+    c.created_utc = results::utc_now();
+    db.put_campaign(c);
+    db.put_tasks(want);
+    stored = want;
+  }
+  db.set_campaign_status(plan.name, "running");
+  for (const results::TaskRecord& t : want) {
+    const fs::path cfg = t.kind == "sample" ? dir / "samples" / ("seed-" + std::to_string(t.sample_seed) + ".toml")
+                                            : dir / "cases" / (t.task_id + ".toml");
+    write_if_changed(cfg, t.config_toml);
+  }
+  Farm farm(std::move(stored));
+  db.put_tasks(farm.tasks());
+  log(plan.name + ": " + std::to_string(plan.cases.size()) + " cases (" + std::to_string(plan.cases.size() / std::max<std::size_t>(1, plan.seeds.size())) +
+      " design points x " + std::to_string(std::max<std::size_t>(1, plan.seeds.size())) + " sample seeds, " + plan.design + "), " +
+      std::to_string(plan.seeds.size()) + " samples, on " + workers.describe() + "; directory " + dir.string());
+
+  g_stop = 0;
+  std::signal(SIGINT, on_campaign_signal);
+  std::signal(SIGTERM, on_campaign_signal);
+  std::signal(SIGHUP, on_campaign_signal);
+  bool stopping = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_print = t0;
+  std::int64_t planned = 0, done_at_start = 0;
+  for (const results::TaskRecord& t : farm.tasks())
+    if (t.kind == "case") {
+      planned += t.cycles_planned;
+      if (t.status == "finished" || t.status == "failed") done_at_start += t.cycles_planned;
+    }
+  std::map<std::int64_t, std::int64_t> running_cycles;
+  while (true) {
+    if (g_stop && !stopping) {
+      stopping = true;
+      log("stopping: the running tasks checkpoint and stop (rerun the same command to resume)");
+      workers.stop_all();
+    }
+    while (!stopping) {
+      const std::optional<std::string> slot = workers.free_slot();
+      if (!slot) break;
+      const std::optional<std::size_t> k = farm.take(*slot);
+      if (!k) break;
+      results::TaskRecord& t = farm.task(*k);
+      Launch l = launch_of(t, dir, plan);
+      l.task = static_cast<std::int64_t>(*k);
+      db.put_tasks({t});
+      workers.start(*slot, l);
+      log(t.task_id + " started on " + *slot + (fs::exists(l.checkpoint) ? " (resumed from its checkpoint)" : ""));
+    }
+    for (const Ended& e : workers.poll()) {
+      const std::size_t k = static_cast<std::size_t>(e.task);
+      results::TaskRecord& t = farm.task(k);
+      const Ending how = classify(e.exit_code, e.stopped);
+      std::string message = e.message;
+      std::optional<results::RunRecord> run;
+      if (t.kind == "case" && !e.case_db.empty() && fs::exists(e.case_db)) {
+        try {
+          run = results::ResultsDb::open_read(e.case_db).find_run(t.run_id);
+        } catch (const std::exception&) {
+        }
+      }
+      if (how == Ending::BallastFailed && run && !run->error.empty()) message = "the ballast failed: " + run->error;
+      const std::vector<std::size_t> changed = farm.end(k, how, e.exit_code, message, e.wall_s);
+      if (run) t.cycles_done = run->cycles_done;
+      running_cycles.erase(e.task);
+      std::string merge, run_status;
+      if (t.kind == "case" && (t.status == "finished" || (t.status == "failed" && how != Ending::Refused))) {
+        merge = e.case_db;
+        if (how == Ending::Crashed) run_status = "error";  // failed twice: its rows so far, marked
+      }
+      db.end_task(t, merge, run_status);
+      std::vector<results::TaskRecord> more;
+      for (std::size_t j = 1; j < changed.size(); ++j) more.push_back(farm.task(changed[j]));
+      if (!more.empty()) db.put_tasks(more);
+      if (how == Ending::Stopped) log(t.task_id + " stopped (checkpointed)");
+      else if (t.status == "finished") log(t.task_id + " finished (" + std::to_string(t.cycles_done) + " cycles, " + format_duration(e.wall_s) + ")");
+      else if (t.status == "failed") log(t.task_id + " failed: " + t.error);
+      else log(t.task_id + " ended (" + exit_text(e.exit_code) + ": " + message + "); handed out again (attempt " + std::to_string(t.attempts + 1) + " of " + std::to_string(Farm::kMaxAttempts) + ")");
+      for (std::size_t j = 1; j < changed.size(); ++j) log(farm.task(changed[j]).task_id + " failed: " + farm.task(changed[j]).error);
+    }
+    if (stopping && workers.busy() == 0) break;
+    if (!stopping && farm.all_ended()) break;
+    const auto now = std::chrono::steady_clock::now();
+    if (o.progress && now - last_print > std::chrono::seconds(5)) {
+      last_print = now;
+      std::int64_t done = 0;
+      for (const results::TaskRecord& t : farm.tasks())
+        if (t.kind == "case" && (t.status == "finished" || t.status == "failed")) done += t.cycles_planned;
+      std::string run_list;
+      for (const auto& [task, cycles] : workers.progress()) {
+        running_cycles[task] = std::max<std::int64_t>(0, cycles);
+        const results::TaskRecord& t = farm.task(static_cast<std::size_t>(task));
+        run_list += (run_list.empty() ? "" : ", ") + t.task_id + (t.kind == "case" ? " " + std::to_string(std::max<std::int64_t>(0, cycles)) + "/" + std::to_string(t.cycles_planned) : "");
+      }
+      for (const auto& [task, cycles] : running_cycles) done += cycles;
+      const double el = std::chrono::duration<double>(now - t0).count();
+      const double rate = static_cast<double>(done - done_at_start) / el;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%zu of %zu cases ended (%zu failed); %.3g cycles/s; ETA %s", farm.count("finished") + farm.count("failed") -
+                    static_cast<std::size_t>(std::count_if(farm.tasks().begin(), farm.tasks().end(), [](const results::TaskRecord& t) {
+                      return t.kind == "sample" && (t.status == "finished" || t.status == "failed");
+                    })), plan.cases.size(), farm.count("failed"), rate, rate > 0 ? format_duration(static_cast<double>(planned - done) / rate).c_str() : "?");
+      log(std::string(buf) + (run_list.empty() ? "" : "; running " + run_list));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGHUP, SIG_DFL);
+  const bool ended = farm.all_ended();
+  db.set_campaign_status(plan.name, ended ? "finished" : "stopped");
+  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::size_t errors = 0;
+  std::printf("campaign %s: %s after %s; database %s, directory %s\n", plan.name.c_str(), ended ? "every task ended" : "stopped",
+              format_duration(el).c_str(), o.db.c_str(), dir.c_str());
+  std::printf("%-10s %-8s %-9s %8s %9s  %s\n", "task", "status", "seed", "cycles", "wall_s", "values / error");
+  for (const results::TaskRecord& t : farm.tasks()) {
+    std::printf("%-10s %-8s %-9lld %8lld %9.1f  %s\n", t.task_id.c_str(), t.status.c_str(), static_cast<long long>(t.sample_seed),
+                static_cast<long long>(t.cycles_done), t.wall_s, t.status == "failed" ? t.error.c_str() : t.params_json.c_str());
+    if (t.status == "failed" && t.exit_code != 5) ++errors;
+  }
+  if (!ended) return 130;
+  if (errors > 0) {
+    std::fprintf(stderr, "campaign: %zu task(s) failed with an error (campaign_tasks.error in %s)\n", errors, o.db.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace ts::campaign

@@ -1,0 +1,223 @@
+// The campaign as an MPI task farm: rank 0 runs the coordinator (campaign.cpp) over the other
+// ranks, each of which runs one task at a time as a child process (task_process.hpp) and sends
+// back its end and the case's results database. Rank 0 alone writes the campaign database.
+//
+// Messages (tags): 0 -> w  kTask (a Launch), kStop (checkpoint and stop the current task),
+//                          kExit (no more tasks);
+//                  w -> 0  kProgress ("task cycles"), kDone (a header) then kDb (the case's
+//                          results database, the file's bytes; empty when it has none).
+// Every rank waits with MPI_Iprobe and a short sleep, never in a blocking receive: OpenMPI's
+// blocking calls poll a core at 100 %, and a rank that waits must leave the cores to the tasks.
+#include "campaign/campaign.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#ifdef TS_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace ts::campaign {
+
+#ifndef TS_HAVE_MPI
+
+int run_mpi(const Options&) {
+  throw std::runtime_error("this build of tracksettle-offline has no MPI (configure with libopenmpi-dev installed); run "
+                           "the campaign with --jobs N instead");
+}
+
+#else
+
+namespace {
+
+enum Tag : int { kTask = 1, kStop = 2, kExit = 3, kProgress = 4, kDone = 5, kDb = 6 };
+
+void send(const std::string& s, int to, int tag) {
+  MPI_Send(s.data(), static_cast<int>(s.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+}
+
+std::string receive(int from, int tag, MPI_Status* st = nullptr) {
+  MPI_Status s;
+  MPI_Probe(from, tag, MPI_COMM_WORLD, &s);
+  int n = 0;
+  MPI_Get_count(&s, MPI_BYTE, &n);
+  std::string b(static_cast<std::size_t>(n), '\0');
+  MPI_Recv(b.data(), n, MPI_BYTE, s.MPI_SOURCE, s.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  if (st) *st = s;
+  return b;
+}
+
+// Non-blocking: whether a message waits (any source when from < 0).
+bool waiting(int from, int tag, MPI_Status* st) {
+  int flag = 0;
+  MPI_Iprobe(from < 0 ? MPI_ANY_SOURCE : from, tag < 0 ? MPI_ANY_TAG : tag, MPI_COMM_WORLD, &flag, st);
+  return flag != 0;
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class MpiWorkers final : public Workers {
+ public:
+  explicit MpiWorkers(int ranks) : busy_(static_cast<std::size_t>(ranks), -1) {}
+  std::optional<std::string> free_slot() override {
+    for (std::size_t r = 1; r < busy_.size(); ++r)
+      if (busy_[r] < 0) return "rank-" + std::to_string(r);
+    return std::nullopt;
+  }
+  void start(const std::string& slot, const Launch& l) override {
+    const int r = std::stoi(slot.substr(5));
+    busy_[static_cast<std::size_t>(r)] = l.task;
+    launches_[l.task] = l;
+    send(l.encode(), r, kTask);
+  }
+  std::vector<Ended> poll() override {
+    std::vector<Ended> out;
+    MPI_Status st;
+    while (waiting(-1, kProgress, &st)) {
+      std::istringstream in(receive(st.MPI_SOURCE, kProgress));
+      std::int64_t task = 0, cycles = 0;
+      in >> task >> cycles;
+      progress_[task] = cycles;
+    }
+    while (waiting(-1, kDone, &st)) {
+      const int r = st.MPI_SOURCE;
+      std::istringstream in(receive(r, kDone));
+      Ended e;
+      int stopped = 0;
+      in >> e.task >> e.exit_code >> stopped >> e.wall_s;
+      e.stopped = stopped != 0;
+      in.get();
+      std::getline(in, e.message, '\0');
+      const std::string db = receive(r, kDb);
+      const Launch& l = launches_[e.task];
+      if (!db.empty() && !l.result_db.empty()) {
+        // The case's results as the worker sent them, beside its directory (rank 0 need not see
+        // the worker's files to store them).
+        e.case_db = l.out_dir + ".received.sqlite";
+        std::ofstream o(e.case_db, std::ios::binary | std::ios::trunc);
+        o << db;
+        if (!o.flush()) throw std::runtime_error(e.case_db + ": cannot write the received results");
+      }
+      busy_[static_cast<std::size_t>(r)] = -1;
+      progress_.erase(e.task);
+      out.push_back(std::move(e));
+    }
+    return out;
+  }
+  std::vector<std::pair<std::int64_t, std::int64_t>> progress() override {
+    std::vector<std::pair<std::int64_t, std::int64_t>> out;
+    for (std::size_t r = 1; r < busy_.size(); ++r)
+      if (busy_[r] >= 0) out.emplace_back(busy_[r], progress_.count(busy_[r]) ? progress_[busy_[r]] : -1);
+    return out;
+  }
+  void stop_all() override {
+    for (std::size_t r = 1; r < busy_.size(); ++r)
+      if (busy_[r] >= 0) send("", static_cast<int>(r), kStop);
+  }
+  std::size_t busy() const override {
+    std::size_t n = 0;
+    for (std::size_t r = 1; r < busy_.size(); ++r) n += busy_[r] >= 0 ? 1 : 0;
+    return n;
+  }
+  std::string describe() const override { return std::to_string(busy_.size() - 1) + " MPI worker rank(s)"; }
+  void release_all() {
+    for (std::size_t r = 1; r < busy_.size(); ++r) send("", static_cast<int>(r), kExit);
+  }
+
+ private:
+  std::vector<std::int64_t> busy_;  // per rank: the task it runs, -1 idle (rank 0: the coordinator)
+  std::map<std::int64_t, Launch> launches_;
+  std::map<std::int64_t, std::int64_t> progress_;
+};
+
+void worker_loop() {
+  const std::string exe = self_exe();
+  MPI_Status st;
+  while (true) {
+    if (!waiting(0, -1, &st)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      continue;
+    }
+    const std::string msg = receive(0, st.MPI_TAG);
+    if (st.MPI_TAG == kExit) return;
+    if (st.MPI_TAG != kTask) continue;  // a stop for a task that already ended
+    const Launch l = Launch::decode(msg);
+    int rc = 0;
+    bool stopped = false;
+    double wall = 0.0;
+    std::string message;
+    try {
+      TaskProcess p(l, exe);
+      auto last = std::chrono::steady_clock::now();
+      while (true) {
+        if (const std::optional<int> r = p.poll()) {
+          rc = *r;
+          break;
+        }
+        if (waiting(0, kStop, &st)) {
+          receive(0, kStop);
+          p.stop();
+        }
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last > std::chrono::seconds(2)) {
+          last = now;
+          send(std::to_string(l.task) + " " + std::to_string(p.cycles_done()), 0, kProgress);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      stopped = p.stopped_by_campaign();
+      wall = p.wall_s();
+      message = log_message(l.log);
+    } catch (const std::exception& e) {
+      rc = 1;
+      message = e.what();
+    }
+    std::ostringstream h;
+    h << l.task << ' ' << rc << ' ' << (stopped ? 1 : 0) << ' ' << wall << ' ' << message << '\0';
+    send(h.str(), 0, kDone);
+    send(!l.result_db.empty() && std::filesystem::exists(l.result_db) ? read_bytes(l.result_db) : std::string(), 0, kDb);
+  }
+}
+
+}  // namespace
+
+int run_mpi(const Options& o) {
+  int provided = 0;
+  MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SINGLE, &provided);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (rank != 0) {
+    worker_loop();
+    MPI_Finalize();
+    return 0;
+  }
+  int rc = 0;
+  MpiWorkers w(size);
+  try {
+    if (size < 2) throw std::runtime_error("campaign under mpirun needs at least 2 ranks (rank 0 coordinates, the others run cases)");
+    rc = run_campaign(o, w);
+  } catch (...) {
+    w.release_all();
+    MPI_Finalize();
+    throw;
+  }
+  w.release_all();
+  MPI_Finalize();
+  return rc;
+}
+
+#endif
+
+}  // namespace ts::campaign
