@@ -293,9 +293,9 @@ int run_campaign(const Options& o, Workers& workers) {
     }
   std::map<std::int64_t, std::int64_t> running_cycles;
   while (true) {
-    if (g_stop && !stopping) {
+    if ((g_stop || !workers.any_alive()) && !stopping) {
       stopping = true;
-      log("stopping: the running tasks checkpoint and stop (rerun the same command to resume)");
+      log(std::string(g_stop ? "stopping" : "no workers left") + ": the running tasks checkpoint and stop (rerun the same command to resume)");
       workers.stop_all();
     }
     while (!stopping) {

@@ -42,6 +42,8 @@ class Workers {
   virtual void stop_all() = 0;            // asks every running task to checkpoint and stop
   virtual std::size_t busy() const = 0;
   virtual std::string describe() const = 0;
+  // False once every worker has left (MPI ranks that were signalled): the campaign then stops.
+  virtual bool any_alive() const { return true; }
 };
 
 std::unique_ptr<Workers> local_workers(int jobs);

@@ -5,12 +5,14 @@
 // Messages (tags): 0 -> w  kTask (a Launch), kStop (checkpoint and stop the current task),
 //                          kExit (no more tasks);
 //                  w -> 0  kProgress ("task cycles"), kDone (a header) then kDb (the case's
-//                          results database, the file's bytes; empty when it has none).
+//                          results database, the file's bytes; empty when it has none), kGone
+//                          (the rank was signalled: its task checkpointed and reported, it leaves).
 // Every rank waits with MPI_Iprobe and a short sleep, never in a blocking receive: OpenMPI's
 // blocking calls poll a core at 100 %, and a rank that waits must leave the cores to the tasks.
 #include "campaign/campaign.hpp"
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -36,7 +38,10 @@ int run_mpi(const Options&) {
 
 namespace {
 
-enum Tag : int { kTask = 1, kStop = 2, kExit = 3, kProgress = 4, kDone = 5, kDb = 6 };
+enum Tag : int { kTask = 1, kStop = 2, kExit = 3, kProgress = 4, kDone = 5, kDb = 6, kGone = 7 };
+
+volatile std::sig_atomic_t g_worker_stop = 0;
+extern "C" void on_worker_signal(int) { g_worker_stop = 1; }
 
 void send(const std::string& s, int to, int tag) {
   MPI_Send(s.data(), static_cast<int>(s.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
@@ -69,10 +74,10 @@ std::string read_bytes(const std::string& path) {
 
 class MpiWorkers final : public Workers {
  public:
-  explicit MpiWorkers(int ranks) : busy_(static_cast<std::size_t>(ranks), -1) {}
+  explicit MpiWorkers(int ranks) : busy_(static_cast<std::size_t>(ranks), -1), alive_(static_cast<std::size_t>(ranks), true) {}
   std::optional<std::string> free_slot() override {
     for (std::size_t r = 1; r < busy_.size(); ++r)
-      if (busy_[r] < 0) return "rank-" + std::to_string(r);
+      if (busy_[r] < 0 && alive_[r]) return "rank-" + std::to_string(r);
     return std::nullopt;
   }
   void start(const std::string& slot, const Launch& l) override {
@@ -113,6 +118,12 @@ class MpiWorkers final : public Workers {
       progress_.erase(e.task);
       out.push_back(std::move(e));
     }
+    // A rank leaves only after reporting its task (messages from one rank arrive in order).
+    while (waiting(-1, kGone, &st)) {
+      receive(st.MPI_SOURCE, kGone);
+      alive_[static_cast<std::size_t>(st.MPI_SOURCE)] = false;
+      std::fprintf(stderr, "campaign: rank %d was signalled and left\n", st.MPI_SOURCE);
+    }
     return out;
   }
   std::vector<std::pair<std::int64_t, std::int64_t>> progress() override {
@@ -131,20 +142,51 @@ class MpiWorkers final : public Workers {
     return n;
   }
   std::string describe() const override { return std::to_string(busy_.size() - 1) + " MPI worker rank(s)"; }
+  bool any_alive() const override {
+    for (std::size_t r = 1; r < alive_.size(); ++r)
+      if (alive_[r]) return true;
+    return false;
+  }
   void release_all() {
+    // Every rank, those that left too: they wait for it before MPI_Finalize.
     for (std::size_t r = 1; r < busy_.size(); ++r) send("", static_cast<int>(r), kExit);
   }
 
  private:
   std::vector<std::int64_t> busy_;  // per rank: the task it runs, -1 idle (rank 0: the coordinator)
+  std::vector<bool> alive_;         // per rank: false once it has left (kGone)
   std::map<std::int64_t, Launch> launches_;
   std::map<std::int64_t, std::int64_t> progress_;
 };
 
+// A signalled worker (a scheduler's SIGTERM reaches every rank) stops its task so that it
+// checkpoints, reports it, and leaves; rank 0 hands it nothing more.
 void worker_loop() {
   const std::string exe = self_exe();
+  std::signal(SIGTERM, on_worker_signal);
+  std::signal(SIGINT, on_worker_signal);
   MPI_Status st;
   while (true) {
+    if (g_worker_stop) {
+      send("", 0, kGone);
+      // Rank 0 may still send (a task handed out before it saw kGone, then kExit): drain until kExit.
+      while (true) {
+        if (!waiting(0, -1, &st)) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          continue;
+        }
+        const int tag = st.MPI_TAG;
+        const std::string m = receive(0, tag);
+        if (tag == kExit) return;
+        if (tag == kTask) {  // not run: reported as stopped, so it goes back to pending
+          const Launch l = Launch::decode(m);
+          std::ostringstream h;
+          h << l.task << ' ' << 130 << ' ' << 1 << ' ' << 0.0 << ' ' << "the worker rank was signalled" << '\0';
+          send(h.str(), 0, kDone);
+          send(std::string(), 0, kDb);
+        }
+      }
+    }
     if (!waiting(0, -1, &st)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       continue;
@@ -169,6 +211,7 @@ void worker_loop() {
           receive(0, kStop);
           p.stop();
         }
+        if (g_worker_stop && !p.stopped_by_campaign()) p.stop();
         const auto now = std::chrono::steady_clock::now();
         if (now - last > std::chrono::seconds(2)) {
           last = now;
