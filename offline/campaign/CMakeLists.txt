@@ -1,7 +1,7 @@
 # Calibration campaigns (`tracksettle-offline campaign`): plans, the task farm, local and MPI workers.
 add_library(ts_campaign STATIC plan.cpp farm.cpp task_process.cpp campaign.cpp mpi_farm.cpp)
 target_include_directories(ts_campaign PUBLIC ${PROJECT_SOURCE_DIR}/offline)
-target_link_libraries(ts_campaign PUBLIC ts_results ts_common PRIVATE ts_warnings)
+target_link_libraries(ts_campaign PUBLIC ts_results ts_common ts_sim PRIVATE ts_warnings)
 target_compile_definitions(ts_campaign PRIVATE TRACKSETTLE_VERSION="${TRACKSETTLE_VERSION}")
 # MPI is optional: without it `campaign` runs on local workers and says so under mpirun.
 if(TRACKSETTLE_MPI)

@@ -4,6 +4,9 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,6 +23,7 @@
 #include "campaign/plan.hpp"
 #include "common/input.hpp"
 #include "results/results_db.hpp"
+#include "sim/track_config.hpp"
 
 namespace ts::campaign {
 namespace fs = std::filesystem;
@@ -51,12 +55,12 @@ void write_if_changed(const fs::path& p, const std::string& text) {
 // processes to stop (they hold the lock too: the descriptor is inherited), then gives up.
 class DirLock {
  public:
-  explicit DirLock(const fs::path& p) {
+  DirLock(const fs::path& p, const std::string& what) {
     fd_ = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);  // no O_CLOEXEC: the task processes keep it
-    if (fd_ < 0) throw std::runtime_error(p.string() + ": cannot open the campaign's lock file");
+    if (fd_ < 0) throw io::InputError(p.string() + ": cannot open the campaign's lock file: " + std::strerror(errno));
     for (int k = 0; ::flock(fd_, LOCK_EX | LOCK_NB) != 0; ++k) {
-      if (k == 0) std::fprintf(stderr, "campaign: %s is in use (another campaign process, or task processes still stopping); waiting up to 60 s\n", p.parent_path().c_str());
-      if (k >= 600) throw std::runtime_error(p.parent_path().string() + ": the campaign directory is in use by another campaign process");
+      if (k == 0) std::fprintf(stderr, "campaign: %s is in use (another campaign process, or task processes still stopping); waiting up to 60 s\n", what.c_str());
+      if (k >= 600) throw std::runtime_error(what + " is in use by another campaign process");
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   }
@@ -179,6 +183,8 @@ class LocalWorkers final : public Workers {
       e.task = s->launch().task;
       e.exit_code = *rc;
       e.stopped = s->stopped_by_campaign();
+      e.signaled = s->signaled();
+      e.resumed = s->resumed();
       e.wall_s = s->wall_s();
       e.message = log_message(s->launch().log);
       e.case_db = s->launch().result_db;
@@ -209,9 +215,38 @@ class LocalWorkers final : public Workers {
   std::vector<std::unique_ptr<TaskProcess>> slots_;
 };
 
-std::string exit_text(int code) {
-  if (code > 128) return "killed by signal " + std::to_string(code - 128);
-  return "exit " + std::to_string(code);
+// Every case's TRACK.toml through sim's own reader before anything is written: when every case
+// is refused (an unknown key, a value no case accepts) the plan is wrong, exit 2. A plan where
+// only some cases are refused runs; those fail alone with the same message from sim.
+void check_cases(const Plan& p, const std::vector<results::TaskRecord>& tasks) {
+  const fs::path probe = fs::temp_directory_path() / ("ts_campaign_check_" + std::to_string(::getpid()) + ".toml");
+  std::size_t cases = 0, refused = 0;
+  std::string first;
+  const std::string sample = fs::absolute(p.file).string();  // any file that exists: the reader checks only that
+  for (const Case& c : p.cases) {
+    ++cases;
+    {
+      std::ofstream o(probe, std::ios::trunc);
+      o << case_track_toml(p, c, sample);
+    }
+    try {
+      sim::load_track_config(probe.string());
+    } catch (const io::InputError& e) {
+      if (refused++ == 0) {
+        first = e.what();
+        const std::string at = probe.string() + ": ";
+        if (first.rfind(at, 0) == 0) first = first.substr(at.size());
+        first = c.id + ": " + first;
+      }
+    }
+    if (refused < cases) break;  // one case accepted: the plan can run
+  }
+  std::error_code ec;
+  fs::remove(probe, ec);
+  (void)tasks;
+  if (cases > 0 && refused == cases)
+    throw io::InputError(p.file + ": every case of the plan is refused by sim's config reader (" + std::to_string(cases) +
+                         " of " + std::to_string(cases) + "); the first, " + first);
 }
 
 }  // namespace
@@ -224,18 +259,68 @@ bool under_mpi() {
   return false;
 }
 
+int print_status(const std::string& db_path, const std::string& name) {
+  const results::ResultsDb db = results::ResultsDb::open_read(db_path);
+  std::vector<std::string> names;
+  if (!name.empty()) {
+    if (!db.find_campaign(name)) throw io::InputError(db_path + ": no campaign \"" + name + "\" in table campaigns");
+    names.push_back(name);
+  } else {
+    names = db.campaign_names();
+    if (names.empty()) std::printf("%s: no campaigns\n", db_path.c_str());
+  }
+  for (const std::string& n : names) {
+    const results::CampaignRecord c = *db.find_campaign(n);
+    const std::vector<results::TaskRecord> tasks = db.read_tasks(n);
+    std::map<std::string, int> by;
+    std::int64_t planned = 0, done = 0;
+    for (const results::TaskRecord& t : tasks) {
+      ++by[t.status];
+      if (t.kind == "case") {
+        planned += t.cycles_planned;
+        done += t.cycles_done;
+      }
+    }
+    std::printf("campaign %s (%s, %lld cases, began %s): %s; tasks %d finished, %d failed, %d running, %d pending; "
+                "case cycles %lld of %lld\n", n.c_str(), c.design.c_str(), static_cast<long long>(c.cases), c.created_utc.c_str(),
+                c.status.c_str(), by["finished"], by["failed"], by["running"], by["pending"], static_cast<long long>(done),
+                static_cast<long long>(planned));
+    std::printf("%-10s %-8s %-9s %8s %9s %-8s  %s\n", "task", "status", "seed", "cycles", "wall_s", "worker", "values / error");
+    for (const results::TaskRecord& t : tasks)
+      std::printf("%-10s %-8s %-9lld %8lld %9.1f %-8s  %s\n", t.task_id.c_str(), t.status.c_str(), static_cast<long long>(t.sample_seed),
+                  static_cast<long long>(t.cycles_done), t.wall_s, t.worker.c_str(),
+                  t.status == "failed" ? t.error.c_str() : t.params_json.c_str());
+  }
+  return 0;
+}
+
 int run_campaign(const Options& o, Workers& workers) {
   auto log = [&](const std::string& s) {
     if (o.progress) std::fprintf(stderr, "campaign: %s\n", s.c_str());
   };
   const Plan plan = load_plan(o.plan);
-  const fs::path dir = fs::absolute(o.out.empty() ? fs::absolute(o.db).parent_path() / plan.name : fs::path(o.out)).lexically_normal();
-  fs::create_directories(dir / "samples");
-  fs::create_directories(dir / "cases");
-  DirLock lock(dir / "campaign.lock");
   std::vector<results::TaskRecord> want = tasks_of(plan);
+  check_cases(plan, want);
+  fs::path dir;
+  try {
+    dir = fs::absolute(o.out.empty() ? fs::absolute(o.db).parent_path() / plan.name : fs::path(o.out)).lexically_normal();
+    fs::create_directories(dir / "samples");
+    fs::create_directories(dir / "cases");
+  } catch (const fs::filesystem_error& e) {
+    throw io::InputError("--out " + dir.string() + ": cannot create the campaign directory: " + e.code().message());
+  }
+  // One coordinator per campaign directory, and per campaign of a database (two directories
+  // for one campaign would run every case twice).
+  DirLock lock(dir / "campaign.lock", "the campaign directory " + dir.string());
+  DirLock db_lock(fs::path(fs::absolute(o.db).string() + "." + plan.name + ".lock"), "campaign " + plan.name + " of " + o.db);
 
-  results::ResultsDb db = results::ResultsDb::open(o.db);
+  std::optional<results::ResultsDb> opened;
+  try {
+    opened.emplace(results::ResultsDb::open(o.db));
+  } catch (const std::runtime_error& e) {
+    throw io::InputError(std::string("--db ") + e.what());
+  }
+  results::ResultsDb& db = *opened;
   std::vector<results::TaskRecord> stored;
   if (auto prior = db.find_campaign(plan.name)) {
     stored = db.read_tasks(plan.name);
@@ -249,11 +334,46 @@ int run_campaign(const Options& o, Workers& workers) {
       throw io::InputError(o.plan + ": the plan differs from the one campaign \"" + plan.name + "\" began with in " + o.db +
                            (first.empty() ? " (another number of tasks)" : " (task " + first + " differs)") +
                            "; give the changed plan another name");
+    // keep_samples newly set: the samples that missed their targets, and their cases, run again.
+    if (plan.keep_samples) {
+      std::vector<results::TaskRecord> reopened;
+      for (results::TaskRecord& t : stored)
+        if (t.kind == "sample" && t.status == "failed" && t.exit_code == 4) {
+          t.status = "pending";
+          t.attempts = 0;
+          t.error.clear();
+          reopened.push_back(t);
+          for (results::TaskRecord& c : stored)
+            if (c.depends_on == t.task_id && c.status == "failed" && c.error.rfind("its sample", 0) == 0) {
+              c.status = "pending";
+              c.error.clear();
+              reopened.push_back(c);
+            }
+        }
+      if (!reopened.empty()) {
+        db.put_tasks(reopened);
+        log("keep_samples: " + std::to_string(reopened.size()) + " task(s) whose sample missed its targets run again");
+      }
+    }
     const std::size_t ended = static_cast<std::size_t>(std::count_if(stored.begin(), stored.end(), [](const results::TaskRecord& t) {
       return t.status == "finished" || t.status == "failed";
     }));
     log("resuming campaign " + plan.name + ": " + std::to_string(ended) + " of " + std::to_string(stored.size()) + " tasks ended");
   } else {
+    // A new campaign: what an earlier campaign of this name left in the directory (checkpoints of
+    // another plan or build) is not resumed.
+    std::size_t cleared = 0;
+    for (const results::TaskRecord& t : want) {
+      const Launch l = launch_of(t, dir, plan);
+      std::error_code ec;
+      cleared += fs::exists(l.out_dir) ? 1 : 0;
+      fs::remove_all(l.out_dir, ec);
+      fs::remove(l.log, ec);
+      fs::remove(l.out_dir + ".received.sqlite", ec);
+    }
+    if (cleared > 0)
+      log("a new campaign " + plan.name + " in " + o.db + ": cleared " + std::to_string(cleared) +
+          " task directories an earlier campaign of that name left in " + dir.string());
     results::CampaignRecord c;
     c.name = plan.name;
     c.plan_file = fs::absolute(o.plan).string();
@@ -262,8 +382,7 @@ int run_campaign(const Options& o, Workers& workers) {
     c.cases = static_cast<std::int64_t>(plan.cases.size());
     c.code_version = TRACKSETTLE_VERSION;
     c.created_utc = results::utc_now();
-    db.put_campaign(c);
-    db.put_tasks(want);
+    db.create_campaign(c, want);  // one transaction: a kill here leaves no half-made campaign
     stored = want;
   }
   db.set_campaign_status(plan.name, "running");
@@ -323,11 +442,23 @@ int run_campaign(const Options& o, Workers& workers) {
         }
       }
       if (how == Ending::BallastFailed && run && !run->error.empty()) message = "the ballast failed: " + run->error;
-      const std::vector<std::size_t> changed = farm.end(k, how, e.exit_code, message, e.wall_s);
+      if (how == Ending::Crashed) message = exit_text(e.exit_code, e.signaled) + ": " + message;
+      Ending as = how;
+      if (how == Ending::Refused && e.resumed) {
+        // Its checkpoint was refused: written by another build or input (the program was rebuilt
+        // between two runs of the campaign), or damaged. The task starts again from scratch,
+        // nothing counted; refused again without a checkpoint, it fails.
+        const Launch l = launch_of(t, dir, plan);
+        std::error_code ec;
+        fs::remove(l.checkpoint, ec);
+        log(t.task_id + ": its checkpoint was refused (" + message + "); it starts again from scratch");
+        as = Ending::Stopped;
+      }
+      const std::vector<std::size_t> changed = farm.end(k, as, e.exit_code, message, e.wall_s);
       if (run) t.cycles_done = run->cycles_done;
       running_cycles.erase(e.task);
       std::string merge, run_status;
-      if (t.kind == "case" && (t.status == "finished" || (t.status == "failed" && how != Ending::Refused))) {
+      if (t.kind == "case" && (t.status == "finished" || (t.status == "failed" && as != Ending::Refused))) {
         merge = e.case_db;
         if (how == Ending::Crashed) run_status = "error";  // failed twice: its rows so far, marked
       }
@@ -335,10 +466,11 @@ int run_campaign(const Options& o, Workers& workers) {
       std::vector<results::TaskRecord> more;
       for (std::size_t j = 1; j < changed.size(); ++j) more.push_back(farm.task(changed[j]));
       if (!more.empty()) db.put_tasks(more);
-      if (how == Ending::Stopped) log(t.task_id + " stopped (checkpointed)");
+      if (as == Ending::Stopped && how != Ending::Stopped) {
+      } else if (how == Ending::Stopped) log(t.task_id + " stopped (checkpointed)");
       else if (t.status == "finished") log(t.task_id + " finished (" + std::to_string(t.cycles_done) + " cycles, " + format_duration(e.wall_s) + ")");
       else if (t.status == "failed") log(t.task_id + " failed: " + t.error);
-      else log(t.task_id + " ended (" + exit_text(e.exit_code) + ": " + message + "); handed out again (attempt " + std::to_string(t.attempts + 1) + " of " + std::to_string(Farm::kMaxAttempts) + ")");
+      else log(t.task_id + " ended (" + message + "); handed out again (attempt " + std::to_string(t.attempts + 1) + " of " + std::to_string(Farm::kMaxAttempts) + ")");
       for (std::size_t j = 1; j < changed.size(); ++j) log(farm.task(changed[j]).task_id + " failed: " + farm.task(changed[j]).error);
     }
     if (stopping && workers.busy() == 0) break;

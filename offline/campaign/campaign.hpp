@@ -26,6 +26,8 @@ struct Ended {
   std::int64_t task = 0;
   int exit_code = 0;       // 128 + signal when a signal ended it
   bool stopped = false;    // the campaign asked it to stop
+  bool signaled = false;   // a signal ended it
+  bool resumed = false;    // it was started from its checkpoint
   double wall_s = 0.0;
   std::string message;     // why it ended (its log's last error line)
   std::string case_db;     // a case: its results database as it ended ("" none)
@@ -53,6 +55,11 @@ std::unique_ptr<Workers> local_workers(int jobs);
 // 130 stopped by a signal (rerun the same command to resume). Throws io::InputError (exit 2)
 // for a bad plan, or a plan that differs from the one the campaign began with.
 int run_campaign(const Options& o, Workers& w);
+
+// Prints where the campaigns of a database stand (all, or the one named): each task's status,
+// cycles, wall time and error. Read-only: safe beside a running campaign. Returns 0, or 2 when
+// the named campaign is not there.
+int print_status(const std::string& db, const std::string& name);
 
 // Whether this process was started by mpirun (an MPI launcher's environment).
 bool under_mpi();

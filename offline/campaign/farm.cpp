@@ -8,9 +8,11 @@ Ending classify(int exit_code, bool stopped_by_campaign) {
   if (exit_code == 0) return Ending::Done;
   if (exit_code == 5) return Ending::BallastFailed;
   if (exit_code == 2 || exit_code == 4) return Ending::Refused;
-  // A process the campaign stopped checkpoints and exits 130; one killed outright by the same
-  // signal (128 + 15) counts as stopped too. Anything else is the process's own end.
-  if (stopped_by_campaign && (exit_code == 130 || exit_code == 128 + 15)) return Ending::Stopped;
+  // A process the campaign stopped checkpoints and exits 130; one that a stop signal ended
+  // before it could (SIGTERM, SIGINT, SIGHUP) counts as stopped too. SIGKILL and anything else
+  // is the process's own end.
+  if (stopped_by_campaign && (exit_code == 130 || exit_code == 128 + 15 || exit_code == 128 + 2 || exit_code == 128 + 1))
+    return Ending::Stopped;
   return Ending::Crashed;
 }
 

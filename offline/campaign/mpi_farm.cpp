@@ -10,6 +10,7 @@
 // Every rank waits with MPI_Iprobe and a short sleep, never in a blocking receive: OpenMPI's
 // blocking calls poll a core at 100 %, and a rank that waits must leave the cores to the tasks.
 #include "campaign/campaign.hpp"
+#include "common/input.hpp"
 
 #include <chrono>
 #include <csignal>
@@ -65,13 +66,6 @@ bool waiting(int from, int tag, MPI_Status* st) {
   return flag != 0;
 }
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 class MpiWorkers final : public Workers {
  public:
   explicit MpiWorkers(int ranks) : busy_(static_cast<std::size_t>(ranks), -1), alive_(static_cast<std::size_t>(ranks), true) {}
@@ -99,9 +93,11 @@ class MpiWorkers final : public Workers {
       const int r = st.MPI_SOURCE;
       std::istringstream in(receive(r, kDone));
       Ended e;
-      int stopped = 0;
-      in >> e.task >> e.exit_code >> stopped >> e.wall_s;
+      int stopped = 0, signaled = 0, resumed = 0;
+      in >> e.task >> e.exit_code >> stopped >> signaled >> resumed >> e.wall_s;
       e.stopped = stopped != 0;
+      e.signaled = signaled != 0;
+      e.resumed = resumed != 0;
       in.get();
       std::getline(in, e.message, '\0');
       const std::string db = receive(r, kDb);
@@ -181,7 +177,7 @@ void worker_loop() {
         if (tag == kTask) {  // not run: reported as stopped, so it goes back to pending
           const Launch l = Launch::decode(m);
           std::ostringstream h;
-          h << l.task << ' ' << 130 << ' ' << 1 << ' ' << 0.0 << ' ' << "the worker rank was signalled" << '\0';
+          h << l.task << ' ' << 130 << ' ' << 1 << ' ' << 0 << ' ' << 0 << ' ' << 0.0 << ' ' << "the worker rank was signalled" << '\0';
           send(h.str(), 0, kDone);
           send(std::string(), 0, kDb);
         }
@@ -196,22 +192,24 @@ void worker_loop() {
     if (st.MPI_TAG != kTask) continue;  // a stop for a task that already ended
     const Launch l = Launch::decode(msg);
     int rc = 0;
-    bool stopped = false;
+    bool stopped = false, signaled = false, resumed = false;
     double wall = 0.0;
     std::string message;
     try {
       TaskProcess p(l, exe);
       auto last = std::chrono::steady_clock::now();
       while (true) {
-        if (const std::optional<int> r = p.poll()) {
-          rc = *r;
-          break;
-        }
+        // A stop first, then the poll: a child that mpirun's signal reached too (it exits 130 at
+        // once) is then known to have been stopped, not counted as a crash.
         if (waiting(0, kStop, &st)) {
           receive(0, kStop);
           p.stop();
         }
         if (g_worker_stop && !p.stopped_by_campaign()) p.stop();
+        if (const std::optional<int> r = p.poll()) {
+          rc = *r;
+          break;
+        }
         const auto now = std::chrono::steady_clock::now();
         if (now - last > std::chrono::seconds(2)) {
           last = now;
@@ -220,6 +218,8 @@ void worker_loop() {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
       stopped = p.stopped_by_campaign();
+      signaled = p.signaled();
+      resumed = p.resumed();
       wall = p.wall_s();
       message = log_message(l.log);
     } catch (const std::exception& e) {
@@ -227,9 +227,10 @@ void worker_loop() {
       message = e.what();
     }
     std::ostringstream h;
-    h << l.task << ' ' << rc << ' ' << (stopped ? 1 : 0) << ' ' << wall << ' ' << message << '\0';
+    h << l.task << ' ' << rc << ' ' << (stopped ? 1 : 0) << ' ' << (signaled ? 1 : 0) << ' ' << (resumed ? 1 : 0) << ' ' << wall << ' '
+      << message << '\0';
     send(h.str(), 0, kDone);
-    send(!l.result_db.empty() && std::filesystem::exists(l.result_db) ? read_bytes(l.result_db) : std::string(), 0, kDb);
+    send(database_bytes(l.result_db), 0, kDb);
   }
 }
 
@@ -249,12 +250,15 @@ int run_mpi(const Options& o) {
   int rc = 0;
   MpiWorkers w(size);
   try {
-    if (size < 2) throw std::runtime_error("campaign under mpirun needs at least 2 ranks (rank 0 coordinates, the others run cases)");
+    if (size < 2) throw io::InputError("campaign under mpirun needs at least 2 ranks (rank 0 coordinates, the others run cases)");
     rc = run_campaign(o, w);
-  } catch (...) {
-    w.release_all();
-    MPI_Finalize();
-    throw;
+  } catch (const std::exception& e) {
+    // Workers may be running cases: an orderly end would wait for them. Abort the job; the
+    // cases get SIGTERM with their ranks (they checkpoint), and a rerun resumes.
+    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fflush(stderr);
+    MPI_Abort(MPI_COMM_WORLD, dynamic_cast<const io::InputError*>(&e) ? io::kExitUsage : 1);
+    return 1;
   }
   w.release_all();
   MPI_Finalize();

@@ -164,6 +164,8 @@ Plan load_plan(const std::string& file) {
     if (dot == std::string::npos || dot == 0 || dot + 1 == q.key.size() || q.key.find('.', dot + 1) != std::string::npos)
       t.fail("key", "\"" + q.key + "\": expected TABLE.KEY of TRACK.toml (\"load.stress_max\")");
     if (q.key == "load.cycles" && p.cycles > 0) t.fail("key", "load.cycles is set by the plan's `cycles`");
+    for (const char* own : {"sample", "run_id", "campaign", "sample_seed"})
+      if (q.key.substr(0, dot) == own) t.fail("key", std::string("`") + own + "` is set by the campaign for every case");
     if (!keys.insert(q.key).second) t.fail("key", "\"" + q.key + "\" is varied twice");
     const std::string scale = t.string_or("scale", "linear");
     if (scale != "linear" && scale != "log") t.fail("scale", "\"" + scale + "\": expected \"linear\" or \"log\"");
@@ -180,7 +182,8 @@ Plan load_plan(const std::string& file) {
       q.min = t.number("min");
       q.max = t.number("max");
       q.range = true;
-      if (!std::isfinite(q.min) || !std::isfinite(q.max) || !(q.max > q.min)) t.fail("max", "must exceed min (finite numbers)");
+      if (!std::isfinite(q.min) || !std::isfinite(q.max) || !(q.max > q.min) || !std::isfinite(q.max - q.min))
+        t.fail("max", "must exceed min (finite numbers, max - min finite too)");
       if (q.log_scale && !(q.min > 0.0)) t.fail("min", "must be > 0 for scale = \"log\"");
       if (p.design == "grid") {
         const std::int64_t levels = t.integer_or("levels", 3);
@@ -204,6 +207,9 @@ Plan load_plan(const std::string& file) {
   // Expand: design points, then each with every seed.
   std::vector<std::vector<Value>> points;
   if (p.design == "grid") {
+    double size = 1.0;
+    for (const Parameter& q : p.parameters) size *= static_cast<double>(q.values.size());
+    if (size > 100000.0) top.fail("vary", "the grid has more than 100,000 points (the product of the levels)");
     points.emplace_back();
     for (const Parameter& q : p.parameters) {
       std::vector<std::vector<Value>> next;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 namespace ts::campaign {
@@ -73,6 +74,7 @@ TaskProcess::TaskProcess(const Launch& l, const std::string& exe) : l_(l), t0_(s
   argv.insert(argv.end(), l.args.begin(), l.args.end());
   if (!l.checkpoint.empty() && fs::exists(l.checkpoint)) {
     argv.push_back("--resume");
+    resumed_ = true;
   } else if (!l.out_dir.empty()) {
     std::error_code ec;
     fs::remove_all(l.out_dir, ec);  // a start from scratch: nothing of an earlier try is kept
@@ -98,7 +100,10 @@ TaskProcess::TaskProcess(const Launch& l, const std::string& exe) : l_(l), t0_(s
     throw std::runtime_error(std::string("campaign: cannot start a task process: ") + std::strerror(errno));
   }
   if (pid_ == 0) {
-    // The child: only async-signal-safe calls until exec.
+    // The child: only async-signal-safe calls until exec. Its own process group: a terminal's
+    // SIGINT or SIGHUP, or mpirun's signal to a rank's group, reaches the campaign alone, which
+    // stops its tasks with SIGTERM (they checkpoint) and knows it did.
+    ::setpgid(0, 0);
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(128 + SIGTERM);  // the parent died before prctl
     if (log >= 0) {
@@ -115,9 +120,15 @@ std::optional<int> TaskProcess::poll() {
   int status = 0;
   const pid_t r = ::waitpid(pid_, &status, WNOHANG);
   if (r == 0) return std::nullopt;
-  if (r < 0) return 128 + SIGKILL;  // not our child any more: count it as killed
+  if (r < 0) {  // not our child any more: count it as killed
+    signaled_ = true;
+    return 128 + SIGKILL;
+  }
   if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  if (WIFSIGNALED(status)) {
+    signaled_ = true;
+    return 128 + WTERMSIG(status);
+  }
   return std::nullopt;
 }
 
@@ -143,6 +154,24 @@ std::int64_t TaskProcess::cycles_done() const {
   }
   sqlite3_close(db);
   return n;
+}
+
+std::string database_bytes(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty() || !fs::exists(path)) return "";
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(db, 5000);
+    sqlite3_exec(db, "PRAGMA wal_checkpoint(TRUNCATE)", nullptr, nullptr, nullptr);
+  }
+  sqlite3_close(db);
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string exit_text(int code, bool signaled) {
+  if (signaled) return "killed by signal " + std::to_string(code - 128) + " (" + (code - 128 < NSIG ? strsignal(code - 128) : "?") + ")";
+  return "exit " + std::to_string(code);
 }
 
 std::string log_message(const std::string& log_path) {

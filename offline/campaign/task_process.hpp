@@ -36,6 +36,8 @@ class TaskProcess {
 
   // The exit status once the process has ended (128 + signal when a signal ended it).
   std::optional<int> poll();
+  bool signaled() const { return signaled_; }  // a signal ended it (poll's 128 + signal)
+  bool resumed() const { return resumed_; }    // started with --resume from its checkpoint
   // Asks it to checkpoint and stop (SIGTERM); poll() then reports it.
   void stop();
   bool stopped_by_campaign() const { return stopped_; }
@@ -48,13 +50,21 @@ class TaskProcess {
  private:
   Launch l_;
   pid_t pid_ = -1;
-  bool stopped_ = false;
+  bool stopped_ = false, signaled_ = false, resumed_ = false;
   std::chrono::steady_clock::time_point t0_;
 };
 
 // The message that says why a task ended: its log's last line that says so ("error: ...",
 // "sample: NOT PREPARED: ...", "... the ballast failed ..."), else its last line.
 std::string log_message(const std::string& log_path);
+
+// The bytes of a case's results database after its process ended, with what its write-ahead log
+// still held folded in (a process killed outright leaves committed rows in DB-wal); "" when the
+// file does not exist.
+std::string database_bytes(const std::string& path);
+
+// "exit 3", "killed by signal 9": how a task's process ended.
+std::string exit_text(int code, bool signaled);
 
 // This program's own path (/proc/self/exe), for the children it starts.
 std::string self_exe();

@@ -27,6 +27,7 @@ void arm_checkpoint(io::CheckpointOptions& c, const std::vector<std::string>& in
   c.stop = &g_stop;
   std::signal(SIGINT, on_stop_signal);  // a batch scheduler's notice: checkpoint and stop
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);   // the terminal went away: checkpoint rather than die
 }
 
 int stopped_early(const char* command, const std::string& out_dir) {

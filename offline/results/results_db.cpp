@@ -449,6 +449,14 @@ std::optional<CampaignRecord> ResultsDb::find_campaign(const std::string& name) 
   return c;
 }
 
+std::vector<std::string> ResultsDb::campaign_names() const {
+  std::vector<std::string> out;
+  if (schema_version() < 2) return out;
+  Stmt st(db_, "SELECT name FROM campaigns ORDER BY created_utc, name", path_);
+  while (st.row()) out.push_back(st.text(0));
+  return out;
+}
+
 void ResultsDb::put_campaign(const CampaignRecord& c) {
   Stmt st(db_, "INSERT OR REPLACE INTO campaigns(name, plan_file, plan_toml, design, cases, code_version, created_utc, status) "
                "VALUES(?, ?, ?, ?, ?, ?, ?, ?)", path_);
@@ -474,6 +482,13 @@ void put_task(sqlite3* db, const std::string& path, const TaskRecord& t) {
   st.run();
 }
 }  // namespace
+
+void ResultsDb::create_campaign(const CampaignRecord& c, const std::vector<TaskRecord>& tasks) {
+  Transaction tx(db_, path_);
+  put_campaign(c);
+  for (const TaskRecord& t : tasks) put_task(db_, path_, t);
+  tx.commit();
+}
 
 void ResultsDb::put_tasks(const std::vector<TaskRecord>& tasks) {
   Transaction tx(db_, path_);

@@ -149,7 +149,10 @@ class ResultsDb {
 
   // Campaigns (schema 2).
   std::optional<CampaignRecord> find_campaign(const std::string& name) const;
+  std::vector<std::string> campaign_names() const;  // in the order they began
   void put_campaign(const CampaignRecord& c);
+  // A new campaign and its tasks, in one transaction.
+  void create_campaign(const CampaignRecord& c, const std::vector<TaskRecord>& tasks);
   void set_campaign_status(const std::string& name, const std::string& status);
   // Tasks are keyed by (campaign, task_id): writing one again replaces it. One transaction.
   void put_tasks(const std::vector<TaskRecord>& tasks);

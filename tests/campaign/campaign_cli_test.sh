@@ -100,6 +100,8 @@ check_bad "levels.*applies to design" 'name = "x"' 'track = "track.toml"' '[[var
 check_bad "expected TABLE.KEY" 'name = "x"' 'track = "track.toml"' '[[vary]]' 'key = "frequency"' 'values = [1]'
 check_bad "varied twice" 'name = "x"' 'track = "track.toml"' '[[vary]]' 'key = "load.frequency"' 'values = [1]' '[[vary]]' 'key = "load.frequency"' 'values = [2]'
 check_bad "nosuch" 'name = "x"' 'track = "track.toml"' 'nosuch = 1'
+# A key every case's sim refuses (a typo) is the plan's error, found before anything is written.
+check_bad "every case of the plan is refused.*stres_max" 'name = "x"' 'track = "track.toml"' '[[vary]]' 'key = "load.stres_max"' 'values = [1e5, 2e5]'
 "$exe" campaign --help > help.txt || fail "--help exit $?"
 grep -q -- "--jobs" help.txt || fail "--help lists no --jobs"
 "$exe" campaign --plan plan.toml --db a.sqlite --nosuch > /dev/null 2>&1; [ $? = 2 ] || fail "unknown option: not exit 2"

@@ -13,6 +13,15 @@ here=$(cd "$(dirname "$0")" && pwd)
 examples=$(cd "$here/../../offline/examples" && pwd)
 source "$here/../cli/torn_rows.sh"
 fail() { echo "FAIL: $*"; exit 1; }
+# wait_cycle DIR CASE N: until DIR/cases/CASE's own database has cycle N (up to 40 s).
+wait_cycle() {
+  local i
+  for i in $(seq 1 400); do
+    [ "$(sqlite3 "$1/cases/$2/results.sqlite" 'SELECT max(cycle) FROM cycles' 2> /dev/null || echo 0)" -ge "$3" ] 2> /dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}
 if [ "$mode" = mpi ]; then
   "$exe" campaign --help | grep -q "This build: with MPI" || { echo "SKIP: this build has no MPI"; exit 77; }
   command -v mpirun > /dev/null || { echo "SKIP: no mpirun"; exit 77; }
@@ -62,6 +71,34 @@ grep -q "c002 ended (killed by signal 9" k.err && grep -q "c002 started on .* (r
 echo "ok: case process $victim killed at cycle >= 7, handed out again, resumed: database equal to the uninterrupted campaign's"
 
 if [ "$mode" = mpi ]; then
+  # A case killed twice fails, with its message and the rows it had: they reach rank 0 although
+  # the killed process left them in its write-ahead log.
+  "${mpi[@]}" "$exe" campaign --plan plan.toml --db t.sqlite --out t > t.txt 2> t.err &
+  cpid=$!
+  wait_cycle t c002 7 || fail "c002 never ran to cycle 7"
+  first=$(pgrep -f -- "sim --config $PWD/t/cases/c002.toml" | head -1); kill -9 "$first"
+  for i in $(seq 1 400); do
+    again=$(pgrep -f -- "sim --config $PWD/t/cases/c002.toml.*--resume" | head -1)
+    [ -n "$again" ] && [ "$again" != "$first" ] && break; sleep 0.1
+  done
+  wait_cycle t c002 10 && kill -9 "$again"
+  wait $cpid; rc=$?
+  [ $rc != 0 ] || fail "mpirun: a campaign with a case failed twice exits 0"
+  [ "$(sqlite3 t.sqlite "SELECT status || ':' || attempts FROM campaign_tasks WHERE task_id = 'c002'")" = failed:2 ] || fail "c002 not failed after 2 kills"
+  sqlite3 t.sqlite "SELECT error FROM campaign_tasks WHERE task_id = 'c002'" | grep -q "failed 2 times; last: killed by signal 9" || fail "c002's error"
+  [ "$(sqlite3 t.sqlite "SELECT status FROM runs WHERE run_id = 'killed.c002'")" = error ] || fail "c002's run row (status error) missing under mpirun"
+  [ "$(sqlite3 t.sqlite "SELECT count(*) >= 10 FROM cycles WHERE run_id = 'killed.c002'")" = 1 ] || fail "c002's rows did not reach rank 0"
+  echo "ok: a case killed twice under mpirun fails with its message and its $(sqlite3 t.sqlite "SELECT count(*) FROM cycles WHERE run_id = 'killed.c002'") cycle rows"
+  # SIGINT to mpirun (Ctrl-C): every rank stops its case, which checkpoints; nothing is counted
+  # against a case, and the rerun ends with the uninterrupted campaign's database.
+  "${mpi[@]}" "$exe" campaign --plan plan.toml --db i.sqlite --out i > i.txt 2> i.err &
+  cpid=$!
+  wait_cycle i c001 5 || fail "c001 never ran to cycle 5"
+  kill -INT $cpid; wait $cpid
+  [ "$(sqlite3 i.sqlite "SELECT sum(attempts) FROM campaign_tasks")" = 0 ] || { cat i.err; fail "SIGINT to mpirun counted attempts"; }
+  "${mpi[@]}" "$exe" campaign --plan plan.toml --db i.sqlite --out i --quiet > i2.txt 2>&1 || { cat i2.txt; fail "rerun after SIGINT: exit $?"; }
+  "$here/db_contents.sh" i.sqlite | diff - ref_contents.txt > i.diff || { head -5 i.diff; fail "SIGINT and rerun under mpirun changed the results"; }
+  echo "ok: SIGINT to mpirun, rerun: no attempt counted, database equal to the uninterrupted campaign's"
   # 3. The tiny plan of campaign_cli_test.sh (with its invalid load level) under mpirun and locally.
   sed -e 's/^name = .*/name = "tiny"/' -e 's/^cycles = 40/cycles = 6/' -e 's/^values = .*/values = [230e3, 420e3, 5e3]/' plan.toml > tiny.toml
   "$exe" campaign --plan tiny.toml --db j.sqlite --out j --jobs 2 --quiet > j.txt 2>&1; rc=$?
@@ -76,6 +113,30 @@ if [ "$mode" = mpi ]; then
   echo "PASS campaign under mpirun: a killed case resumed; -np 3 and --jobs 2 give the same database"
   exit 0
 fi
+
+# 1b. SIGTERM to the coordinator, then SIGHUP to its process group (a closed terminal): the cases
+# checkpoint and nothing is counted against them. Then one checkpoint is damaged: that case starts
+# again from scratch. The rerun ends with the uninterrupted campaign's database.
+"$exe" campaign --plan plan.toml --db s.sqlite --out s --jobs 2 > s1.txt 2> s1.err &
+cpid=$!
+wait_cycle s c001 5 || fail "c001 never ran to cycle 5"
+kill -TERM $cpid; wait $cpid; rc=$?
+[ $rc = 130 ] || { cat s1.err; fail "SIGTERM: exit $rc, expected 130"; }
+setsid "$exe" campaign --plan plan.toml --db s.sqlite --out s --jobs 2 > s2.txt 2> s2.err &
+cpid=$!
+wait_cycle s c003 5 || fail "c003 never ran to cycle 5"
+kill -HUP -- -$cpid; wait $cpid; rc=$?
+[ $rc = 130 ] || { cat s2.err; fail "SIGHUP to the group: exit $rc, expected 130"; }
+[ "$(sqlite3 s.sqlite "SELECT sum(attempts) FROM campaign_tasks")" = 0 ] || { sqlite3 s.sqlite "SELECT task_id, attempts, error FROM campaign_tasks"; fail "a stop was counted as an attempt"; }
+damaged=
+for c in $(sqlite3 s.sqlite "SELECT task_id FROM campaign_tasks WHERE kind = 'case' AND status = 'pending' ORDER BY seq"); do
+  if [ -f "s/cases/$c/checkpoint.bin" ]; then damaged=$c; head -c 100 /dev/urandom > "s/cases/$c/checkpoint.bin"; break; fi
+done
+[ -n "$damaged" ] || fail "no stopped case with a checkpoint to damage"
+"$exe" campaign --plan plan.toml --db s.sqlite --out s --jobs 2 > s3.txt 2> s3.err || { cat s3.err; fail "rerun after the stops: exit $?"; }
+grep -q "$damaged: its checkpoint was refused" s3.err || { cat s3.err; fail "the damaged checkpoint of $damaged was not started again"; }
+"$here/db_contents.sh" s.sqlite | diff - ref_contents.txt > s.diff || { head -5 s.diff; fail "stops and a damaged checkpoint changed the results"; }
+echo "ok: SIGTERM, SIGHUP to the group, a damaged checkpoint ($damaged): no attempt counted, database equal to the uninterrupted campaign's"
 
 # 2. The campaign SIGKILLed at random moments and rerun (kill_rounds: 8 rounds).
 fail=0

@@ -146,6 +146,11 @@ TEST_CASE("plans that cannot be run are refused, naming the key", "[plan]") {
       {head + "cycles = 5\n[[vary]]\nkey = \"load.cycles\"\nvalues = [1, 2]\n", "load.cycles"},
       {head + "[[vary]]\nkey = \"load.frequency\"\nvalues = [1]\n[[vary]]\nkey = \"load.frequency\"\nvalues = [2]\n", "twice"},
       {head + "[[vary]]\nkey = \"load.frequency\"\nmin = 1\nmax = 3\nextra = 2\n", "extra"},
+      {head + "[[vary]]\nkey = \"load.frequency\"\nmin = -1.7e308\nmax = 1.7e308\n", "max"},
+      {head + "[[vary]]\nkey = \"campaign.x\"\nvalues = [1]\n", "set by the campaign"},
+      {head + "[[vary]]\nkey = \"sample.seed\"\nvalues = [1]\n", "set by the campaign"},
+      {head + "design = \"grid\"\n[[vary]]\nkey = \"load.a\"\nmin = 1\nmax = 2\nlevels = 1000\n[[vary]]\nkey = \"load.b\"\nmin = 1\n"
+              "max = 2\nlevels = 1000\n", "100,000"},
   };
   for (const auto& [text, key] : bad) {
     INFO(text);
