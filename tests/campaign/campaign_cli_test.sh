@@ -81,6 +81,32 @@ grep -q "replicates: 4 condition(s)" fit.txt || { cat fit.txt; fail "the 4 repli
 [ "$(sqlite3 runtime.sqlite "SELECT count(*) FROM calibration WHERE data LIKE '%campaign tiny%'")" = 1 ] || fail "calibration row naming the campaign"
 "$exe" fit --db a.sqlite --campaign nosuch --out fit2 --quiet > /dev/null 2> nosuch.err; rc=$?
 [ $rc = 2 ] && grep -q "no run of that campaign" nosuch.err || fail "fit --campaign nosuch: exit $rc"
+# A sample that misses its targets (seed 2 of small_sample.toml: exit 4) fails at once with its
+# cases; `keep_samples = true` added to the plan runs them again, and the rerun finishes them.
+cat > keep.toml <<'TOML'
+name = "keep"
+track = "track.toml"
+sample = "sample.toml"
+seeds = [2]
+cycles = 3
+design = "grid"
+[[vary]]
+key = "load.stress_max"
+values = [300e3, 420e3]
+TOML
+"$exe" campaign --plan keep.toml --db a.sqlite --quiet > keep1.txt 2>&1; rc=$?
+[ $rc = 1 ] || { cat keep1.txt; fail "keep: exit $rc, expected 1"; }
+[ "$(q "SELECT group_concat(task_id || ':' || status || ':' || attempts, ' ') FROM (SELECT * FROM campaign_tasks WHERE campaign = 'keep' ORDER BY seq)")" = \
+  "sample-s2:failed:0 c001:failed:0 c002:failed:0" ] || fail "keep: the sample and its cases failed at once"
+q "SELECT error FROM campaign_tasks WHERE task_id = 'sample-s2'" | grep -q "NOT PREPARED" || fail "keep: the sample's message"
+printf 'keep_samples = true\n' | cat - keep.toml > keep2.toml
+"$exe" campaign --plan keep2.toml --db a.sqlite --quiet > keep2.txt 2>&1 || { cat keep2.txt; fail "keep_samples rerun: exit $?"; }
+[ "$(q "SELECT count(*) FROM campaign_tasks WHERE campaign = 'keep' AND status = 'finished'")" = 3 ] || fail "keep_samples: not finished"
+# --status: read-only, every campaign of the database.
+"$exe" campaign --db a.sqlite --status > status.txt || fail "--status exit $?"
+grep -q "^campaign tiny (grid, 12 cases" status.txt && grep -q "^campaign keep " status.txt || { cat status.txt; fail "--status"; }
+"$exe" campaign --db a.sqlite --status --name nosuch > /dev/null 2>&1; [ $? = 2 ] || fail "--status --name nosuch: not exit 2"
+
 # Bad plans: exit 2, the message names the key; nothing is written.
 check_bad() {  # KEY-TEXT TOML...
   local want=$1; shift
