@@ -18,6 +18,7 @@ struct Options {
   std::string plan, db;
   std::string out;     // the campaign's directory (default: NAME beside the database)
   int jobs = 1;        // local worker processes
+  double worker_timeout_s = 30.0;  // mpirun: a busy rank silent this long is presumed dead
   bool progress = true;
 };
 

@@ -44,8 +44,9 @@ enum Tag : int { kTask = 1, kStop = 2, kExit = 3, kProgress = 4, kDone = 5, kDb 
 volatile std::sig_atomic_t g_worker_stop = 0;
 extern "C" void on_worker_signal(int) { g_worker_stop = 1; }
 
-void send(const std::string& s, int to, int tag) {
-  MPI_Send(s.data(), static_cast<int>(s.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD);
+// False when the message could not be sent (the rank has died: MPI_ERRORS_RETURN is set).
+bool send(const std::string& s, int to, int tag) {
+  return MPI_Send(s.data(), static_cast<int>(s.size()), MPI_BYTE, to, tag, MPI_COMM_WORLD) == MPI_SUCCESS;
 }
 
 std::string receive(int from, int tag, MPI_Status* st = nullptr) {
@@ -68,7 +69,9 @@ bool waiting(int from, int tag, MPI_Status* st) {
 
 class MpiWorkers final : public Workers {
  public:
-  explicit MpiWorkers(int ranks) : busy_(static_cast<std::size_t>(ranks), -1), alive_(static_cast<std::size_t>(ranks), true) {}
+  MpiWorkers(int ranks, double timeout_s)
+      : busy_(static_cast<std::size_t>(ranks), -1), alive_(static_cast<std::size_t>(ranks), true), dead_(static_cast<std::size_t>(ranks), false),
+        heard_(static_cast<std::size_t>(ranks)), timeout_s_(timeout_s) {}
   std::optional<std::string> free_slot() override {
     for (std::size_t r = 1; r < busy_.size(); ++r)
       if (busy_[r] < 0 && alive_[r]) return "rank-" + std::to_string(r);
@@ -78,12 +81,14 @@ class MpiWorkers final : public Workers {
     const int r = std::stoi(slot.substr(5));
     busy_[static_cast<std::size_t>(r)] = l.task;
     launches_[l.task] = l;
-    send(l.encode(), r, kTask);
+    heard_[static_cast<std::size_t>(r)] = std::chrono::steady_clock::now();
+    if (!send(l.encode(), r, kTask)) heard_[static_cast<std::size_t>(r)] -= std::chrono::hours(1);  // unreachable: dead at the next poll
   }
   std::vector<Ended> poll() override {
     std::vector<Ended> out;
     MPI_Status st;
     while (waiting(-1, kProgress, &st)) {
+      heard_[static_cast<std::size_t>(st.MPI_SOURCE)] = std::chrono::steady_clock::now();
       std::istringstream in(receive(st.MPI_SOURCE, kProgress));
       std::int64_t task = 0, cycles = 0;
       in >> task >> cycles;
@@ -120,6 +125,24 @@ class MpiWorkers final : public Workers {
       alive_[static_cast<std::size_t>(st.MPI_SOURCE)] = false;
       std::fprintf(stderr, "campaign: rank %d was signalled and left\n", st.MPI_SOURCE);
     }
+    // A busy rank reports every 2 s; one silent for longer than the timeout has died (under
+    // `mpirun --mca orte_enable_recovery 1` the job outlives it): its task is handed out again.
+    const auto now = std::chrono::steady_clock::now();
+    for (std::size_t r = 1; r < busy_.size(); ++r) {
+      if (busy_[r] < 0 || std::chrono::duration<double>(now - heard_[r]).count() < timeout_s_) continue;
+      Ended e;
+      e.task = busy_[r];
+      e.exit_code = 128 + SIGKILL;
+      e.signaled = true;
+      e.message = "worker rank " + std::to_string(r) + " stopped answering (nothing for " + std::to_string(static_cast<int>(timeout_s_)) +
+                  " s): presumed dead";
+      std::fprintf(stderr, "campaign: %s; it gets no more tasks\n", e.message.c_str());
+      alive_[r] = false;
+      dead_[r] = true;
+      busy_[r] = -1;
+      progress_.erase(e.task);
+      out.push_back(std::move(e));
+    }
     return out;
   }
   std::vector<std::pair<std::int64_t, std::int64_t>> progress() override {
@@ -138,19 +161,28 @@ class MpiWorkers final : public Workers {
     return n;
   }
   std::string describe() const override { return std::to_string(busy_.size() - 1) + " MPI worker rank(s)"; }
+  bool any_dead() const {
+    for (bool d : dead_)
+      if (d) return true;
+    return false;
+  }
   bool any_alive() const override {
     for (std::size_t r = 1; r < alive_.size(); ++r)
       if (alive_[r]) return true;
     return false;
   }
   void release_all() {
-    // Every rank, those that left too: they wait for it before MPI_Finalize.
-    for (std::size_t r = 1; r < busy_.size(); ++r) send("", static_cast<int>(r), kExit);
+    // Every rank but the dead, those that left too: they wait for it before MPI_Finalize.
+    for (std::size_t r = 1; r < busy_.size(); ++r)
+      if (!dead_[r]) send("", static_cast<int>(r), kExit);
   }
 
  private:
   std::vector<std::int64_t> busy_;  // per rank: the task it runs, -1 idle (rank 0: the coordinator)
-  std::vector<bool> alive_;         // per rank: false once it has left (kGone)
+  std::vector<bool> alive_;         // per rank: false once it has left (kGone) or died
+  std::vector<bool> dead_;          // per rank: it stopped answering
+  std::vector<std::chrono::steady_clock::time_point> heard_;  // per rank: its last message
+  double timeout_s_;
   std::map<std::int64_t, Launch> launches_;
   std::map<std::int64_t, std::int64_t> progress_;
 };
@@ -242,13 +274,15 @@ int run_mpi(const Options& o) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
+  // A send to a dead rank returns an error instead of aborting the job.
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
   if (rank != 0) {
     worker_loop();
     MPI_Finalize();
     return 0;
   }
   int rc = 0;
-  MpiWorkers w(size);
+  MpiWorkers w(size, o.worker_timeout_s);
   try {
     if (size < 2) throw io::InputError("campaign under mpirun needs at least 2 ranks (rank 0 coordinates, the others run cases)");
     rc = run_campaign(o, w);
@@ -261,6 +295,14 @@ int run_mpi(const Options& o) {
     return 1;
   }
   w.release_all();
+  if (w.any_dead()) {
+    // MPI_Finalize is collective: with a dead rank it would wait for ever. The campaign is
+    // stored and the results printed; end the job here with the campaign's exit code.
+    std::fflush(stdout);
+    std::fflush(stderr);
+    MPI_Abort(MPI_COMM_WORLD, rc);
+    return rc;
+  }
   MPI_Finalize();
   return rc;
 }

@@ -23,6 +23,10 @@ Runner add_campaign_command(CLI::App& app) {
   sub->add_option("--jobs", o->jobs, "Cases run at once on this machine (ignored under mpirun: one per worker rank)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
+  sub->add_option("--worker-timeout", o->worker_timeout_s,
+                  "Under mpirun: seconds a busy worker rank may stay silent before its case is handed out again (it reports every 2 s)")
+      ->check(CLI::Range(5.0, 86400.0))
+      ->capture_default_str();
   sub->add_option("--out", o->out, "Campaign directory: samples, cases, logs, checkpoints (default: NAME beside the database)");
   sub->add_flag("--quiet", *quiet, "No progress output");
   sub->footer(

@@ -71,6 +71,22 @@ grep -q "c002 ended (killed by signal 9" k.err && grep -q "c002 started on .* (r
 echo "ok: case process $victim killed at cycle >= 7, handed out again, resumed: database equal to the uninterrupted campaign's"
 
 if [ "$mode" = mpi ]; then
+  # A worker rank itself SIGKILLed mid-case (mpirun told to outlive a dead process): rank 0 hears
+  # nothing from it for --worker-timeout, hands its case to the other rank, where it resumes from
+  # its checkpoint; the campaign ends with the uninterrupted campaign's database.
+  mpirun --oversubscribe --allow-run-as-root --mca orte_enable_recovery 1 -np 3 "$exe" campaign --plan plan.toml --db w.sqlite \
+    --out w --worker-timeout 6 > w.txt 2> w.err &
+  cpid=$!
+  wait_cycle w c001 7 || fail "c001 never ran to cycle 7"
+  simpid=$(pgrep -f -- "sim --config $PWD/w/cases/c001.toml" | head -1)
+  rankpid=$(ps -o ppid= -p "$simpid" | tr -d ' ')
+  kill -9 "$rankpid"
+  wait $cpid; rc=$?
+  [ $rc = 0 ] || { cat w.err; fail "a dead worker rank: mpirun exit $rc"; }
+  grep -q "worker rank [12] stopped answering" w.err && grep -q "c001 started on rank-[12] (resumed from its checkpoint)" w.err \
+    || { cat w.err; fail "the dead rank's case was not handed out again and resumed"; }
+  "$here/db_contents.sh" w.sqlite | diff - ref_contents.txt > w.diff || { head -5 w.diff; fail "a dead worker rank changed the results"; }
+  echo "ok: worker rank $rankpid SIGKILLed mid-case: its case handed out again, resumed; database equal to the uninterrupted campaign's"
   # A case killed twice fails, with its message and the rows it had: they reach rank 0 although
   # the killed process left them in its write-ahead log.
   "${mpi[@]}" "$exe" campaign --plan plan.toml --db t.sqlite --out t > t.txt 2> t.err &
