@@ -113,18 +113,34 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   }
   for (Level& L : levels_) {
     std::partial_sum(L.cell_start.begin(), L.cell_start.end(), L.cell_start.begin());
-    L.items.assign(L.cell_start.empty() ? 0 : static_cast<std::size_t>(L.cell_start.back()), 0);
+    const std::size_t m = L.cell_start.empty() ? 0 : static_cast<std::size_t>(L.cell_start.back());
+    L.items.resize(m);
+    L.x.resize(m);
+    L.y.resize(m);
+    L.r.resize(m);
+    L.fixed1.resize(m);
+    L.clump.resize(m);
+    // A half stencil needs each neighbour cell distinct from the cell itself and from the
+    // others: 3 or more cells across a periodic dimension.
+    L.half = (!cell.px || L.nx >= 3) && (!cell.py || L.ny >= 3);
   }
-  std::vector<std::vector<std::int32_t>> fill(levels_.size());
+  fill_.resize(levels_.size());
   for (std::size_t l = 0; l < levels_.size(); ++l) {
-    fill[l].assign(levels_[l].cell_start.begin(),
-                   levels_[l].cell_start.empty() ? levels_[l].cell_start.begin()
-                                                 : levels_[l].cell_start.end() - 1);
+    fill_[l].assign(levels_[l].cell_start.begin(),
+                    levels_[l].cell_start.empty() ? levels_[l].cell_start.begin() : levels_[l].cell_start.end() - 1);
   }
+  slot_of_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    std::size_t l = static_cast<std::size_t>(level_of_[i]);
-    levels_[l].items[static_cast<std::size_t>(fill[l][static_cast<std::size_t>(cell_of_[i])]++)] =
-        static_cast<std::int32_t>(i);
+    const std::size_t l = static_cast<std::size_t>(level_of_[i]);
+    Level& L = levels_[l];
+    const std::size_t q = static_cast<std::size_t>(fill_[l][static_cast<std::size_t>(cell_of_[i])]++);
+    L.items[q] = static_cast<std::int32_t>(i);
+    L.x[q] = d.x[i];
+    L.y[q] = d.y[i];
+    L.r[q] = d.radius[i];
+    L.fixed1[q] = d.fixed[i] == 1 ? 1 : 0;
+    L.clump[q] = d.clump[i];
+    slot_of_[i] = static_cast<std::int32_t>(q);
   }
 }
 
@@ -136,12 +152,52 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   found_.clear();
   found_image_.clear();
 
+  // One candidate range [q0, q1) of level L against disc i: every pair within the skin.
+  auto scan = [&](std::size_t i, const Level& L, std::int32_t q0, std::int32_t q1, bool fixed_i, std::int32_t clump_i, double xi,
+                  double yi, double ri) __attribute__((always_inline)) {
+    for (std::int32_t q = q0; q < q1; ++q) {
+      const std::size_t qu = static_cast<std::size_t>(q);
+      if (fixed_i && L.fixed1[qu]) continue;
+      if (clump_i >= 0 && clump_i == L.clump[qu]) continue;  // one rigid body
+      double dx = L.x[qu] - xi, dy = L.y[qu] - yi;
+      int kx = 0, ky = 0;
+      cell.minimum_image(dx, dy, kx, ky);
+      dx += kx * cell.lx();
+      dy += ky * cell.ly();
+      const double cut = ri + L.r[qu] + skin;
+      if (dx * dx + dy * dy >= cut * cut) continue;
+      const std::size_t j = static_cast<std::size_t>(L.items[qu]);
+      const std::uint64_t lo = std::min(i, j), hi = std::max(i, j);
+      found_.push_back(lo << 32 | hi);
+      found_image_.push_back(i < j ? image_code(kx, ky) : image_code(-kx, -ky));
+    }
+  };
+  // The forward half of the 3 x 3 stencil: with the cell itself (the items after the disc), every
+  // pair of one level is met exactly once (each offset's opposite is the other disc's forward one).
+  constexpr int kForward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
   for (std::size_t i = 0; i < n; ++i) {
     const int a = level_of_[i];
     const double xi = d.x[i], yi = d.y[i], ri = d.radius[i];
+    const bool fixed_i = d.fixed[i] == 1;
+    const std::int32_t clump_i = d.clump[i];
     for (std::size_t b = static_cast<std::size_t>(a); b < levels_.size(); ++b) {
       const Level& L = levels_[b];
       if (L.items.empty()) continue;
+      if (static_cast<int>(b) == a && L.half) {
+        const int c = cell_of_[i];
+        const int cx = c % L.nx, cy = c / L.nx;
+        scan(i, L, slot_of_[i] + 1, L.cell_start[static_cast<std::size_t>(c) + 1], fixed_i, clump_i, xi, yi, ri);
+        for (const auto& off : kForward) {
+          int qx = cx + off[0], qy = cy + off[1];
+          if (cell.px) qx = (qx + L.nx) % L.nx;
+          else if (qx < 0 || qx >= L.nx) continue;
+          if (cell.py) qy = (qy + L.ny) % L.ny;
+          else if (qy < 0 || qy >= L.ny) continue;
+          const std::size_t cc = static_cast<std::size_t>(qx + L.nx * qy);
+          scan(i, L, L.cell_start[cc], L.cell_start[cc + 1], fixed_i, clump_i, xi, yi, ri);
+        }
+        continue;
+      }
       int cx = std::clamp(static_cast<int>(std::floor((xi - L.ox) / L.cx)), 0, L.nx - 1);
       int cy = std::clamp(static_cast<int>(std::floor((yi - L.oy) / L.cy)), 0, L.ny - 1);
       int sx[3], sy[3];
@@ -150,22 +206,18 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       for (int qy = 0; qy < ky_n; ++qy) {
         for (int qx = 0; qx < kx_n; ++qx) {
           const std::size_t c = static_cast<std::size_t>(sx[qx] + L.nx * sy[qy]);
-          for (std::int32_t q = L.cell_start[c]; q < L.cell_start[c + 1]; ++q) {
-            const std::size_t j = static_cast<std::size_t>(L.items[static_cast<std::size_t>(q)]);
-            if (static_cast<int>(b) == a && j <= i) continue;
-            if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;
-            if (d.clump[i] >= 0 && d.clump[i] == d.clump[j]) continue;  // one rigid body
-            double dx = d.x[j] - xi, dy = d.y[j] - yi;
-            int kx = 0, ky = 0;
-            cell.minimum_image(dx, dy, kx, ky);
-            dx += kx * cell.lx();
-            dy += ky * cell.ly();
-            const double cut = ri + d.radius[j] + skin;
-            if (dx * dx + dy * dy >= cut * cut) continue;
-            const std::uint64_t lo = std::min(i, j), hi = std::max(i, j);
-            found_.push_back(lo << 32 | hi);
-            found_image_.push_back(i < j ? image_code(kx, ky) : image_code(-kx, -ky));
+          std::int32_t q0 = L.cell_start[c];
+          const std::int32_t q1 = L.cell_start[c + 1];
+          if (static_cast<int>(b) == a) {
+            // Own level without a half stencil (a periodic grid under 3 cells across): the
+            // pairs with a later disc only.
+            for (std::int32_t q = q0; q < q1; ++q) {
+              if (static_cast<std::size_t>(L.items[static_cast<std::size_t>(q)]) > i)
+                scan(i, L, q, q + 1, fixed_i, clump_i, xi, yi, ri);
+            }
+            continue;
           }
+          scan(i, L, q0, q1, fixed_i, clump_i, xi, yi, ri);
         }
       }
     }
@@ -188,14 +240,58 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   }
   std::partial_sum(pairs.row_start.begin(), pairs.row_start.end(), pairs.row_start.begin());
 
-  // Disc-wall candidates: walls are few, so test each against each disc's reach.
+  // Disc-wall candidates: walls are few, so test each against each disc's reach, after a test
+  // of the wall's bounding box (most walls are far from most discs).
+  // The walls are binned on a coarse grid over the discs: each wall in every cell its box,
+  // grown by the largest reach (r_max + skin), overlaps; a disc tests the walls of its cell.
   wall_pairs.row_start.assign(n + 1, 0);
   wall_pairs.wall.clear();
+  wall_box_.resize(walls.size());
+  double reach = skin, xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    reach = std::max(reach, d.radius[i] + skin);
+    xmin = std::min(xmin, d.x[i]);
+    xmax = std::max(xmax, d.x[i]);
+    ymin = std::min(ymin, d.y[i]);
+    ymax = std::max(ymax, d.y[i]);
+  }
+  const int gx = n == 0 ? 1 : std::clamp(static_cast<int>((xmax - xmin) / (4.0 * reach)) + 1, 1, 256);
+  const int gy = n == 0 ? 1 : std::clamp(static_cast<int>((ymax - ymin) / (4.0 * reach)) + 1, 1, 256);
+  const double hx = n == 0 ? 1.0 : std::max((xmax - xmin) / gx, 1e-300), hy = n == 0 ? 1.0 : std::max((ymax - ymin) / gy, 1e-300);
+  auto gcell = [&](double v, double lo, double h, int g) { return std::clamp(static_cast<int>(std::floor((v - lo) / h)), 0, g - 1); };
+  wall_cell_start_.assign(static_cast<std::size_t>(gx * gy) + 1, 0);
+  wall_cells_.clear();
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      std::partial_sum(wall_cell_start_.begin(), wall_cell_start_.end(), wall_cell_start_.begin());
+      wall_cells_.assign(static_cast<std::size_t>(wall_cell_start_.back()), 0);
+      fill_wall_.assign(wall_cell_start_.begin(), wall_cell_start_.end() - 1);
+    }
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      const Wall& W = walls[w];
+      const WallBox B{std::min(W.p1.x, W.p2.x), std::max(W.p1.x, W.p2.x), std::min(W.p1.y, W.p2.y), std::max(W.p1.y, W.p2.y)};
+      wall_box_[w] = B;
+      if (B.xhi + reach < xmin || B.xlo - reach > xmax || B.yhi + reach < ymin || B.ylo - reach > ymax) continue;  // no disc can reach it
+      const int x0 = gcell(B.xlo - reach, xmin, hx, gx), x1 = gcell(B.xhi + reach, xmin, hx, gx);
+      const int y0 = gcell(B.ylo - reach, ymin, hy, gy), y1 = gcell(B.yhi + reach, ymin, hy, gy);
+      for (int cy = y0; cy <= y1; ++cy)
+        for (int cx = x0; cx <= x1; ++cx) {
+          const std::size_t c = static_cast<std::size_t>(cx + gx * cy);
+          if (pass == 0) ++wall_cell_start_[c + 1];
+          else wall_cells_[static_cast<std::size_t>(fill_wall_[c]++)] = static_cast<std::int32_t>(w);
+        }
+    }
+  }
+  // Within a cell the walls are in index order: each disc's candidates come out in index order.
   for (std::size_t i = 0; i < n; ++i) {
     if (d.fixed[i] != 1) {
-      for (std::size_t w = 0; w < walls.size(); ++w) {
-        const double cut = d.radius[i] + skin;
-        if (segment_distance2(d.x[i], d.y[i], walls[w]) < cut * cut) {
+      const double cut = d.radius[i] + skin, xi = d.x[i], yi = d.y[i];
+      const std::size_t c = static_cast<std::size_t>(gcell(xi, xmin, hx, gx) + gx * gcell(yi, ymin, hy, gy));
+      for (std::int32_t k = wall_cell_start_[c]; k < wall_cell_start_[c + 1]; ++k) {
+        const std::size_t w = static_cast<std::size_t>(wall_cells_[static_cast<std::size_t>(k)]);
+        const WallBox& B = wall_box_[w];
+        if (xi < B.xlo - cut || xi > B.xhi + cut || yi < B.ylo - cut || yi > B.yhi + cut) continue;
+        if (segment_distance2(xi, yi, walls[w]) < cut * cut) {
           wall_pairs.wall.push_back(static_cast<std::int32_t>(w));
         }
       }

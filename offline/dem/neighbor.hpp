@@ -52,12 +52,25 @@ class NeighborSearch {
     int nx = 1, ny = 1;
     std::vector<std::int32_t> cell_start;  // nx * ny + 1
     std::vector<std::int32_t> items;       // disc indices sorted by cell
+    // The items' positions, radii, "fixed" flags and clumps, in the items' order: the search
+    // scans a cell's candidates contiguously instead of gathering them from the disc arrays.
+    std::vector<double> x, y, r;
+    std::vector<std::uint8_t> fixed1;      // fixed == 1 (fixed-fixed pairs are skipped)
+    std::vector<std::int32_t> clump;
+    bool half = false;  // a half stencil serves this level's own pairs (no wrap onto itself)
   };
   void bin(const Discs& discs, const PeriodicCell& cell, double skin);
 
   std::vector<Level> levels_;
   std::vector<std::int32_t> level_of_;
   std::vector<std::int32_t> cell_of_;
+  std::vector<std::int32_t> slot_of_;  // a disc's place in its level's items
+  std::vector<std::vector<std::int32_t>> fill_;
+  struct WallBox {
+    double xlo, xhi, ylo, yhi;
+  };
+  std::vector<WallBox> wall_box_;
+  std::vector<std::int32_t> wall_cell_start_, wall_cells_, fill_wall_;  // walls binned by cell
   std::vector<std::uint64_t> found_;  // (lo << 32 | hi) found in this build
   std::vector<std::uint8_t> found_image_;
   std::vector<std::int32_t> order_;

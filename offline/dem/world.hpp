@@ -282,6 +282,20 @@ class World {
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
   std::vector<std::int64_t> built_wall_ids_;  // wall ids by index at the last build (history keys)
+  // Contact history carried across a rebuild, bucketed by the lower disc tag (pairs) or by the
+  // disc's tag (walls): a counting sort, then a scan of a few entries per new contact (rebuild).
+  struct CarriedPair {
+    std::int32_t lo, hi;  // tags
+    ContactLaw::History h;
+  };
+  struct CarriedWall {
+    std::int32_t tag;
+    std::int64_t wall;  // id
+    ContactLaw::History h;
+  };
+  std::vector<CarriedPair> carry_pairs_, carry_pairs_sorted_;
+  std::vector<CarriedWall> carry_walls_, carry_walls_sorted_;
+  std::vector<std::int32_t> carry_pair_start_, carry_wall_start_;
   // Bonds: current disc indices of both ends, per-bond outputs (force on B, moments on A and
   // B), and per-disc lists of (2 bond + side) entries for the gather.
   std::vector<std::int32_t> bond_ia_, bond_ib_;

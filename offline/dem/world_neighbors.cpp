@@ -10,12 +10,6 @@
 namespace ts::dem {
 namespace {
 
-inline std::uint64_t tag_key(std::int32_t a, std::int32_t b) {
-  const std::uint64_t lo = static_cast<std::uint32_t>(std::min(a, b));
-  const std::uint64_t hi = static_cast<std::uint32_t>(std::max(a, b));
-  return lo << 32 | hi;
-}
-
 // 16-bit interleave for Morton order.
 inline std::uint32_t spread(std::uint32_t v) {
   v &= 0xffff;
@@ -29,14 +23,7 @@ inline std::uint32_t spread(std::uint32_t v) {
 // Contact state carried across neighbour-list rebuilds (the contact law's history slots),
 // keyed by the bodies' permanent tags.
 using Carried = ContactLaw::History;
-using History = std::vector<std::pair<std::uint64_t, Carried>>;
 using Slots = std::array<std::vector<double>, ContactLaw::kHistory>;
-
-Carried lookup(const History& h, std::uint64_t key) {
-  auto it = std::lower_bound(h.begin(), h.end(), key,
-                             [](const auto& e, std::uint64_t k) { return e.first < k; });
-  return (it != h.end() && it->first == key) ? it->second : Carried{};
-}
 
 bool carries_state(const Carried& c) {
   return std::any_of(c.begin(), c.end(), [](double v) { return v != 0.0; });
@@ -48,13 +35,6 @@ void assign(Slots& slots, std::size_t e, const Carried& c) {
 
 // Disc-wall history is keyed by the wall's id, not its index: walls added or removed between
 // stages (a box base replaced by FE interface walls) must not inherit another wall's history.
-inline std::uint64_t wall_key(std::int32_t tag, std::int64_t wall_id) {
-  return static_cast<std::uint64_t>(static_cast<std::uint32_t>(tag)) << 32 | static_cast<std::uint32_t>(wall_id);
-}
-
-bool by_key(const std::pair<std::uint64_t, Carried>& a, const std::pair<std::uint64_t, Carried>& b) {
-  return a.first < b.first;
-}
 
 }  // namespace
 
@@ -96,25 +76,37 @@ void World::reorder() {
 
 void World::rebuild() {
   const std::size_t n = discs.size();
-  // Keep contact history keyed by the discs' permanent tags.
-  History pair_hist, wall_hist;
+  // Keep contact history keyed by the discs' permanent tags (and the walls' ids).
+  carry_pairs_.clear();
+  carry_walls_.clear();
   for (std::size_t i = 0; i + 1 < pairs_.row_start.size(); ++i) {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const Carried c = history_at(pair_hist_, pu);
       if (!carries_state(c)) continue;
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      pair_hist.emplace_back(tag_key(discs.tag[i], discs.tag[j]), c);
+      carry_pairs_.push_back({std::min(discs.tag[i], discs.tag[j]), std::max(discs.tag[i], discs.tag[j]), c});
     }
     for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
       const std::size_t eu = static_cast<std::size_t>(e);
       const Carried c = history_at(wall_hist_, eu);
       if (!carries_state(c)) continue;
-      wall_hist.emplace_back(wall_key(discs.tag[i], built_wall_ids_[static_cast<std::size_t>(wall_pairs_.wall[eu])]), c);
+      carry_walls_.push_back({discs.tag[i], built_wall_ids_[static_cast<std::size_t>(wall_pairs_.wall[eu])], c});
     }
   }
-  std::sort(pair_hist.begin(), pair_hist.end(), by_key);
-  std::sort(wall_hist.begin(), wall_hist.end(), by_key);
+  // Bucket by tag (counting sort): a new contact finds its history among the few of its tag.
+  const std::size_t tags = index_of_tag_.size();
+  auto bucket = [tags](const auto& in, auto& out, std::vector<std::int32_t>& start, auto tag_of) {
+    start.assign(tags + 1, 0);
+    for (const auto& e : in) ++start[static_cast<std::size_t>(tag_of(e)) + 1];
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    out.resize(in.size());
+    for (const auto& e : in) out[static_cast<std::size_t>(start[static_cast<std::size_t>(tag_of(e))]++)] = e;
+    for (std::size_t t = tags; t > 0; --t) start[t] = start[t - 1];  // back to the starts
+    start[0] = 0;
+  };
+  bucket(carry_pairs_, carry_pairs_sorted_, carry_pair_start_, [](const CarriedPair& e) { return e.lo; });
+  bucket(carry_walls_, carry_walls_sorted_, carry_wall_start_, [](const CarriedWall& e) { return e.tag; });
 
   if (cell.any()) {
     for (std::size_t i = 0; i < n; ++i) {
@@ -133,23 +125,34 @@ void World::rebuild() {
 
   const std::size_t np = pairs_.size();
   for (auto& v : pair_hist_) v.assign(np, 0.0);
-  if (!pair_hist.empty()) {
+  if (!carry_pairs_.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
         const std::size_t pu = static_cast<std::size_t>(p);
         const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-        assign(pair_hist_, pu, lookup(pair_hist, tag_key(discs.tag[i], discs.tag[j])));
+        const std::int32_t lo = std::min(discs.tag[i], discs.tag[j]), hi = std::max(discs.tag[i], discs.tag[j]);
+        const auto l = static_cast<std::size_t>(lo);
+        for (std::int32_t k = carry_pair_start_[l]; k < carry_pair_start_[l + 1]; ++k)
+          if (carry_pairs_sorted_[static_cast<std::size_t>(k)].hi == hi) {
+            assign(pair_hist_, pu, carry_pairs_sorted_[static_cast<std::size_t>(k)].h);
+            break;
+          }
       }
     }
   }
   const std::size_t nw = wall_pairs_.size();
   for (auto& v : wall_hist_) v.assign(nw, 0.0);
-  if (!wall_hist.empty()) {
+  if (!carry_walls_.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
+      const auto t = static_cast<std::size_t>(discs.tag[i]);
       for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
         const std::size_t eu = static_cast<std::size_t>(e);
-        assign(wall_hist_, eu,
-               lookup(wall_hist, wall_key(discs.tag[i], walls[static_cast<std::size_t>(wall_pairs_.wall[eu])].id)));
+        const std::int64_t id = walls[static_cast<std::size_t>(wall_pairs_.wall[eu])].id;
+        for (std::int32_t k = carry_wall_start_[t]; k < carry_wall_start_[t + 1]; ++k)
+          if (carry_walls_sorted_[static_cast<std::size_t>(k)].wall == id) {
+            assign(wall_hist_, eu, carry_walls_sorted_[static_cast<std::size_t>(k)].h);
+            break;
+          }
       }
     }
   }

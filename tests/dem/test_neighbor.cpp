@@ -1,6 +1,8 @@
 // The Verlet list must find exactly the pairs an O(N^2) search finds.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <map>
 #include <random>
 #include <set>
 #include <utility>
@@ -89,4 +91,85 @@ TEST_CASE("neighbour list: periodic cell only a few cells wide", "[dem][neighbor
   }
   CHECK(found.size() == pairs.size());
   CHECK(found == brute_force(d, cell, 0.002));
+}
+
+TEST_CASE("neighbour list: images, fixed and clumped discs, and wall candidates equal brute force", "[dem][neighbor]") {
+  // The rules of the broad phase (neighbor.hpp): no pair of two fixed discs, none inside one
+  // clump; a periodic pair's image code takes the second disc to the shortest image; a wall is
+  // listed for every free disc within its reach of the segment, in wall order.
+  for (unsigned seed : {11u, 12u}) {
+    for (int periodic = 0; periodic < 2; ++periodic) {
+      Discs d = random_discs(1200, 1.0, 0.003, 6.0, seed);
+      std::mt19937 rng(seed);
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        if (rng() % 7 == 0) d.fixed[i] = 1;
+        if (rng() % 5 == 0) d.clump[i] = static_cast<std::int32_t>(rng() % 40);
+      }
+      PeriodicCell cell;
+      if (periodic) {
+        cell.px = true;  // periodic in x only: the y walls bound it
+        cell.xhi = 1.0;
+      }
+      std::vector<Wall> walls;
+      std::uniform_real_distribution<double> u(-0.1, 1.1);
+      for (int w = 0; w < 30; ++w) {
+        Wall W;
+        W.id = w;
+        W.p1 = {u(rng), u(rng)};
+        // Short and long, every orientation; two axis-aligned ones spanning the box.
+        W.p2 = w == 0 ? Vec2{1.2, W.p1.y} : w == 1 ? Vec2{W.p1.x, -0.2} : Vec2{W.p1.x + 0.3 * (u(rng) - 0.5), W.p1.y + 0.3 * (u(rng) - 0.5)};
+        walls.push_back(W);
+      }
+      const double skin = 0.004;
+      NeighborSearch search;
+      PairTopology pairs;
+      WallTopology wall_pairs;
+      search.build(d, walls, cell, skin, pairs, wall_pairs);
+      std::set<std::pair<int, int>> expected;
+      std::map<std::pair<int, int>, int> expected_image;
+      for (std::size_t i = 0; i < d.size(); ++i)
+        for (std::size_t j = i + 1; j < d.size(); ++j) {
+          if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;
+          if (d.clump[i] >= 0 && d.clump[i] == d.clump[j]) continue;
+          double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
+          int kx, ky;
+          cell.minimum_image(dx, dy, kx, ky);
+          dx += kx * cell.lx();
+          dy += ky * cell.ly();
+          const double cut = d.radius[i] + d.radius[j] + skin;
+          if (dx * dx + dy * dy < cut * cut) {
+            expected.emplace(static_cast<int>(i), static_cast<int>(j));
+            expected_image[{static_cast<int>(i), static_cast<int>(j)}] = image_code(kx, ky);
+          }
+        }
+      std::set<std::pair<int, int>> found;
+      for (std::size_t i = 0; i < d.size(); ++i)
+        for (std::int32_t p = pairs.row_start[i]; p < pairs.row_start[i + 1]; ++p) {
+          const auto pu = static_cast<std::size_t>(p);
+          if (p > pairs.row_start[i]) CHECK(pairs.j[pu - 1] < pairs.j[pu]);  // rows sorted
+          found.emplace(static_cast<int>(i), pairs.j[pu]);
+          CHECK(static_cast<int>(pairs.image[pu]) == expected_image[{static_cast<int>(i), pairs.j[pu]}]);
+        }
+      CHECK(found.size() == pairs.size());
+      CHECK(found == expected);
+      CHECK(expected.size() > 300);
+      // Walls: brute force over every wall, the segment's distance (closest point clamped).
+      std::size_t listed = 0;
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        std::vector<std::int32_t> want;
+        for (std::size_t w = 0; w < walls.size() && d.fixed[i] != 1; ++w) {
+          const Wall& W = walls[w];
+          const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y;
+          const double t = std::clamp(((d.x[i] - W.p1.x) * ex + (d.y[i] - W.p1.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+          const double qx = W.p1.x + t * ex - d.x[i], qy = W.p1.y + t * ey - d.y[i];
+          const double cut = d.radius[i] + skin;
+          if (qx * qx + qy * qy < cut * cut) want.push_back(static_cast<std::int32_t>(w));
+        }
+        const std::vector<std::int32_t> got(wall_pairs.wall.begin() + wall_pairs.row_start[i], wall_pairs.wall.begin() + wall_pairs.row_start[i + 1]);
+        CHECK(got == want);
+        listed += want.size();
+      }
+      CHECK(listed > 50);
+    }
+  }
 }
