@@ -153,8 +153,9 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   found_image_.clear();
 
   // One candidate range [q0, q1) of level L against disc i: every pair within the skin.
-  auto scan = [&](std::size_t i, const Level& L, std::int32_t q0, std::int32_t q1, bool fixed_i, std::int32_t clump_i, double xi,
-                  double yi, double ri) __attribute__((always_inline)) {
+  auto scan = [&](std::vector<std::uint64_t>& found, std::vector<std::uint8_t>& found_image, std::size_t i, const Level& L,
+                  std::int32_t q0, std::int32_t q1, bool fixed_i, std::int32_t clump_i, double xi, double yi,
+                  double ri) __attribute__((always_inline)) {
     for (std::int32_t q = q0; q < q1; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
       if (fixed_i && L.fixed1[qu]) continue;
@@ -168,14 +169,26 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       if (dx * dx + dy * dy >= cut * cut) continue;
       const std::size_t j = static_cast<std::size_t>(L.items[qu]);
       const std::uint64_t lo = std::min(i, j), hi = std::max(i, j);
-      found_.push_back(lo << 32 | hi);
-      found_image_.push_back(i < j ? image_code(kx, ky) : image_code(-kx, -ky));
+      found.push_back(lo << 32 | hi);
+      found_image.push_back(i < j ? image_code(kx, ky) : image_code(-kx, -ky));
     }
   };
   // The forward half of the 3 x 3 stencil: with the cell itself (the items after the disc), every
   // pair of one level is met exactly once (each offset's opposite is the other disc's forward one).
   constexpr int kForward[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-  for (std::size_t i = 0; i < n; ++i) {
+  // Blocks of discs as OpenMP tasks: inside the step's parallel region (a rebuild runs in its
+  // `single`) the waiting threads take them; elsewhere they run in turn. Each block keeps its own
+  // finds; the CSR below sorts them, so the list is the same whatever ran where.
+  const std::size_t blocks = std::max<std::size_t>(1, std::min<std::size_t>(64, n / 256));
+  block_found_.resize(blocks);
+  block_image_.resize(blocks);
+#pragma omp taskloop grainsize(1) default(shared)
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    std::vector<std::uint64_t>& bf = block_found_[blk];
+    std::vector<std::uint8_t>& bi = block_image_[blk];
+    bf.clear();
+    bi.clear();
+  for (std::size_t i = blk * n / blocks; i < (blk + 1) * n / blocks; ++i) {
     const int a = level_of_[i];
     const double xi = d.x[i], yi = d.y[i], ri = d.radius[i];
     const bool fixed_i = d.fixed[i] == 1;
@@ -186,7 +199,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       if (static_cast<int>(b) == a && L.half) {
         const int c = cell_of_[i];
         const int cx = c % L.nx, cy = c / L.nx;
-        scan(i, L, slot_of_[i] + 1, L.cell_start[static_cast<std::size_t>(c) + 1], fixed_i, clump_i, xi, yi, ri);
+        scan(bf, bi, i, L, slot_of_[i] + 1, L.cell_start[static_cast<std::size_t>(c) + 1], fixed_i, clump_i, xi, yi, ri);
         for (const auto& off : kForward) {
           int qx = cx + off[0], qy = cy + off[1];
           if (cell.px) qx = (qx + L.nx) % L.nx;
@@ -194,7 +207,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
           if (cell.py) qy = (qy + L.ny) % L.ny;
           else if (qy < 0 || qy >= L.ny) continue;
           const std::size_t cc = static_cast<std::size_t>(qx + L.nx * qy);
-          scan(i, L, L.cell_start[cc], L.cell_start[cc + 1], fixed_i, clump_i, xi, yi, ri);
+          scan(bf, bi, i, L, L.cell_start[cc], L.cell_start[cc + 1], fixed_i, clump_i, xi, yi, ri);
         }
         continue;
       }
@@ -213,32 +226,56 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
             // pairs with a later disc only.
             for (std::int32_t q = q0; q < q1; ++q) {
               if (static_cast<std::size_t>(L.items[static_cast<std::size_t>(q)]) > i)
-                scan(i, L, q, q + 1, fixed_i, clump_i, xi, yi, ri);
+                scan(bf, bi, i, L, q, q + 1, fixed_i, clump_i, xi, yi, ri);
             }
             continue;
           }
-          scan(i, L, q0, q1, fixed_i, clump_i, xi, yi, ri);
+          scan(bf, bi, i, L, q0, q1, fixed_i, clump_i, xi, yi, ri);
         }
       }
     }
   }
-  // CSR by the lower index, rows sorted by the higher one (deterministic order).
-  order_.resize(found_.size());
-  std::iota(order_.begin(), order_.end(), 0);
-  std::sort(order_.begin(), order_.end(), [&](std::int32_t p, std::int32_t q) {
-    return found_[static_cast<std::size_t>(p)] < found_[static_cast<std::size_t>(q)];
-  });
+  }
+  // CSR by the lower index, rows sorted by the higher one (deterministic order): a counting sort
+  // of the blocks' finds by the lower index, then each short row sorted by the higher.
   pairs.row_start.assign(n + 1, 0);
-  pairs.j.resize(found_.size());
-  pairs.image.resize(found_.size());
-  for (std::size_t k = 0; k < order_.size(); ++k) {
-    const std::size_t p = static_cast<std::size_t>(order_[k]);
-    const std::uint64_t key = found_[p];
-    ++pairs.row_start[(key >> 32) + 1];
-    pairs.j[k] = static_cast<std::int32_t>(key & 0xffffffffu);
-    pairs.image[k] = found_image_[p];
+  std::size_t total = 0;
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    total += block_found_[blk].size();
+    for (std::uint64_t key : block_found_[blk]) ++pairs.row_start[(key >> 32) + 1];
   }
   std::partial_sum(pairs.row_start.begin(), pairs.row_start.end(), pairs.row_start.begin());
+  found_.resize(total);
+  found_image_.resize(total);
+  order_.assign(pairs.row_start.begin(), pairs.row_start.end() - 1);  // fill positions
+  for (std::size_t blk = 0; blk < blocks; ++blk)
+    for (std::size_t k = 0; k < block_found_[blk].size(); ++k) {
+      const std::uint64_t key = block_found_[blk][k];
+      const std::size_t at = static_cast<std::size_t>(order_[static_cast<std::size_t>(key >> 32)]++);
+      found_[at] = key;
+      found_image_[at] = block_image_[blk][k];
+    }
+  pairs.j.resize(total);
+  pairs.image.resize(total);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t b0 = static_cast<std::size_t>(pairs.row_start[i]), b1 = static_cast<std::size_t>(pairs.row_start[i + 1]);
+    // Insertion sort by the higher index (keys are unique; rows hold a few pairs).
+    for (std::size_t k = b0 + 1; k < b1; ++k) {
+      const std::uint64_t key = found_[k];
+      const std::uint8_t im = found_image_[k];
+      std::size_t m = k;
+      for (; m > b0 && found_[m - 1] > key; --m) {
+        found_[m] = found_[m - 1];
+        found_image_[m] = found_image_[m - 1];
+      }
+      found_[m] = key;
+      found_image_[m] = im;
+    }
+    for (std::size_t k = b0; k < b1; ++k) {
+      pairs.j[k] = static_cast<std::int32_t>(found_[k] & 0xffffffffu);
+      pairs.image[k] = found_image_[k];
+    }
+  }
 
   // Disc-wall candidates: walls are few, so test each against each disc's reach, after a test
   // of the wall's bounding box (most walls are far from most discs).

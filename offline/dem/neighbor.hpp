@@ -73,6 +73,8 @@ class NeighborSearch {
   std::vector<std::int32_t> wall_cell_start_, wall_cells_, fill_wall_;  // walls binned by cell
   std::vector<std::uint64_t> found_;  // (lo << 32 | hi) found in this build
   std::vector<std::uint8_t> found_image_;
+  std::vector<std::vector<std::uint64_t>> block_found_;  // per task block of discs
+  std::vector<std::vector<std::uint8_t>> block_image_;
   std::vector<std::int32_t> order_;
 };
 

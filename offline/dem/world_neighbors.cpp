@@ -126,7 +126,12 @@ void World::rebuild() {
   const std::size_t np = pairs_.size();
   for (auto& v : pair_hist_) v.assign(np, 0.0);
   if (!carry_pairs_.empty()) {
-    for (std::size_t i = 0; i < n; ++i) {
+    // Blocks of discs as OpenMP tasks (the step's other threads wait in the rebuild's `single`):
+    // each pair's slot is written by one task only.
+    const std::size_t blocks = std::max<std::size_t>(1, std::min<std::size_t>(64, n / 256));
+#pragma omp taskloop grainsize(1) default(shared)
+    for (std::size_t blk = 0; blk < blocks; ++blk)
+    for (std::size_t i = blk * n / blocks; i < (blk + 1) * n / blocks; ++i) {
       for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
         const std::size_t pu = static_cast<std::size_t>(p);
         const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
