@@ -22,6 +22,10 @@ Runner add_dem_command(CLI::App& app) {
   sub->add_option("--out", o->out, "Output directory (created if missing)")->required();
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides solver.threads)");
   sub->add_flag("--quiet", o->quiet, "No progress output");
+  // Read by main() before the OpenMP runtime starts (it restarts the program with the setting).
+  sub->add_flag("--dedicated")->description(
+      "This run has the machine to itself: threads wait by spinning longer (GOMP_SPINCOUNT 10000; "
+                "1.75x faster on 2 threads here, 3x slower if another run shares the cores)");
   sub->add_flag("--no-vtk", o->no_vtk, "Skip ParaView output");
   add_checkpoint_flags(sub, o->checkpoint, "steps");
   return [sub, o]() -> int {

@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <string>
 #include <vector>
@@ -25,19 +26,25 @@ namespace {
 // (two runs, or a run beside a build); threads that sleep at once cost a futex wake-up at every
 // step's barrier. A short spin (GOMP_SPINCOUNT = 1000, a few microseconds) keeps most of both:
 // measured on this 2-core VM, 7,360 discs on 2 threads, alone 5.1e7 disc-steps/s (sleeping at
-// once 4.2e7) and two such runs at once 3.7 s (sleeping 3.0 s, spinning 7-11 s). The OpenMP
-// runtime reads its settings once, when it is loaded, so the program restarts itself once with
-// the setting unless the user chose a policy (OMP_WAIT_POLICY or GOMP_SPINCOUNT).
-void default_wait_policy(char** argv) {
+// once 4.2e7) and two such runs at once 3.7 s (sleeping 3.0 s, spinning 7-11 s).
+// `--dedicated` (sim, dem) says the run has the machine to itself: a longer spin (10,000) then
+// bridges the gaps between a step's barriers. Measured on the TPSA reference model, 2 threads,
+// 30 cycles: 14.1-14.7 s with 1,000, 7.9-8.5 s with 10,000, bit for bit the same results; but two
+// such runs at once took 27.0 s with 10,000 against 8.5-8.7 s with 1,000.
+// The OpenMP runtime reads its settings once, when it is loaded, so the program restarts itself
+// once with the setting unless the user chose a policy (OMP_WAIT_POLICY or GOMP_SPINCOUNT).
+void default_wait_policy(int argc, char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") != nullptr || std::getenv("GOMP_SPINCOUNT") != nullptr) return;
-  ::setenv("GOMP_SPINCOUNT", "1000", 1);
+  bool dedicated = false;
+  for (int k = 1; k < argc; ++k) dedicated = dedicated || std::strcmp(argv[k], "--dedicated") == 0;
+  ::setenv("GOMP_SPINCOUNT", dedicated ? "10000" : "1000", 1);
   ::execv("/proc/self/exe", argv);  // returns only on failure: then go on as we are
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  default_wait_policy(argv);
+  default_wait_policy(argc, argv);
   CLI::App app{"tracksettle-offline: DEM and FE simulation and calibration of railway ballast (tracksettle)"};
   app.require_subcommand(1);
   std::vector<ts::cli::Runner> runners;

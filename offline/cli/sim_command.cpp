@@ -26,6 +26,10 @@ Runner add_sim_command(CLI::App& app) {
   sub->add_option("--db", o->db, "Results database to append the run to (default DIR/results.sqlite)");
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides numerics.threads)")->check(CLI::NonNegativeNumber);
   sub->add_flag("--quiet", o->quiet, "No progress output");
+  // Read by main() before the OpenMP runtime starts (it restarts the program with the setting).
+  sub->add_flag("--dedicated")->description(
+      "This run has the machine to itself: threads wait by spinning longer (GOMP_SPINCOUNT 10000; "
+                "1.75x faster on 2 threads here, 3x slower if another run shares the cores)");
   add_checkpoint_flags(sub, o->checkpoint, "cycles");
   sub->footer(
       "Exit codes: 0 done; 2 a bad config or option (the message names the key); 3 the model became unstable; "

@@ -32,6 +32,9 @@ nb=$(sed -n 's/.*"bond_breaks": {"total": \([0-9]*\).*/\1/p' a/run.json)
 [ -n "$nb" ] && [ "$(grep -c '<circle cx=[^>]*r="3.5"' a/snapshots/bonds_0000008.svg)" = "$nb" ] || fail "bonds map: not one mark per break ($nb)"
 [ "$nb" = "$(tail -1 a/cycles.csv | cut -d, -f7)" ] || fail "run.json breaks $nb != cycles.csv's broken_bonds"
 [ "$(wc -l < a/cycles.csv)" = 10 ] || fail "cycles.csv: expected a header and cycles 0..8"
+# --dedicated changes how threads wait, never the results.
+"$exe" sim --config track.toml --out dedicated --quiet --dedicated > /dev/null || fail "sim --dedicated exit $?"
+cmp -s a/cycles.csv dedicated/cycles.csv || fail "sim --dedicated gives other cycles"
 [ "$(grep -c '^1,' a/hysteresis.csv)" = 16 ] || fail "hysteresis.csv: expected 16 samples of cycle 1"
 # The plate settles (cycle 8 below cycle 1), broken bonds never decrease, stress peaks reach 420 kPa
 # within 5 % after the first cycle (the servo follows the haversine).
