@@ -218,7 +218,7 @@ class LocalWorkers final : public Workers {
 // Every case's TRACK.toml through sim's own reader before anything is written: when every case
 // is refused (an unknown key, a value no case accepts) the plan is wrong, exit 2. A plan where
 // only some cases are refused runs; those fail alone with the same message from sim.
-void check_cases(const Plan& p, const std::vector<results::TaskRecord>& tasks) {
+void check_cases(const Plan& p) {
   const fs::path probe = fs::temp_directory_path() / ("ts_campaign_check_" + std::to_string(::getpid()) + ".toml");
   std::size_t cases = 0, refused = 0;
   std::string first;
@@ -243,7 +243,6 @@ void check_cases(const Plan& p, const std::vector<results::TaskRecord>& tasks) {
   }
   std::error_code ec;
   fs::remove(probe, ec);
-  (void)tasks;
   if (cases > 0 && refused == cases)
     throw io::InputError(p.file + ": every case of the plan is refused by sim's config reader (" + std::to_string(cases) +
                          " of " + std::to_string(cases) + "); the first, " + first);
@@ -300,7 +299,7 @@ int run_campaign(const Options& o, Workers& workers) {
   };
   const Plan plan = load_plan(o.plan);
   std::vector<results::TaskRecord> want = tasks_of(plan);
-  check_cases(plan, want);
+  check_cases(plan);
   fs::path dir;
   try {
     dir = fs::absolute(o.out.empty() ? fs::absolute(o.db).parent_path() / plan.name : fs::path(o.out)).lexically_normal();
@@ -479,8 +478,13 @@ int run_campaign(const Options& o, Workers& workers) {
     if (o.progress && now - last_print > std::chrono::seconds(5)) {
       last_print = now;
       std::int64_t done = 0;
+      std::size_t cases_ended = 0, cases_failed = 0;
       for (const results::TaskRecord& t : farm.tasks())
-        if (t.kind == "case" && (t.status == "finished" || t.status == "failed")) done += t.cycles_planned;
+        if (t.kind == "case" && (t.status == "finished" || t.status == "failed")) {
+          done += t.cycles_planned;
+          ++cases_ended;
+          cases_failed += t.status == "failed" ? 1 : 0;
+        }
       std::string run_list;
       for (const auto& [task, cycles] : workers.progress()) {
         running_cycles[task] = std::max<std::int64_t>(0, cycles);
@@ -491,10 +495,8 @@ int run_campaign(const Options& o, Workers& workers) {
       const double el = std::chrono::duration<double>(now - t0).count();
       const double rate = static_cast<double>(done - done_at_start) / el;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%zu of %zu cases ended (%zu failed); %.3g cycles/s; ETA %s", farm.count("finished") + farm.count("failed") -
-                    static_cast<std::size_t>(std::count_if(farm.tasks().begin(), farm.tasks().end(), [](const results::TaskRecord& t) {
-                      return t.kind == "sample" && (t.status == "finished" || t.status == "failed");
-                    })), plan.cases.size(), farm.count("failed"), rate, rate > 0 ? format_duration(static_cast<double>(planned - done) / rate).c_str() : "?");
+      std::snprintf(buf, sizeof buf, "%zu of %zu cases ended (%zu failed); %.3g cycles/s; ETA %s", cases_ended, plan.cases.size(),
+                    cases_failed, rate, rate > 0 ? format_duration(static_cast<double>(planned - done) / rate).c_str() : "?");
       log(std::string(buf) + (run_list.empty() ? "" : "; running " + run_list));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -189,6 +189,14 @@ class MpiWorkers final : public Workers {
 
 // A signalled worker (a scheduler's SIGTERM reaches every rank) stops its task so that it
 // checkpoints, reports it, and leaves; rank 0 hands it nothing more.
+// The header of a kDone message (the Ended fields rank 0 reads back in MpiWorkers::poll).
+std::string done_header(std::int64_t task, int rc, bool stopped, bool signaled, bool resumed, double wall, const std::string& message) {
+  std::ostringstream h;
+  h << task << ' ' << rc << ' ' << (stopped ? 1 : 0) << ' ' << (signaled ? 1 : 0) << ' ' << (resumed ? 1 : 0) << ' ' << wall << ' '
+    << message << '\0';
+  return h.str();
+}
+
 void worker_loop() {
   const std::string exe = self_exe();
   std::signal(SIGTERM, on_worker_signal);
@@ -208,9 +216,7 @@ void worker_loop() {
         if (tag == kExit) return;
         if (tag == kTask) {  // not run: reported as stopped, so it goes back to pending
           const Launch l = Launch::decode(m);
-          std::ostringstream h;
-          h << l.task << ' ' << 130 << ' ' << 1 << ' ' << 0 << ' ' << 0 << ' ' << 0.0 << ' ' << "the worker rank was signalled" << '\0';
-          send(h.str(), 0, kDone);
+          send(done_header(l.task, 130, true, false, false, 0.0, "the worker rank was signalled"), 0, kDone);
           send(std::string(), 0, kDb);
         }
       }
@@ -258,10 +264,7 @@ void worker_loop() {
       rc = 1;
       message = e.what();
     }
-    std::ostringstream h;
-    h << l.task << ' ' << rc << ' ' << (stopped ? 1 : 0) << ' ' << (signaled ? 1 : 0) << ' ' << (resumed ? 1 : 0) << ' ' << wall << ' '
-      << message << '\0';
-    send(h.str(), 0, kDone);
+    send(done_header(l.task, rc, stopped, signaled, resumed, wall, message), 0, kDone);
     send(database_bytes(l.result_db), 0, kDb);
   }
 }

@@ -13,19 +13,29 @@ using namespace ts::dem;
 
 namespace {
 
-std::set<std::pair<int, int>> brute_force(const Discs& d, const PeriodicCell& cell, double skin) {
-  std::set<std::pair<int, int>> out;
+// Every pair within the skin, by the rules of neighbor.hpp (no two fixed discs, none inside one
+// clump), with the image code that takes the second disc to the shortest image.
+std::map<std::pair<int, int>, int> brute_force_images(const Discs& d, const PeriodicCell& cell, double skin) {
+  std::map<std::pair<int, int>, int> out;
   for (std::size_t i = 0; i < d.size(); ++i) {
     for (std::size_t j = i + 1; j < d.size(); ++j) {
+      if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;
+      if (d.clump[i] >= 0 && d.clump[i] == d.clump[j]) continue;
       double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
       int kx, ky;
       cell.minimum_image(dx, dy, kx, ky);
       dx += kx * cell.lx();
       dy += ky * cell.ly();
       const double cut = d.radius[i] + d.radius[j] + skin;
-      if (dx * dx + dy * dy < cut * cut) out.emplace(static_cast<int>(i), static_cast<int>(j));
+      if (dx * dx + dy * dy < cut * cut) out[{static_cast<int>(i), static_cast<int>(j)}] = image_code(kx, ky);
     }
   }
+  return out;
+}
+
+std::set<std::pair<int, int>> brute_force(const Discs& d, const PeriodicCell& cell, double skin) {
+  std::set<std::pair<int, int>> out;
+  for (const auto& [pair, image] : brute_force_images(d, cell, skin)) out.insert(pair);
   return out;
 }
 
@@ -125,30 +135,16 @@ TEST_CASE("neighbour list: images, fixed and clumped discs, and wall candidates 
       PairTopology pairs;
       WallTopology wall_pairs;
       search.build(d, walls, cell, skin, pairs, wall_pairs);
-      std::set<std::pair<int, int>> expected;
-      std::map<std::pair<int, int>, int> expected_image;
-      for (std::size_t i = 0; i < d.size(); ++i)
-        for (std::size_t j = i + 1; j < d.size(); ++j) {
-          if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;
-          if (d.clump[i] >= 0 && d.clump[i] == d.clump[j]) continue;
-          double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
-          int kx, ky;
-          cell.minimum_image(dx, dy, kx, ky);
-          dx += kx * cell.lx();
-          dy += ky * cell.ly();
-          const double cut = d.radius[i] + d.radius[j] + skin;
-          if (dx * dx + dy * dy < cut * cut) {
-            expected.emplace(static_cast<int>(i), static_cast<int>(j));
-            expected_image[{static_cast<int>(i), static_cast<int>(j)}] = image_code(kx, ky);
-          }
-        }
+      const std::map<std::pair<int, int>, int> expected_image = brute_force_images(d, cell, skin);
+      const std::set<std::pair<int, int>> expected = brute_force(d, cell, skin);
       std::set<std::pair<int, int>> found;
       for (std::size_t i = 0; i < d.size(); ++i)
         for (std::int32_t p = pairs.row_start[i]; p < pairs.row_start[i + 1]; ++p) {
           const auto pu = static_cast<std::size_t>(p);
           if (p > pairs.row_start[i]) CHECK(pairs.j[pu - 1] < pairs.j[pu]);  // rows sorted
           found.emplace(static_cast<int>(i), pairs.j[pu]);
-          CHECK(static_cast<int>(pairs.image[pu]) == expected_image[{static_cast<int>(i), pairs.j[pu]}]);
+          const auto e = expected_image.find({static_cast<int>(i), pairs.j[pu]});
+          CHECK((e != expected_image.end() && static_cast<int>(pairs.image[pu]) == e->second));
         }
       CHECK(found.size() == pairs.size());
       CHECK(found == expected);
