@@ -52,6 +52,12 @@ Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, do
 
 Interface::~Interface() { w_.remove_fix(fix_name_); }
 
+double Interface::work_on_discs() const {
+  double W = 0.0;
+  for (std::size_t k : walls_) W += w_.walls[k].work;
+  return W;
+}
+
 void Interface::set_subcycles(int n) {
   if (n < 1) throw std::invalid_argument("coupled: subcycles must be >= 1");
   subcycles_ = n;
@@ -77,7 +83,6 @@ void Interface::before_dem_step() {
                              " moved in the world's wall list (walls are referred to by id)");
   }
   const double fe_damping = fe_damping_;
-  for (std::size_t k : walls_) work_on_discs_ += dt * w_.walls[k].power;
   fy_ = wall_fy_ = 0.0;
   std::fill(fx_node_.begin(), fx_node_.end(), 0.0);
   std::fill(fy_node_.begin(), fy_node_.end(), 0.0);

@@ -59,10 +59,10 @@ class Interface {
   // (summed over FE substeps). Equal to round-off when the transfer is consistent.
   double work_walls() const { return work_walls_; }
   double work_nodes() const { return work_nodes_; }
-  // The work the interface walls did on the discs as the DEM's ledger books it (dt x the walls'
-  // power at the force pass before each step): its part of EnergyLedger::boundary_work, so a
-  // coupled ledger can treat the interface as internal (coupled::Interface + DEM + FE ledgers).
-  double work_on_discs() const { return work_on_discs_; }
+  // The work the interface walls did on the discs as the DEM's ledger books it (Wall::work, the
+  // trapezoidal rule over each step's move): its part of EnergyLedger::boundary_work, so a coupled
+  // ledger can treat the interface as internal (coupled::Interface + DEM + FE ledgers).
+  double work_on_discs() const;
   // Wall time spent in the coupling half of the steps (FE steps included), for profiles.
   double seconds() const { return seconds_; }
   // The interface's state for a checkpoint (the audit sums), written and read in this order.
@@ -70,7 +70,6 @@ class Interface {
   void state_io(IO& io) {
     io.pod(work_walls_);
     io.pod(work_nodes_);
-    io.pod(work_on_discs_);
     io.pod(fy_);
     io.pod(wall_fy_);
   }
@@ -87,7 +86,7 @@ class Interface {
   std::string fix_name_;
   std::vector<double> x_old_, y_old_;
   double fy_ = 0.0, wall_fy_ = 0.0;
-  double work_walls_ = 0.0, work_nodes_ = 0.0, work_on_discs_ = 0.0;
+  double work_walls_ = 0.0, work_nodes_ = 0.0;
   double seconds_ = 0.0;  // not checkpointed: the time of this process
   std::vector<double> fx_node_, fy_node_;  // forces handed to each top node this step
   std::vector<double> sub_x_, sub_y_;      // node positions at the start of an FE substep

@@ -30,7 +30,7 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
   walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
   energy_ = open("energy.csv",
                  "step,time_s,kinetic,strain,friction,viscous,local_damping,"
-                 "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling");
+                 "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change");
   if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
   if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
   if (bonds) {
@@ -75,7 +75,7 @@ void OutputWriter::write_step(const World& w) {
   if (w.settings.track_energy) {
     const EnergyLedger e = w.energy();
     energy_ << step << t << e.kinetic << e.strain << e.friction << e.viscous << e.local_damping
-            << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break << e.rolling;
+            << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break << e.rolling << e.mass_change;
     energy_.end_row();
   }
   if (servo_.is_open()) {

@@ -26,8 +26,8 @@ void initialize_scene(Scene& scene) {
 namespace {
 // The checkpoint of a DEM scene (common/checkpoint.hpp, common/stage_runner.hpp); layout 3 added
 // break causes, driven degrees of freedom, clump loads and rolling-resistance history; layout 4
-// the stage runner's position before the world.
-constexpr char kMagic[9] = "TSDEMCK4";
+// the stage runner's position before the world; layout 5 the ledger's mass_change term.
+constexpr char kMagic[9] = "TSDEMCK5";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {

@@ -30,7 +30,11 @@ struct Wall : ContactLaw::WallCoefficients {
   Vec2 force, force_p1, force_p2;
   double moment = 0.0;
   std::int32_t contacts = 0;
-  double power = 0.0;  // W/m: power the wall delivered to its discs at that evaluation (the ledger books dt x this)
+  double power = 0.0;  // W/m: power the wall delivered to its discs at that evaluation, at its velocity then
+  // J/m: the work the wall has done on its discs, accumulated over the steps by the trapezoidal rule
+  // over each step's move: dt/2 (F^n + F^(n+1)) . v, with the forces before and after the move and v
+  // the velocity it moved with (World::finish_integrate, World::finish_forces; EnergyLedger::boundary_work).
+  double work = 0.0;
 
   // Position at the last neighbour-list build (displacement criterion).
   Vec2 p1_build, p2_build;

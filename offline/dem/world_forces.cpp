@@ -504,6 +504,12 @@ void World::finish_forces() {
       W.power += wpow_[e];
       wall_power_ += wpow_[e];
     }
+    // The walls' work over the move just made, second half (finish_integrate: the first); none
+    // at a pass without a move (compute_forces).
+    if (settings.track_energy && increment_dt_ > 0.0) {
+      for (Wall& W : walls) W.work += 0.5 * increment_dt_ * W.power;
+      ledger_.boundary_work += 0.5 * increment_dt_ * wall_power_;
+    }
   }
   if (max_overlap > settings.max_overlap_ratio) report_blow_up();
 }

@@ -137,6 +137,18 @@ bool World::finish_integrate() {
     bad = bad || a.bad;
   }
   double wall_disp2 = 0.0;
+  // The walls' work over this move, first half: the forces of the last pass along the velocities
+  // they move with now (the second half, at the forces after the move, in finish_forces). Booking
+  // dt F^n . v^(n-1) instead, the power of the last pass, is first order in dt: with a servo's
+  // velocity changing every step, and at a stiff wall, the ledger drifts by sum F' dx^2 / 2.
+  double wall_work = 0.0;
+  if (settings.track_energy) {
+    for (Wall& W : walls) {
+      const double half = -0.5 * dt * (dot(W.force_p1, W.v1) + dot(W.force_p2, W.v2));
+      W.work += half;
+      wall_work += half;
+    }
+  }
   for (Wall& W : walls) {
     W.p1 = W.p1 + dt * W.v1;
     W.p2 = W.p2 + dt * W.v2;
@@ -146,7 +158,7 @@ bool World::finish_integrate() {
   if (settings.track_energy) {
     ledger_.local_damping += local;
     ledger_.gravity_work += gravity;
-    ledger_.boundary_work += boundary + dt * wall_power_;
+    ledger_.boundary_work += boundary + wall_work;
   }
   max_disp_ = std::sqrt(max_d2);
   max_wall_disp_ = std::max(max_wall_disp_, std::sqrt(wall_disp2));

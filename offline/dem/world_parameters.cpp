@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "dem/world.hpp"
+#include "dem/world_detail.hpp"
 
 namespace ts::dem {
 
@@ -92,6 +93,7 @@ void World::estimate_dt(bool first) {
   // Dashpots lower the stable step of an oscillator by sqrt(1 + zeta^2) - zeta.
   const double damping_factor = std::sqrt(1.0 + z * z) - z;
   double dt_min = 1e300;
+  double mass_change = 0.0;
   const bool scale = settings.mass_scaling && settings.mass_scaling_dt > 0.0;
   const double target = scale ? settings.mass_scaling_dt / (settings.dt_safety * damping_factor)
                               : 0.0;
@@ -105,6 +107,23 @@ void World::estimate_dt(bool first) {
     if (scale && discs.fixed[i] == 0) {
       m_in = std::max(m_in, kt * target * target);
       i_in = std::max(i_in, kr * target * target);
+      if (!first && settings.track_energy) {
+        // The velocities stay; the kinetic energy of the free degrees of freedom changes. The
+        // ledger's kinetic energy is at the synchronous velocity v + dt/2 F/m (sync_velocity), so
+        // a change of m changes it by 1/2 (m' - m) v^2 + dt^2/8 F^2 (1/m' - 1/m); F here is the
+        // last pass's force, the one the coming kick replaces, close to it at a step near dt_crit.
+        const std::uint8_t pm = discs.prescribed[i];
+        const double m0 = 1.0 / discs.inv_mass[i], i0 = 1.0 / discs.inv_inertia[i];
+        const double alpha = settings.local_damping;
+        auto damped = [&](double f, double v) { return f - alpha * std::fabs(f) * detail::sign_of(v); };
+        const double Fx = damped(discs.fx[i] + discs.mass[i] * settings.gravity.x + discs.ext_fx[i], discs.vx[i]);
+        const double Fy = damped(discs.fy[i] + discs.mass[i] * settings.gravity.y + discs.ext_fy[i], discs.vy[i]);
+        const double M = damped(discs.moment[i] + discs.ext_m[i], discs.omega[i]);
+        const double h2 = dt_ * dt_ / 8.0;
+        auto change = [&](double v, double f, double a0, double a1) { return 0.5 * (a1 - a0) * v * v + h2 * f * f * (1.0 / a1 - 1.0 / a0); };
+        mass_change += ((pm & 1) ? 0.0 : change(discs.vx[i], Fx, m0, m_in)) + ((pm & 2) ? 0.0 : change(discs.vy[i], Fy, m0, m_in)) +
+                       ((pm & 4) ? 0.0 : change(discs.omega[i], M, i0, i_in));
+      }
       discs.inv_mass[i] = 1.0 / m_in;
       discs.inv_inertia[i] = 1.0 / i_in;
     }
@@ -112,6 +131,7 @@ void World::estimate_dt(bool first) {
     if (kr > 0.0) dti = std::min(dti, std::sqrt(i_in / kr));
     dt_min = std::min(dt_min, dti);
   }
+  ledger_.mass_change += mass_change;
   dt_estimate_ = dt_min * damping_factor;
   if (scale) {
     dt_ = settings.mass_scaling_dt;

@@ -123,6 +123,7 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   w.settings.mass_scaling = c.mass_scaling;
   w.settings.mass_scaling_fixed = c.mass_scaling_fixed;
   w.settings.mass_scaling_dt = c.mass_scaling ? dt_ : 0.0;
+  w.settings.dt_safety = c.dt_safety;
   w.settings.track_energy = true;
   w.settings.profile = true;  // run.json profile_s: where the step's time goes
   if (c.skin > 0.0) w.settings.skin = c.skin;

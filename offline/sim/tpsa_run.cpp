@@ -25,8 +25,9 @@ namespace ts::sim {
 namespace {
 
 // The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
-// audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 2).
-constexpr char kMagic[9] = "TSSIMCK2";
+// audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 3:
+// the DEM ledger's mass_change term).
+constexpr char kMagic[9] = "TSSIMCK3";
 
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {
@@ -39,7 +40,7 @@ std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
   std::ostringstream j;
   j.precision(10);
   j << "{\"steps_per_cycle\": " << c.steps_per_cycle << ", \"dt_s\": " << m.dt() << ", \"mass_scaling\": "
-    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"mass_scale\": " << m.mass_scale() << ", \"local_damping\": " << c.local_damping
+    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"local_damping\": " << c.local_damping
     << ", \"fe_damping\": " << c.fe_damping << ", \"fe_subcycles\": " << m.fe_subcycles() << ", \"settle_damping\": "
     << c.settle_damping << ", \"stress_max_pa\": " << c.stress_max << ", \"stress_min_pa\": " << c.stress_min
     << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "
@@ -237,7 +238,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   const std::string energy_header =
       "cycle,dem_kinetic,dem_strain,dem_bond_strain,dem_friction,dem_rolling,dem_viscous,dem_local_damping,dem_bond_break,"
       "dem_gravity_work,dem_boundary_work,interface_work_on_discs,fe_kinetic,fe_strain,fe_plastic,fe_dashpot,fe_local_damping,"
-      "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance";
+      "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance,dem_mass_change";
   // The files of a snapshot taken at the peak load of cycle n (the paper's Fig. 4).
   auto peak_snapshot = [](std::int64_t n) {
     char fn[64], sn[64], pn[64];
@@ -276,7 +277,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     energy << cycle << e.kinetic << e.strain << e.bond_strain << e.friction << e.rolling << e.viscous << e.local_damping
            << e.bond_break << e.gravity_work << e.boundary_work << m.interface().work_on_discs() << f.kinetic << f.strain
            << f.plastic << f.dashpot << f.local_damping << f.gravity_work << f.external_work << f.reaction_work
-           << m.coupled_energy().balance;
+           << m.coupled_energy().balance << e.mass_change;
     energy.end_row();
   };
   dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time());

@@ -92,6 +92,8 @@ TrackConfig load_track_config(const std::string& file) {
     c.steps_per_cycle = t->integer_or("steps_per_cycle", c.steps_per_cycle);
     c.mass_scaling = t->boolean_or("mass_scaling", c.mass_scaling);
     c.mass_scaling_fixed = t->boolean_or("mass_scaling_fixed", c.mass_scaling_fixed);
+    c.dt_safety = t->number_or("dt_safety", c.dt_safety);
+    if (!(c.dt_safety > 0.0 && c.dt_safety <= 1.0)) t->fail("dt_safety", "must be in (0, 1]");
     c.local_damping = t->number_or("local_damping", c.local_damping);
     c.fe_damping = t->number_or("fe_damping", c.fe_damping);
     c.fe_subcycles = static_cast<int>(t->integer_or("fe_subcycles", c.fe_subcycles));

@@ -53,6 +53,7 @@ struct TrackConfig {
   std::int64_t steps_per_cycle = 2000;  // sets dt = 1 / (f steps_per_cycle)
   bool mass_scaling = true;   // raise DEM inertial masses when dt exceeds the DEM's stable step
   bool mass_scaling_fixed = false;  // derive them once (dem::SolverSettings::mass_scaling_fixed)
+  double dt_safety = 0.8;     // scaled masses make dt this fraction of each disc's sqrt(m/k)
   double local_damping = 0.1; // DEM local damping while cycling (0.7 = PFC default, very heavy)
   double fe_damping = 0.0;    // FE local damping while cycling (0: dynamic, dashpots absorb)
   int fe_subcycles = 0;       // 0: as many as the FE stable step needs

@@ -65,8 +65,8 @@ TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity 
           "[dem][energy]") {
   // kinetic + strain + dissipation - work(gravity) - work(boundaries) = E0. Slip and dashpot
   // dissipation are trapezoidal works over each step's increment, which is what leapfrog puts
-  // into kinetic energy, so the ledger is second order in dt/t_c; the remaining error is a
-  // boundary term of order dt * power, zero once the system is at rest. Here t_c ~ 65 steps
+  // into kinetic energy, and walls work by the trapezoidal rule over each move, so the ledger is
+  // second order in dt/t_c (the next test shows the order at a driven wall). Here t_c ~ 65 steps
   // (m ~ 0.7 kg, k = 2e6 N/m, dt = 2e-5 s); measured 1.2e-4. Tolerance 1e-3 of the largest term.
   dem::World w;
   auto mat = add_material(w, 2700, 2e6, 2e6, 0.4, 0.1, 0.1);
@@ -107,6 +107,45 @@ TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity 
   CHECK(e.boundary_work > 0.0);
   CHECK(e.gravity_work > 0.0);
   CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
+}
+
+// A disc pressed between a fixed floor and a lid whose velocity changes at every step (50 Hz
+// sinusoidal motion, always in contact, no dissipation): the ledger's error is the integrator's,
+// second order in dt. Booking each step's wall work as dt F^n . v^(n-1) (the force of the pass
+// before the move, the velocity of the move before) was first order: the error grew as
+// sum dF dx / 2 and only halved with dt. Measured: max |balance| / max |boundary work| over
+// 0.1 s = 4.3e-7 at dt = 1e-5 s and 1.1e-7 at 5e-6 s (ratio 4.0); the old booking gave 7.4e-3
+// and 3.7e-3 (ratio 2.0).
+double driven_lid_residual(double dt) {
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.0);
+  add_wall(w, {-0.05, 0.0}, {0.05, 0.0}, 1e6, 1e6, 0.0);
+  const double r = 0.01;
+  add_wall(w, {0.05, 2 * r - 2e-4}, {-0.05, 2 * r - 2e-4}, 1e6, 1e6, 0.0);  // 0.2 mm preload
+  add_disc(w, 0.0, r - 1e-4, r, mat);
+  w.settings.dt = dt;
+  w.initialize();
+  const double omega = 2 * M_PI * 50.0, amp = 5e-5;  // lid travel +- 50 um about its start
+  double worst = 0.0, work = 0.0;
+  const auto steps = static_cast<std::int64_t>(std::llround(0.1 / dt));
+  for (std::int64_t s = 0; s < steps; ++s) {
+    const double t = (static_cast<double>(s) + 0.5) * dt;  // the move's midpoint
+    const dem::Vec2 v{0.0, -amp * omega * std::cos(omega * t)};
+    w.set_wall_nodes(1, w.walls[1].p1, w.walls[1].p2, v, v);
+    w.step();
+    const dem::EnergyLedger e = w.energy();
+    worst = std::max(worst, std::fabs(e.balance()));
+    work = std::max(work, std::fabs(e.boundary_work));
+  }
+  return worst / work;
+}
+
+TEST_CASE("a driven wall's work is booked to second order in dt", "[dem][energy]") {
+  const double e1 = driven_lid_residual(1e-5), e2 = driven_lid_residual(5e-6);
+  INFO("residual " << e1 << " at dt, " << e2 << " at dt/2");
+  CHECK(e1 < 1e-4);
+  CHECK(e1 / e2 > 3.2);
+  CHECK(e1 / e2 < 4.8);
 }
 
 TEST_CASE("a stage change mid-run keeps the clock, the ledger and wall history by wall id", "[dem][energy][stages]") {

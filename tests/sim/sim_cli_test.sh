@@ -42,16 +42,18 @@ awk -F, 'NR > 2 { if ($7 < prev) bad = "broken bonds fell at cycle " $1; prev = 
   NR == 3 { s1 = $3 } NR > 3 && ($11 < 399 || $11 > 441) { bad = "peak plate stress " $11 " kPa at cycle " $1 }
   END { if (!($3 > s1 && s1 > 0)) bad = bad " settlement " s1 " -> " $3; if (bad != "") { print bad; exit 1 } }' a/cycles.csv \
   || fail "cycles.csv trends"
-# The coupled energy ledger (DEM + FE with the interface internal): with DEM mass scaling (x4.8
-# here) it closes to 1e-2 of the work put in since cycling began (measured 3.1-5.0e-3: a grain whose
-# inertial mass is re-derived at a rebuild changes its kinetic energy without work); without mass
-# scaling to 1e-3 (measured 4.5e-4 over 10 cycles; offline/sim/README.md).
-awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-2 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' a/cycles.csv \
-  || fail "the coupled energy ledger does not close (mass-scaled)"
+# The coupled energy ledger (DEM + FE with the interface internal) closes to 1e-3 of the work put
+# in since cycling began: with DEM mass scaling (x4.8 here; measured 6.0e-4, at cycle 1) once the
+# kinetic energy that re-derived inertial masses add is booked (energy.csv dem_mass_change, 1.3e-3
+# of the input by cycle 8); without mass scaling to 5e-4 (measured 2.5e-4). Before walls' work was
+# booked by the trapezoidal rule these were 3.1-5.0e-3 and 4.5e-4 (first order in dt).
+awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' a/cycles.csv \
+  || fail "the coupled energy ledger does not close to 1e-3 (mass-scaled)"
+awk -F, 'NR > 2 && $NF != 0 { seen = 1 } END { exit seen ? 0 : 1 }' a/energy.csv || fail "energy.csv: no mass-scaling term (dem_mass_change)"
 sed 's/^steps_per_cycle = 3000/steps_per_cycle = 20000\nmass_scaling = false/; s/^cycles = 8/cycles = 3/' track.toml > unscaled.toml
 "$exe" sim --config unscaled.toml --out u --quiet > /dev/null || fail "unscaled sim exit $?"
-awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' u/cycles.csv \
-  || fail "the coupled energy ledger does not close to 1e-3 without mass scaling"
+awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 5e-4 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' u/cycles.csv \
+  || fail "the coupled energy ledger does not close to 5e-4 without mass scaling"
 # The database holds the same cycles as the CSV, and the run row is finished with its config.
 [ "$(sqlite3 a/results.sqlite "SELECT count(*) FROM cycles WHERE run_id = 'a'")" = 9 ] || fail "results.sqlite: 9 cycle rows"
 [ "$(sqlite3 a/results.sqlite "SELECT status || ',' || cycles_done FROM runs WHERE run_id = 'a'")" = "finished,8" ] || fail "runs row"
