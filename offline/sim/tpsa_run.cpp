@@ -40,7 +40,7 @@ std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
   std::ostringstream j;
   j.precision(10);
   j << "{\"steps_per_cycle\": " << c.steps_per_cycle << ", \"dt_s\": " << m.dt() << ", \"mass_scaling\": "
-    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"local_damping\": " << c.local_damping
+    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"skin_m\": " << m.world().skin() << ", \"local_damping\": " << c.local_damping
     << ", \"fe_damping\": " << c.fe_damping << ", \"fe_subcycles\": " << m.fe_subcycles() << ", \"settle_damping\": "
     << c.settle_damping << ", \"stress_max_pa\": " << c.stress_max << ", \"stress_min_pa\": " << c.stress_min
     << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "

@@ -1,72 +1,121 @@
 #!/usr/bin/env bash
 # Convergence of the coupled TPSA model's numerics: settlement and breakage at cycle N with the
 # default steps per cycle, with twice as many, and without mass scaling (at the steps per cycle
-# that makes scaling unnecessary). Usage:
-#   [SKINS="0 0.0006 0.0008"] tools/bench/tpsa_convergence.sh [TRACK.toml] [N]
-# Default: the reduced model of the sim test (small sample prepared here), N = 20. For the
-# reference: tools/bench/tpsa_convergence.sh offline/examples/tpsa_track.toml 100 (hours).
-# SKINS: run each case once per neighbour-list skin (m; 0: automatic). The skin leaves the physics
-# alone, so its spread is the run-to-run scatter a single comparison cannot see past
-# (docs/tpsa.md): with several skins the table ends with each case's mean and standard
-# deviation, and the difference of the means against its standard error.
+# that makes scaling unnecessary), each as an ensemble. Usage:
+#   [ENSEMBLE=n | SKINS="0.0003 0.0006 ..."] [JOBS=2] tools/bench/tpsa_convergence.sh [TRACK.toml] [N]
+# Default: the reduced model of the sim test (small sample prepared here), N = 20, ENSEMBLE=1.
+# For the reference (docs/tpsa.md):
+#   ENSEMBLE=12 tools/bench/tpsa_convergence.sh offline/examples/tpsa_track_elastic.toml 100
+#
+# Why ensembles: the neighbour-list skin leaves the physics alone but changes the summation order,
+# the rebuild times and so every grain collapse's timing; one run's settlement at N = 20 moves by
+# about 25 % (s.d.) with it on the reference model, more than the settings differ (docs/tpsa.md).
+# ENSEMBLE=n runs each setting once per skin, n skins from 0.67 to 2.2 times the automatic one
+# (SKINS: the skins themselves, m). Each setting is a `campaign` (grid over numerics.skin), so the
+# runs go JOBS at a time, one thread each, into one results database; rerun to resume.
+# Printed: each setting's mean and standard deviation, and against the unscaled ensemble the
+# difference of the means with its standard error sqrt(s1^2/n1 + s2^2/n2). A run starts afresh
+# (OUT is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 exe=${TS_EXE:-$root/build/offline/cli/tracksettle-offline}
 cycles=${2:-20}
-skins=${SKINS:-0}
+jobs=${JOBS:-2}
+ensemble=${ENSEMBLE:-1}
 out=${OUT:-$root/out/bench/tpsa_convergence}
-rm -rf "$out"; mkdir -p "$out"
+[ "${RESUME:-0}" = 1 ] || rm -rf "$out"
+mkdir -p "$out"
 if [ -n "${1:-}" ]; then
-  config=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+  src=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 else
-  "$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet --no-vtk > /dev/null
+  [ -f "$out/sample/sample.toml" ] ||
+    "$exe" sample --config "$root/offline/examples/small_sample.toml" --out "$out/sample" --quiet --no-vtk > /dev/null
   sed -e 's/^snapshots = .*/snapshots = []/' -e 's/^hysteresis = .*/hysteresis = [1]/' -e 's/^\[output\]/[output]\nvtk = false/' \
-    "$root/offline/examples/reduced_track.toml" > "$out/track.toml"
-  config=$out/track.toml
+    -e "s#^sample = .*#sample = \"$out/sample/sample.toml\"#" "$root/offline/examples/reduced_track.toml" > "$out/base.toml"
+  src=$out/base.toml
 fi
-spc=$(sed -n 's/^steps_per_cycle *= *\([0-9]*\).*/\1/p' "$config"); spc=${spc:-2000}
-run() {  # case name, steps per cycle, mass scaling, skin
-  local name=$1 s=$2 ms=$3 skin=$4
-  local tag=${name}_skin$skin
-  # Beside the config (its sample path is relative to it), removed after the run.
-  local cfg; cfg=$(dirname "$config")/.conv_$$_$tag.toml
-  sed -e "s/^steps_per_cycle *=.*/steps_per_cycle = $s/" -e "/^mass_scaling *=/d" -e "/^skin *=/d" \
-      -e "s/^\[numerics\]/[numerics]\nmass_scaling = $ms\nskin = $skin/" "$config" > "$cfg"
-  grep -q '^\[numerics\]' "$config" || printf '[numerics]\nsteps_per_cycle = %s\nmass_scaling = %s\nskin = %s\n' "$s" "$ms" "$skin" >> "$cfg"
-  cp "$cfg" "$out/$tag.toml"
-  local t0=$SECONDS
-  "$exe" sim --config "$cfg" --out "$out/$tag" --cycles "$cycles" --quiet > "$out/$tag.txt" 2>&1 \
-    || { rm -f "$cfg"; echo "$tag: failed: $(tail -2 "$out/$tag.txt")" >&2; return 1; }
-  rm -f "$cfg"
-  local row; row=$(tail -1 "$out/$tag/cycles.csv")
-  local scale; scale=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/$tag/run.json")
-  echo "$name,$skin,$s,$scale,$(echo "$row" | cut -d, -f3),$(echo "$row" | cut -d, -f8),$((SECONDS - t0)),$(echo "$row" | cut -d, -f5)"
+# The cases' configs live in $out: the sample path becomes absolute; no pictures or VTK.
+sample=$(sed -n 's/^sample *= *"\(.*\)".*/\1/p' "$src" | head -1)
+case $sample in /*) ;; *) sample=$(cd "$(dirname "$src")" && cd "$(dirname "$sample")" && pwd)/$(basename "$sample") ;; esac
+spc=$(sed -n 's/^steps_per_cycle *= *\([0-9]*\).*/\1/p' "$src"); spc=${spc:-2000}
+variant() {  # name, steps per cycle, mass scaling
+  local f=$out/track_$1.toml
+  sed -e "s#^sample *=.*#sample = \"$sample\"#" -e "/^steps_per_cycle *=/d" -e "/^mass_scaling *=/d" -e "/^skin *=/d" \
+      -e '/^snapshots *=/d' -e '/^hysteresis *=/d' -e '/^vtk *=/d' \
+      -e "s/^\[numerics\]/[numerics]\nsteps_per_cycle = $2\nmass_scaling = $3/" \
+      -e 's/^\[output\]/[output]\nsnapshots = []\nhysteresis = [1]\nvtk = false/' "$src" > "$f"
+  grep -q '^\[numerics\]' "$f" || printf '[numerics]\nsteps_per_cycle = %s\nmass_scaling = %s\n' "$2" "$3" >> "$f"
+  grep -q '^\[output\]' "$f" || printf '[output]\nsnapshots = []\nhysteresis = [1]\nvtk = false\n' >> "$f"
 }
-# Without scaling: the steps per cycle that keep dt within the DEM's stable step, from the
-# refusal's own message where the first guess (the default's scale) is too coarse.
-run_unscaled() {  # skin
-  local ms; ms=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/default_skin$1/run.json")
-  local guess; guess=$(awk -v s="$spc" -v m="$ms" 'BEGIN { printf "%d", s * sqrt(m) * 1.1 + 1 }')
-  run unscaled "$guess" false "$1" 2> /dev/null && return 0
-  local need; need=$(sed -n 's/.*raise it to at least \([0-9]*\).*/\1/p' "$out/unscaled_skin$1.txt" | head -1 || true)
-  [ -n "$need" ] && run unscaled "$need" false "$1"
+probe() {  # config, skin, dir: a one-cycle run (or its refusal) in dir
+  local cfg=$out/probe.toml
+  sed "s/^\[numerics\]/[numerics]\nskin = $2/" "$1" > "$cfg"
+  rm -rf "$3"
+  "$exe" sim --config "$cfg" --out "$3" --cycles 1 --quiet > "$3.txt" 2>&1
 }
-echo "case,skin_m,steps_per_cycle,mass_scale,settlement_mm,broken_bond_fraction,wall_s,axial_strain_pct" | tee "$out/convergence.csv"
-for skin in $skins; do
-  run default "$spc" true "$skin" | tee -a "$out/convergence.csv"
-  run double "$((2 * spc))" true "$skin" | tee -a "$out/convergence.csv"
-  run_unscaled "$skin" | tee -a "$out/convergence.csv" || echo "unscaled (skin $skin): failed" >&2
+variant default "$spc" true
+# The skins: given, or spread about the automatic one (a one-cycle probe reads it).
+if [ -n "${SKINS:-}" ]; then
+  skins=$SKINS
+elif [ "$ensemble" -le 1 ]; then
+  skins=0
+else
+  probe "$out/track_default.toml" 0 "$out/probe_default" || { echo "probe failed: $(tail -2 "$out/probe_default.txt")" >&2; exit 1; }
+  auto=$(sed -n 's/.*"skin_m": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json")
+  skins=$(awk -v a="$auto" -v n="$ensemble" 'BEGIN { for (k = 0; k < n; ++k) printf "%.4g ", a * (0.67 + 1.53 * k / (n - 1)) }')
+fi
+variant double "$((2 * spc))" true
+# Without scaling: the steps per cycle the DEM's stable step needs at the largest skin (which
+# lists the most pairs, so the smallest step), read from the refusal's own message, plus 2 %.
+largest=$(printf '%s\n' $skins | sort -g | tail -1)
+ms=1; [ -f "$out/probe_default/run.json" ] && ms=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json")
+need=$(awk -v s="$spc" -v m="$ms" 'BEGIN { printf "%d", s * sqrt(m) * 1.1 + 1 }')
+variant unscaled "$need" false
+if ! probe "$out/track_unscaled.toml" "$largest" "$out/probe_unscaled"; then
+  need=$(sed -n 's/.*raise it to at least \([0-9]*\).*/\1/p' "$out/probe_unscaled.txt" | head -1)
+  [ -n "$need" ] || { echo "unscaled probe failed: $(tail -2 "$out/probe_unscaled.txt")" >&2; exit 1; }
+  need=$(awk -v n="$need" 'BEGIN { printf "%d", n * 1.02 + 1 }')
+  variant unscaled "$need" false
+fi
+values=$(printf '%s\n' $skins | paste -sd, -)
+db=$out/convergence.sqlite
+for c in default double unscaled; do
+  cat > "$out/plan_$c.toml" <<EOF
+name = "conv_$c"
+track = "track_$c.toml"
+cycles = $cycles
+design = "grid"
+threads = 1
+checkpoint_every = $(( cycles > 50 ? 50 : cycles ))
+[[vary]]
+key = "numerics.skin"
+values = [$values]
+EOF
+  echo "$c: $(printf '%s\n' $skins | wc -l) run(s) of $cycles cycles, $jobs at a time" >&2
+  "$exe" campaign --plan "$out/plan_$c.toml" --db "$db" --jobs "$jobs" --quiet > "$out/campaign_$c.txt" 2>&1 ||
+    echo "conv_$c: $(tail -3 "$out/campaign_$c.txt")" >&2
 done
-# Per case: mean and standard deviation over the skins; each case against the unscaled one, the
-# difference of the means with its standard error (sqrt(s1^2/n1 + s2^2/n2)).
+# One row per run at cycle N, then per setting mean and s.d., and each against the unscaled.
+sqlite3 -csv -header "$db" "
+  SELECT substr(r.campaign, 6) AS setting, json_extract(t.params_json, '\$.\"numerics.skin\"') AS skin_m,
+         json_extract(r.settings_json, '\$.steps_per_cycle') AS steps_per_cycle,
+         json_extract(r.settings_json, '\$.mass_scale') AS mass_scale, c.settlement_mm, c.broken_bond_fraction,
+         round(r.wall_s, 1) AS wall_s, c.axial_strain_pct
+  FROM runs r JOIN cycles c ON c.run_id = r.run_id AND c.cycle = $cycles
+  JOIN campaign_tasks t ON t.campaign = r.campaign AND t.run_id = r.run_id
+  WHERE r.campaign IN ('conv_default', 'conv_double', 'conv_unscaled') AND r.status = 'finished'
+  ORDER BY r.campaign, skin_m" > "$out/convergence.csv"
+column -s, -t "$out/convergence.csv"
 awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6 }
   END {
     for (c in n) { m[c] = s[c] / n[c]; v[c] = n[c] > 1 ? (q[c] - n[c] * m[c] * m[c]) / (n[c] - 1) : 0; if (v[c] < 0) v[c] = 0
       mb[c] = b[c] / n[c]; vb[c] = n[c] > 1 ? (bq[c] - n[c] * mb[c] * mb[c]) / (n[c] - 1) : 0; if (vb[c] < 0) vb[c] = 0
       printf "%s: %d run(s), settlement %.3f +- %.3f mm (s.d.), broken bonds %.2f +- %.2f %%\n", c, n[c], m[c], sqrt(v[c]), 100 * mb[c], 100 * sqrt(vb[c]) }
     if ("unscaled" in n) for (c in n) if (c != "unscaled") {
-      se = sqrt(v[c] / n[c] + v["unscaled"] / n["unscaled"])
+      se = sqrt(v[c] / n[c] + v["unscaled"] / n["unscaled"]); seb = sqrt(vb[c] / n[c] + vb["unscaled"] / n["unscaled"])
       printf "%s vs unscaled: settlement %+.1f %%", c, 100 * (m[c] - m["unscaled"]) / m["unscaled"]
       if (n[c] > 1 && n["unscaled"] > 1) printf " +- %.1f %% (standard error)", 100 * se / m["unscaled"]
-      printf ", breakage %+.1f %%\n", (mb["unscaled"] > 0 ? 100 * (mb[c] - mb["unscaled"]) / mb["unscaled"] : 0) } }' "$out/convergence.csv"
-echo "(goal: the default within 5 % of the finer settings; runs in $out/convergence.csv)"
+      printf ", breakage %+.1f %%", (mb["unscaled"] > 0 ? 100 * (mb[c] - mb["unscaled"]) / mb["unscaled"] : 0)
+      if (n[c] > 1 && n["unscaled"] > 1 && mb["unscaled"] > 0) printf " +- %.1f %%", 100 * seb / mb["unscaled"]
+      printf "\n" } }' "$out/convergence.csv"
+echo "(goal: the default within 5 % of the finer settings; runs in $out/convergence.csv, $db)"
