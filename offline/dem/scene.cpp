@@ -385,8 +385,12 @@ void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size
   if (mode == "stress") {
     s.mode = Servo::Mode::Stress;
     s.stress = t.number("stress");
-  } else if (mode == "haversine") {
-    s.mode = Servo::Mode::Haversine;
+  } else if (mode == "haversine" || mode == "force_haversine") {
+    s.mode = mode == "haversine" ? Servo::Mode::Haversine : Servo::Mode::ForceHaversine;
+    if (s.mode == Servo::Mode::ForceHaversine) {
+      s.mass = t.number("mass");
+      if (!(s.mass > 0.0)) t.fail("mass", "must be > 0 (kg per metre of thickness)");
+    }
     s.stress_min = t.number_or("stress_min", 0.0);
     s.stress_max = t.number_or("stress_max", 420e3);
     s.frequency = t.number_or("frequency", 15.0);
@@ -408,7 +412,7 @@ void read_servo(const Table& t, World& w, const std::map<std::int64_t, std::size
       s.history_f.push_back(flat[k + 1]);
     }
   } else {
-    t.fail("mode", "must be \"stress\", \"haversine\" or \"force\"");
+    t.fail("mode", "must be \"stress\", \"haversine\", \"force\" or \"force_haversine\"");
   }
   if (t.has("span")) {
     auto span = t.integers("span");

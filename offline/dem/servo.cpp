@@ -16,6 +16,7 @@ double Servo::target_at(double time) const {
     case Mode::Stress:
       return stress;
     case Mode::Haversine:
+    case Mode::ForceHaversine:
       return stress_min + (stress_max - stress_min) * io::TimeFunction::haversine(frequency, cycles).at(t);
     case Mode::Force:
       return io::interpolate(history_t, history_f, t);
@@ -54,9 +55,10 @@ void update_servos(World& w, std::vector<Servo>& servos) {
     const double push = -dot(wall.force, s.direction);
     s.measured = push / length;
     double v = 0.0;
-    if (s.mode == Servo::Mode::Force) {
-      const double f = s.target_at(w.time());
+    if (s.mode == Servo::Mode::Force || s.mode == Servo::Mode::ForceHaversine) {
+      const double f = s.mode == Servo::Mode::Force ? s.target_at(w.time()) : s.target_at(w.time()) * length;
       s.target = f / length;
+      s.measured_mean = s.measured;
       v = s.velocity + dt * (f - push) / s.mass;
     } else {
       s.target = s.target_at(w.time());

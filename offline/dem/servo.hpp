@@ -11,6 +11,8 @@
 // Force-driven plate: the wall is a rigid plate of `mass` (kg per metre) moving along
 // `direction` under a prescribed force history F(t) (N/m, piecewise linear) minus the discs'
 // push: m a = F(t) - F_discs. This keeps the plate's inertia, as the dynamic actuator has.
+// ForceHaversine is the same plate under the haversine stress of the Haversine mode times the
+// loaded length, F(t) = sigma(t) L: a cyclic load applied as a force, not followed by a servo.
 #pragma once
 
 #include <cstdint>
@@ -24,19 +26,19 @@ namespace ts::dem {
 class World;
 
 struct Servo {
-  enum class Mode { Stress, Haversine, Force };
+  enum class Mode { Stress, Haversine, Force, ForceHaversine };
   // The wall, by its id (World::walls[k].id): an index would attach the servo to another wall
   // once walls are added or replaced (an FE interface). Resolved to wall_index at set-up.
   std::int64_t wall_id = -1;
   Mode mode = Mode::Stress;
   Vec2 direction{0.0, -1.0};      // unit vector into the sample
   double stress = 0.0;            // Pa, constant target (Stress)
-  double stress_min = 0.0, stress_max = 0.0, frequency = 0.0;  // Haversine
+  double stress_min = 0.0, stress_max = 0.0, frequency = 0.0;  // Haversine, ForceHaversine
   double cycles = 0.0;            // Haversine cycles (0 = forever; after them the target is stress_min)
   double t0 = 0.0;                // s: time origin of the target history (a stage that starts it mid-run)
   double gain = 0.5;
   double max_speed = 1.0;         // m/s
-  double mass = 0.0;              // kg/m (Force)
+  double mass = 0.0;              // kg/m (Force, ForceHaversine)
   // A slow confining system (Stress, Haversine): one that holds a mean pressure and does not
   // follow each load pulse, as a laboratory's hydraulic confinement. With slow_speed > 0 the
   // wall acts on the measured stress averaged over average_time (an exponential filter, time
@@ -59,7 +61,7 @@ struct Servo {
   double displacement = 0.0;      // along direction since t = 0 (m)
   double measured = 0.0;          // Pa
   double measured_mean = 0.0;     // Pa, the averaged stress a slow servo acts on
-  double target = 0.0;            // Pa (Force: applied force per length / length)
+  double target = 0.0;            // Pa (Force: applied force per length / length; ForceHaversine: sigma(t))
 
   double target_at(double t) const;
 };

@@ -43,7 +43,7 @@ std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
     << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"skin_m\": " << m.world().skin() << ", \"local_damping\": " << c.local_damping
     << ", \"fe_damping\": " << c.fe_damping << ", \"fe_subcycles\": " << m.fe_subcycles() << ", \"settle_damping\": "
     << c.settle_damping << ", \"stress_max_pa\": " << c.stress_max << ", \"stress_min_pa\": " << c.stress_min
-    << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "
+    << ", \"actuator\": \"" << c.actuator << "\", \"plate_mass_kg_per_m\": " << c.plate_mass << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "
     << m.plate_width() << ", \"discs\": " << m.world().discs.size() << ", \"bonds\": " << m.world().bonds.size()
     << ", \"fe_elements\": " << m.fe().elements() << "}";
   return j.str();
@@ -175,6 +175,12 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       std::to_string(m.fe_subcycles()) + ", local damping " + io::format_number(c.local_damping) + " (settling " +
       io::format_number(c.settle_damping) + "), FE damping " + io::format_number(c.fe_damping) + ", " +
       std::to_string(w.threads()) + " thread(s)");
+  log(c.actuator == "force" ? "load: a force-driven plate of " + io::format_number(c.plate_mass) + " kg/m, haversine " +
+                                  io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) + " kPa at " +
+                                  io::format_number(c.frequency) + " Hz times its width"
+                            : "load: the plate a stress servo (gain " + io::format_number(c.servo_gain) + ") following the haversine " +
+                                  io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) + " kPa at " +
+                                  io::format_number(c.frequency) + " Hz");
 
   // The results database: the run's row first (a finished run of that id is not overwritten).
   results::ResultsDb db = results::ResultsDb::open(sum.db_path);

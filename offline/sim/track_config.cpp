@@ -68,6 +68,10 @@ TrackConfig load_track_config(const std::string& file) {
     c.confinement = t->number_or("confinement", c.confinement);
     c.confinement_speed = t->number_or("confinement_speed", c.confinement_speed);
     c.sides = t->string_or("sides", c.sides);
+    c.actuator = t->string_or("actuator", c.actuator);
+    c.plate_mass = t->number_or("plate_mass", c.plate_mass);
+    if (c.actuator != "servo" && c.actuator != "force") t->fail("actuator", "\"" + c.actuator + "\": expected \"servo\" or \"force\"");
+    if (!(c.plate_mass > 0.0 && c.plate_mass < 1e7)) t->fail("plate_mass", "must be in (0, 1e7) kg per metre of thickness");
     c.failure_spread = t->number_or("failure_spread", c.failure_spread);
     c.failure_strain = t->number_or("failure_strain", c.failure_strain);
     c.failure_element_area = t->number_or("failure_element_area", c.failure_element_area);

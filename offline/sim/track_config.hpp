@@ -37,6 +37,11 @@ struct TrackConfig {
   // confinement (the paper's statement); "held" fixes them where the confinement left them at
   // the end of settling (a rigid box: the lateral stress then follows the load).
   std::string sides = "servo";
+  // The load actuator: "servo" (the plate a stress servo following the haversine, the default)
+  // or "force" (a rigid plate of plate_mass under the haversine stress times its width, m a =
+  // F(t) - the discs' push: the dynamic actuator; dem::Servo::Mode::ForceHaversine).
+  std::string actuator = "servo";
+  double plate_mass = 100.0;  // kg per metre of thickness (actuator = "force"); assumed, not in the paper
   // m/s, "servo" only: the side walls hold the confinement averaged over a load cycle, moving at
   // most this fast (a slow confining system); 0: they answer every step.
   double confinement_speed = 0.0;

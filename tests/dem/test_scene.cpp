@@ -86,6 +86,20 @@ TEST_CASE("a valid scene loads", "[dem][scene]") {
   CHECK(s.world.discs.mass[0] == Approx(2700 * M_PI * 0.005 * 0.005));
 }
 
+TEST_CASE("servo modes read from a scene, a force-driven haversine plate among them", "[dem][scene][servo]") {
+  const std::string servo = "\n[[servo]]\nwall = 1\ndirection = [0.0, 1.0]\nmode = \"force_haversine\"\n"
+                            "stress_min = 10e3\nstress_max = 420e3\nfrequency = 15.0\nmass = 80.0\n";
+  dem::Scene s = dem::load_scene(write_scene("servo.toml", std::string(kValid) + servo));
+  REQUIRE(s.world.servos.size() == 1);
+  CHECK(s.world.servos[0].mode == dem::Servo::Mode::ForceHaversine);
+  CHECK(s.world.servos[0].mass == 80.0);
+  CHECK(s.world.servos[0].stress_max == 420e3);
+  CHECK_THAT(error_of(std::string(kValid) + replace(servo, "mass = 80.0\n", "")), Catch::Contains("servo[0].mass: required key is missing"));
+  CHECK_THAT(error_of(std::string(kValid) + replace(servo, "mass = 80.0", "mass = 0.0")), Catch::Contains("servo[0].mass = 0"));
+  CHECK_THAT(error_of(std::string(kValid) + replace(servo, "force_haversine", "hydraulic")),
+             Catch::Contains("\"force\" or \"force_haversine\""));
+}
+
 TEST_CASE("bad scenes name the key path", "[dem][scene]") {
   CHECK_THAT(error_of(replace(kValid, "r = 0.005", "r = -0.003")),
              Catch::Contains("disc[0].r = -0.003: radius must be > 0"));

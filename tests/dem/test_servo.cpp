@@ -134,6 +134,37 @@ TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
   CHECK(-w.walls[0].p1.y == Approx(a * dt * dt * n * (n + 1) / 2).epsilon(1e-9));
 }
 
+TEST_CASE("force-driven haversine plate: m a = sigma(t) L - push", "[dem][servo]") {
+  // Free plate (no discs in reach), L = 0.2 m, m = 5 kg/m, sigma(t) = s0 + D (1 - cos wt) / 2:
+  // x(t) = (L / m) [(s0 + D/2) t^2 / 2 + (D/2) (cos wt - 1) / w^2]. The plate's update (v, then x,
+  // with the force at the step's start) is first order in dt: measured 4.9e-6 of x over 10,000
+  // steps; tolerance 5e-5 (a force not times L, or a haversine off by a step, is far outside).
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e7, 1e7, 0.5);
+  add_disc(w, 0.0, -1.0, 0.01, mat, 0.0, 0.0, true);  // far away
+  add_wall(w, {-0.1, 0.0}, {0.1, 0.0}, 1e7, 1e7, 0.5);
+  dem::Servo s;
+  s.wall_id = w.walls[0].id;
+  s.mode = dem::Servo::Mode::ForceHaversine;
+  s.direction = {0.0, -1.0};
+  s.mass = 5.0;
+  s.stress_min = 10.0;
+  s.stress_max = 420.0;
+  s.frequency = 15.0;
+  w.servos.push_back(s);
+  const double dt = 1e-5;
+  w.settings.dt = dt;
+  w.initialize();
+  const int n = 10000;  // 0.1 s, 1.5 cycles
+  w.run(n);
+  const double L = 0.2, m = 5.0, s0 = 10.0, D = 410.0, om = 2 * M_PI * 15.0, t = n * dt;
+  const double x = (L / m) * ((s0 + D / 2) * t * t / 2 + (D / 2) * (std::cos(om * t) - 1) / (om * om));
+  CHECK(w.servos[0].displacement == Approx(x).epsilon(5e-5));
+  CHECK(-w.walls[0].p1.y == Approx(x).epsilon(5e-5));
+  // The target is the haversine stress at the last step's start.
+  CHECK(w.servos[0].target == Approx(s0 + D * (1 - std::cos(om * (t - dt))) / 2).epsilon(1e-9));
+}
+
 TEST_CASE("a slow servo holds the cycle-mean stress and does not follow each pulse", "[dem][servo]") {
   // The top platen cycles 5-20 kPa at 5 Hz; the side (right) wall holds 10 kPa. A per-step side
   // servo follows each pulse: its measured stress stays at the target while the wall moves with

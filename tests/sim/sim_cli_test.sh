@@ -165,6 +165,21 @@ awk -F, 'NR == 2 { w = $16 } NR > 2 && $16 != w { print "box width " $16 " != " 
   NR == 3 && !($17 > 12) { print "side stress " $17 " kPa in cycle 1"; exit 1 }' h/cycles.csv || fail "held sides"
 sed 's/^cycles = 8/cycles = 2\nsides = "held"\nconfinement_speed = 0.01/' track.toml > heldspeed.toml
 expect2 'load.confinement_speed' heldspeed.toml
+# The force-driven plate (load.actuator = "force"): the haversine applied as a force on a plate
+# of 100 kg/m, m a = F(t) - push. The discs' push on it then peaks near 420 kPa, above it by the
+# plate's inertia (measured 444 kPa in cycle 1, 422-434 after), and falls towards 0 between
+# pulses (2.7-7 kPa: the plate lifts its load off as it rebounds); the ledger still closes.
+sed 's/^cycles = 8/cycles = 3\nactuator = "force"/' track.toml > force.toml
+"$exe" sim --config force.toml --out fp --quiet > /dev/null || fail "force-driven plate: exit $?"
+grep -q '"actuator": "force", "plate_mass_kg_per_m": 100' fp/run.json || fail "run.json: the actuator"
+awk -F, 'NR > 3 && ($11 < 400 || $11 > 460) { print "peak push " $11 " kPa at cycle " $1; exit 1 }
+  NR > 2 && $12 > 30 { print "trough push " $12 " kPa at cycle " $1; exit 1 }
+  NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3) { print "ledger residual " $15 " at cycle " $1; exit 1 } }
+  NR > 3 && $3 <= prev { print "no settlement at cycle " $1; exit 1 } { prev = $3 }' fp/cycles.csv || fail "force-driven plate"
+sed 's/^cycles = 8/cycles = 3\nactuator = "hydraulic"/' track.toml > actuator.toml
+expect2 'load.actuator' actuator.toml
+sed 's/^cycles = 8/cycles = 3\nactuator = "force"\nplate_mass = 1e-6/' track.toml > light.toml
+expect2 'load.plate_mass = 1e-06' light.toml
 # A subgrade that flows (here: any element squeezed below 99.99 % of its area) stops it too.
 sed 's/^cycles = 8/cycles = 8\nfailure_element_area = 0.9999/' track.toml > flowing.toml
 "$exe" sim --config flowing.toml --out fl --quiet > /dev/null 2> err.txt; rc=$?
