@@ -13,8 +13,9 @@
 # ENSEMBLE=n runs each setting once per skin, n skins from 0.67 to 2.2 times the automatic one
 # (SKINS: the skins themselves, m). Each setting is a `campaign` (grid over numerics.skin), so the
 # runs go JOBS at a time, one thread each, into one results database; rerun to resume.
-# Printed: each setting's mean and standard deviation, and against the unscaled ensemble the
-# difference of the means with its standard error sqrt(s1^2/n1 + s2^2/n2). A run starts afresh
+# Printed: each setting's mean and standard deviation (with, averaged from cycle 2 on, the peak
+# contact force and the plate's push at peak and trough: where an inertial bias shows), and against
+# the unscaled ensemble the difference of the means with its standard error sqrt(s1^2/n1 + s2^2/n2). A run starts afresh
 # (OUT is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -100,17 +101,21 @@ sqlite3 -csv -header "$db" "
   SELECT substr(r.campaign, 6) AS setting, json_extract(t.params_json, '\$.\"numerics.skin\"') AS skin_m,
          json_extract(r.settings_json, '\$.steps_per_cycle') AS steps_per_cycle,
          json_extract(r.settings_json, '\$.mass_scale') AS mass_scale, c.settlement_mm, c.broken_bond_fraction,
-         round(r.wall_s, 1) AS wall_s, c.axial_strain_pct
+         round(r.wall_s, 1) AS wall_s, c.axial_strain_pct,
+         (SELECT round(avg(k.peak_contact_force_n), 1) FROM cycles k WHERE k.run_id = r.run_id AND k.cycle >= 2) AS peak_force_n,
+         (SELECT round(avg(k.plate_stress_max_kpa), 1) FROM cycles k WHERE k.run_id = r.run_id AND k.cycle >= 2) AS plate_max_kpa,
+         (SELECT round(avg(k.plate_stress_min_kpa), 1) FROM cycles k WHERE k.run_id = r.run_id AND k.cycle >= 2) AS plate_min_kpa
   FROM runs r JOIN cycles c ON c.run_id = r.run_id AND c.cycle = $cycles
   JOIN campaign_tasks t ON t.campaign = r.campaign AND t.run_id = r.run_id
   WHERE r.campaign IN ('conv_default', 'conv_double', 'conv_unscaled') AND r.status = 'finished'
   ORDER BY r.campaign, skin_m" > "$out/convergence.csv"
 column -s, -t "$out/convergence.csv"
-awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6 }
+awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6; pf[$1] += $9; px[$1] += $10; pn[$1] += $11 }
   END {
     for (c in n) { m[c] = s[c] / n[c]; v[c] = n[c] > 1 ? (q[c] - n[c] * m[c] * m[c]) / (n[c] - 1) : 0; if (v[c] < 0) v[c] = 0
       mb[c] = b[c] / n[c]; vb[c] = n[c] > 1 ? (bq[c] - n[c] * mb[c] * mb[c]) / (n[c] - 1) : 0; if (vb[c] < 0) vb[c] = 0
-      printf "%s: %d run(s), settlement %.3f +- %.3f mm (s.d.), broken bonds %.2f +- %.2f %%\n", c, n[c], m[c], sqrt(v[c]), 100 * mb[c], 100 * sqrt(vb[c]) }
+      printf "%s: %d run(s), settlement %.3f +- %.3f mm (s.d.), broken bonds %.2f +- %.2f %%; from cycle 2 on, peak contact force %.0f N/m, plate push %.1f / %.1f kPa\n",
+        c, n[c], m[c], sqrt(v[c]), 100 * mb[c], 100 * sqrt(vb[c]), pf[c] / n[c], px[c] / n[c], pn[c] / n[c] }
     if ("unscaled" in n) for (c in n) if (c != "unscaled") {
       se = sqrt(v[c] / n[c] + v["unscaled"] / n["unscaled"]); seb = sqrt(vb[c] / n[c] + vb["unscaled"] / n["unscaled"])
       printf "%s vs unscaled: settlement %+.1f %%", c, 100 * (m[c] - m["unscaled"]) / m["unscaled"]
