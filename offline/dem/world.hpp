@@ -111,8 +111,9 @@ struct EnergyLedger {
   double bond_strain = 0.0;            // parallel bonds: Fn^2/(2 kn A) + Fs^2/(2 ks A) + M^2/(2 kn I)
   double bond_break = 0.0;             // bond strain energy released when bonds broke
   // Kinetic energy that re-deriving the scaled inertial masses at a rebuild adds (mass scaling
-  // that follows the contacts: 1/2 (m' - m) v^2 + 1/2 (I' - I) w^2 at the velocities then held);
-  // a numerical input, booked so that the ledger still closes and its size is seen.
+  // that follows the contacts: 1/2 (m' - m) v^2 at the velocities then held, plus the synchronous
+  // velocity's dt^2/8 F^2 (1/m' - 1/m); the same for I and w); a numerical input, booked so that
+  // the ledger still closes and its size is seen.
   double mass_change = 0.0;
   double initial = 0.0;                // kinetic + strain + bond strain at t = 0
   double balance() const {
