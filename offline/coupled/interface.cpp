@@ -54,7 +54,11 @@ Interface::~Interface() { w_.remove_fix(fix_name_); }
 
 double Interface::work_on_discs() const {
   double W = 0.0;
-  for (std::size_t k : walls_) W += w_.walls[k].work;
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    if (walls_[k] >= w_.walls.size() || w_.walls[walls_[k]].id != wall_ids_[k])
+      throw std::logic_error("coupled: interface wall " + std::to_string(wall_ids_[k]) + " moved in the world's wall list");
+    W += w_.walls[walls_[k]].work;
+  }
   return W;
 }
 

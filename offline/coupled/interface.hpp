@@ -61,7 +61,10 @@ class Interface {
   double work_nodes() const { return work_nodes_; }
   // The work the interface walls did on the discs as the DEM's ledger books it (Wall::work, the
   // trapezoidal rule over each step's move): its part of EnergyLedger::boundary_work, so a coupled
-  // ledger can treat the interface as internal (coupled::Interface + DEM + FE ledgers).
+  // ledger can treat the interface as internal (coupled::Interface + DEM + FE ledgers). Booked
+  // only while the world tracks energy (dem::SolverSettings::track_energy). run.json's
+  // work_walls/work_nodes are the transfer audit (force of the pass before each move along it)
+  // and differ from this by a term of order dt.
   double work_on_discs() const;
   // Wall time spent in the coupling half of the steps (FE steps included), for profiles.
   double seconds() const { return seconds_; }

@@ -30,8 +30,11 @@ void World::initialize() {
   time_base_ = 0.0;
   step_base_ = 0;
   first_kick_ = true;
-  ledger_ = EnergyLedger{};
   rebuild();
+  // After the rebuild: on a world initialized before, it re-derives scaled masses and would book
+  // their change into the new ledger.
+  ledger_ = EnergyLedger{};
+  for (Wall& W : walls) W.work = 0.0;
   estimate_dt(true);
   compute_forces();
   initialized_ = true;
@@ -49,7 +52,11 @@ void World::reconfigure() {
   }
   const EnergyLedger before = energy();
   setup();
+  // The rebuild re-derives scaled masses (estimate_dt): the kinetic energy that changes is in
+  // after - before below, not a mass_change as well.
+  const double mass_change = ledger_.mass_change;
   rebuild();
+  ledger_.mass_change = mass_change;
   time_base_ = time_;  // the step may change: time goes on from here
   step_base_ = step_;
   estimate_dt(true);
@@ -127,6 +134,10 @@ void World::setup() {
   setup_drives(*this);
   resolve_servo_walls(*this);
   derive_parameters();
+  // Whether any degree of freedom is prescribed (a fixed disc, a velocity drive): their reactions'
+  // work has a second half after each force pass (finish_forces).
+  any_prescribed_ = false;
+  for (std::size_t i = 0; i < n; ++i) any_prescribed_ = any_prescribed_ || discs.fixed[i] == 1 || (discs.fixed[i] == 0 && discs.prescribed[i] != 0);
   setup_discs_ = discs.size();
   setup_clumps_ = clumps.size();
   setup_bonds_ = bonds.size();

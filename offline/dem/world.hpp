@@ -329,6 +329,7 @@ class World {
   std::int64_t step_base_ = 0;
   std::int64_t step_ = 0, rebuilds_ = 0;
   bool first_kick_ = true;
+  bool any_prescribed_ = false;  // setup(): a fixed disc or a driven degree of freedom exists
   std::vector<FixPtr> fixes_ = builtin_fixes();
   static std::vector<FixPtr> builtin_fixes();
   bool initialized_ = false;

@@ -511,6 +511,19 @@ void World::finish_forces() {
       ledger_.boundary_work += 0.5 * increment_dt_ * wall_power_;
     }
   }
+  // The prescribed degrees of freedom's reaction work over the move just made, second half (the
+  // first in integrate_range); their velocity did not change in the kick.
+  if (settings.track_energy && increment_dt_ > 0.0 && any_prescribed_) {
+    double presc = 0.0;
+    for (std::size_t i = 0; i < discs.size(); ++i) {
+      if (discs.fixed[i] == 2) continue;
+      const std::uint8_t pm = discs.fixed[i] == 1 ? std::uint8_t{7} : discs.prescribed[i];
+      if (pm == 0) continue;
+      presc += ((pm & 1) ? discs.fx[i] * discs.vx[i] : 0.0) + ((pm & 2) ? discs.fy[i] * discs.vy[i] : 0.0) +
+               ((pm & 4) ? discs.moment[i] * discs.omega[i] : 0.0);
+    }
+    ledger_.boundary_work -= 0.5 * increment_dt_ * presc;
+  }
   if (max_overlap > settings.max_overlap_ratio) report_blow_up();
 }
 

@@ -78,9 +78,10 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
       const double sy = first ? vy[i] : vy[i] + half_dt * ay;
       const double sw = first ? w[i] : w[i] + half_dt * aw;
       local -= dt * (free_x * Fdx * sx + free_y * Fdy * sy + free_w * Fdm * sw);
-      // Work by prescribed degrees of freedom (minus the work of their reactions) and by
-      // external loads on free ones.
-      boundary -= dt * (presc_x * fx[i] * vx[i] + presc_y * fy[i] * vy[i] + presc_w * mz[i] * w[i]);
+      // Work by prescribed degrees of freedom (minus the work of their reactions), first half of
+      // the trapezoid over the move (the second, at the forces after it, in finish_forces); and
+      // by external loads on free ones.
+      boundary -= 0.5 * dt * (presc_x * fx[i] * vx[i] + presc_y * fy[i] * vy[i] + presc_w * mz[i] * w[i]);
     }
     const double nvx = vx[i] + h * ax, nvy = vy[i] + h * ay, nw = w[i] + h * aw;
     vx[i] = nvx;

@@ -118,17 +118,18 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   // The step: 1 / (f steps_per_cycle), with DEM mass scaling where it exceeds the stable step.
   dt_ = 1.0 / (c.frequency * static_cast<double>(c.steps_per_cycle));
   if (c.actuator == "force") {
-    // The plate's own explicit update, m dv = (F - push) dt, on the discs' contact springs: stable
-    // when m > k dt^2 / 4 (an oscillator under central differences), k at most every smallest
-    // disc that fits under the plate touching it.
+    // The plate's own explicit update, m dv = (F - push) dt, on the discs' contact springs: an
+    // oscillator on a rigid base is stable when m > k dt^2 / 4; on discs that move too, Gershgorin's
+    // bound on the plate's row asks m > k dt^2 / 2. k: at most every smallest disc that fits under
+    // the plate touching it (conservative; the contact dashpots, if any, lower the bound further).
     double r_min = 1e300;
     for (std::size_t i = 0; i < w.discs.size(); ++i) r_min = std::min(r_min, w.discs.radius[i]);
     const double k_plate = plate_kn * plate_width_ / (2.0 * r_min);
-    const double m_min = k_plate * dt_ * dt_ / 4.0;
+    const double m_min = k_plate * dt_ * dt_ / 2.0;
     if (c.plate_mass < m_min)
       fail("load.plate_mass = " + io::format_number(c.plate_mass),
            "below the plate's stable minimum " + io::format_number(m_min) + " kg/m at dt = " + io::format_number(dt_) +
-               " s (k dt^2 / 4, k: a row of the smallest discs under the plate)");
+               " s (k dt^2 / 2, k: a row of the smallest discs under the plate)");
   }
   // With mass scaling World re-derives the inertial masses at every neighbour rebuild (a grain that
   // gains contacts, or meets the stiff box walls, stays stable) and the step stays dt_.

@@ -116,12 +116,14 @@ TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity 
 // sum dF dx / 2 and only halved with dt. Measured: max |balance| / max |boundary work| over
 // 0.1 s = 4.3e-7 at dt = 1e-5 s and 1.1e-7 at 5e-6 s (ratio 4.0); the old booking gave 7.4e-3
 // and 3.7e-3 (ratio 2.0).
-double driven_lid_residual(double dt) {
+double driven_lid_residual(double dt, bool disc_lid = false) {
   dem::World w;
   auto mat = add_material(w, 2700, 1e6, 1e6, 0.0);
   add_wall(w, {-0.05, 0.0}, {0.05, 0.0}, 1e6, 1e6, 0.0);
   const double r = 0.01;
-  add_wall(w, {0.05, 2 * r - 2e-4}, {-0.05, 2 * r - 2e-4}, 1e6, 1e6, 0.0);  // 0.2 mm preload
+  // The lid: a wall, or a fixed disc of the same size whose velocity is prescribed (0.2 mm preload).
+  if (disc_lid) add_disc(w, 0.0, 3 * r - 3e-4, r, mat, 0.0, 0.0, true);
+  else add_wall(w, {0.05, 2 * r - 2e-4}, {-0.05, 2 * r - 2e-4}, 1e6, 1e6, 0.0);
   add_disc(w, 0.0, r - 1e-4, r, mat);
   w.settings.dt = dt;
   w.initialize();
@@ -131,7 +133,8 @@ double driven_lid_residual(double dt) {
   for (std::int64_t s = 0; s < steps; ++s) {
     const double t = (static_cast<double>(s) + 0.5) * dt;  // the move's midpoint
     const dem::Vec2 v{0.0, -amp * omega * std::cos(omega * t)};
-    w.set_wall_nodes(1, w.walls[1].p1, w.walls[1].p2, v, v);
+    if (disc_lid) w.discs.vy[at(w, 0)] = v.y;
+    else w.set_wall_nodes(1, w.walls[1].p1, w.walls[1].p2, v, v);
     w.step();
     const dem::EnergyLedger e = w.energy();
     worst = std::max(worst, std::fabs(e.balance()));
@@ -146,6 +149,57 @@ TEST_CASE("a driven wall's work is booked to second order in dt", "[dem][energy]
   CHECK(e1 < 1e-4);
   CHECK(e1 / e2 > 3.2);
   CHECK(e1 / e2 < 4.8);
+}
+
+TEST_CASE("a prescribed disc's reaction work is booked to second order in dt", "[dem][energy]") {
+  // The same with the lid a fixed disc driven at the same velocity: its reaction's work is booked
+  // by the same trapezoid (integrate_range, finish_forces). Measured 1.8e-5 and 4.5e-6 (ratio 4.0);
+  // the left rectangle it replaced, dt F^n . v, gave 3.4e-3 and 1.7e-3 (ratio 2.0).
+  const double e1 = driven_lid_residual(1e-5, true), e2 = driven_lid_residual(5e-6, true);
+  INFO("residual " << e1 << " at dt, " << e2 << " at dt/2");
+  CHECK(e1 < 1e-4);
+  CHECK(e1 / e2 > 3.2);
+  CHECK(e1 / e2 < 4.8);
+}
+
+TEST_CASE("mass scaling's re-derived masses: booked once, at a rebuild as mass_change, at a reconfigure as work",
+          "[dem][energy]") {
+  // A disc (r 10 mm, true mass 0.85 kg/m) coasts at 5 cm/s, with no contact, to the centre of an arc
+  // of three fixed discs: each gets listed (within the skin) but never touched. With mass scaling
+  // (dt = 1 ms, safety 0.8) its inertial mass is kt (dt/0.8)^2: 1.56 kg with the one-contact floor,
+  // 4.69 kg once the three pairs are listed. Nothing works on it, so its kinetic energy changes
+  // only with its mass: 1/2 (m' - m) v^2 = mass_change exactly (no force, so no dt^2 F^2 term), and
+  // the balance stays at round-off. A reconfigure that doubles kn doubles the mass again: that
+  // change is work by whoever reconfigured (boundary_work), not a second mass_change.
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.0);
+  const double px = 0.02, d = 0.0135;
+  for (double a : {-0.7, 0.0, 0.7}) add_disc(w, px + d * std::cos(a), d * std::sin(a), 0.003, mat, 0.0, 0.0, true);
+  add_disc(w, 0.0, 0.0, 0.01, mat, 0.05, 0.0);
+  w.settings.dt = 1e-3;
+  w.settings.mass_scaling = true;
+  w.settings.mass_scaling_dt = 1e-3;
+  w.settings.min_coordination = 1;
+  w.settings.skin = 0.002;  // pairs listed within 2 mm of touching, lists rebuilt every 1 mm of travel
+  w.initialize();
+  const std::size_t a = at(w, 3);
+  const double m0 = 1.0 / w.discs.inv_mass[a];
+  CHECK(m0 == Approx(1e6 * std::pow(1e-3 / 0.8, 2)));
+  w.run(395);  // to x = 1.975 cm: all three listed from x = 1.85 cm on, none touched (gaps > 0.25 mm)
+  const double m1 = 1.0 / w.discs.inv_mass[a];
+  CHECK(m1 == Approx(3.0 * m0));
+  CHECK(w.discs.vx[a] == 0.05);  // nothing touched it
+  dem::EnergyLedger e = w.energy();
+  CHECK(e.mass_change == Approx(0.5 * (m1 - m0) * 0.05 * 0.05));
+  CHECK(std::fabs(e.balance()) < 1e-12);
+  w.materials[0].kn = w.materials[0].ks = 2e6;
+  w.reconfigure();
+  const double m2 = 1.0 / w.discs.inv_mass[a];
+  CHECK(m2 == Approx(2.0 * m1));
+  e = w.energy();
+  CHECK(e.mass_change == Approx(0.5 * (m1 - m0) * 0.05 * 0.05));  // unchanged
+  CHECK(e.boundary_work == Approx(0.5 * (m2 - m1) * 0.05 * 0.05));
+  CHECK(std::fabs(e.balance()) < 1e-12);
 }
 
 TEST_CASE("a stage change mid-run keeps the clock, the ledger and wall history by wall id", "[dem][energy][stages]") {

@@ -43,10 +43,10 @@ awk -F, 'NR > 2 { if ($7 < prev) bad = "broken bonds fell at cycle " $1; prev = 
   END { if (!($3 > s1 && s1 > 0)) bad = bad " settlement " s1 " -> " $3; if (bad != "") { print bad; exit 1 } }' a/cycles.csv \
   || fail "cycles.csv trends"
 # The coupled energy ledger (DEM + FE with the interface internal) closes to 1e-3 of the work put
-# in since cycling began: with DEM mass scaling (x4.8 here; measured 6.0e-4, at cycle 1) once the
-# kinetic energy that re-derived inertial masses add is booked (energy.csv dem_mass_change, 1.3e-3
+# in since cycling began: with DEM mass scaling (x4.8 here; measured 5.6e-4, at cycle 1) once the
+# kinetic energy that re-derived inertial masses add is booked (energy.csv dem_mass_change, 8.6e-4
 # of the input by cycle 8); without mass scaling to 5e-4 (measured 2.5e-4). Before walls' work was
-# booked by the trapezoidal rule these were 3.1-5.0e-3 and 4.5e-4 (first order in dt).
+# booked by the trapezoidal rule these were 3.1-5.0e-3 and 4.5e-4.
 awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' a/cycles.csv \
   || fail "the coupled energy ledger does not close to 1e-3 (mass-scaled)"
 awk -F, 'NR > 2 && $NF != 0 { seen = 1 } END { exit seen ? 0 : 1 }' a/energy.csv || fail "energy.csv: no mass-scaling term (dem_mass_change)"
@@ -180,6 +180,10 @@ sed 's/^cycles = 8/cycles = 3\nactuator = "hydraulic"/' track.toml > actuator.to
 expect2 'load.actuator' actuator.toml
 sed 's/^cycles = 8/cycles = 3\nactuator = "force"\nplate_mass = 1e-6/' track.toml > light.toml
 expect2 'load.plate_mass = 1e-06' light.toml
+sed 's/^cycles = 8/cycles = 3\nplate_mass = -5/' track.toml > negmass.toml
+expect2 'load.plate_mass' negmass.toml
+sed 's/^settle_max_steps = 30000/settle_max_steps = 30000\ndt_safety = 1.5/' track.toml > safety.toml
+expect2 'numerics.dt_safety' safety.toml
 # A subgrade that flows (here: any element squeezed below 99.99 % of its area) stops it too.
 sed 's/^cycles = 8/cycles = 8\nfailure_element_area = 0.9999/' track.toml > flowing.toml
 "$exe" sim --config flowing.toml --out fl --quiet > /dev/null 2> err.txt; rc=$?

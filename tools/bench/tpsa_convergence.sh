@@ -24,8 +24,14 @@ cycles=${2:-20}
 jobs=${JOBS:-2}
 ensemble=${ENSEMBLE:-1}
 out=${OUT:-$root/out/bench/tpsa_convergence}
-[ "${RESUME:-0}" = 1 ] || rm -rf "$out"
+# Emptied for a fresh start only when it is this bench's own directory (or empty).
+if [ "${RESUME:-0}" != 1 ] && [ -d "$out" ] && [ -n "$(ls -A "$out")" ]; then
+  [ -f "$out/convergence.sqlite" ] || [ -f "$out/base.toml" ] || [ -f "$out/track_default.toml" ] ||
+    { echo "OUT=$out: not empty and not a tpsa_convergence directory; give another" >&2; exit 2; }
+  rm -rf "$out"
+fi
 mkdir -p "$out"
+out=$(cd "$out" && pwd)
 if [ -n "${1:-}" ]; then
   src=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 else
@@ -57,25 +63,33 @@ probe() {  # config, skin, dir: a one-cycle run (or its refusal) in dir
 variant default "$spc" true
 # The skins: given, or spread about the automatic one (a one-cycle probe reads it).
 if [ -n "${SKINS:-}" ]; then
-  skins=$SKINS
+  skins=$(echo "$SKINS" | tr ',' ' ')
 elif [ "$ensemble" -le 1 ]; then
   skins=0
 else
   probe "$out/track_default.toml" 0 "$out/probe_default" || { echo "probe failed: $(tail -2 "$out/probe_default.txt")" >&2; exit 1; }
   auto=$(sed -n 's/.*"skin_m": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json")
+  [ -n "$auto" ] || { echo "$out/probe_default/run.json: no skin_m (an older tracksettle-offline?)" >&2; exit 1; }
   skins=$(awk -v a="$auto" -v n="$ensemble" 'BEGIN { for (k = 0; k < n; ++k) printf "%.4g ", a * (0.67 + 1.53 * k / (n - 1)) }')
 fi
 variant double "$((2 * spc))" true
 # Without scaling: the steps per cycle the DEM's stable step needs at the largest skin (which
-# lists the most pairs, so the smallest step), read from the refusal's own message, plus 2 %.
+# lists the most pairs, so the smallest step), read from the refusal's own message, over 0.8 (the
+# scaled runs' safety: dt at 0.8 of the stable estimate). An automatic skin (0) is taken as the
+# largest given one or, with none, the probe's.
 largest=$(printf '%s\n' $skins | sort -g | tail -1)
+if [ "$largest" = 0 ] || awk -v l="$largest" 'BEGIN { exit !(l + 0 == 0) }'; then
+  [ -f "$out/probe_default/run.json" ] || probe "$out/track_default.toml" 0 "$out/probe_default" || true
+  largest=$(sed -n 's/.*"skin_m": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json" 2> /dev/null)
+  largest=${largest:-0}
+fi
 ms=1; [ -f "$out/probe_default/run.json" ] && ms=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json")
 need=$(awk -v s="$spc" -v m="$ms" 'BEGIN { printf "%d", s * sqrt(m) * 1.1 + 1 }')
 variant unscaled "$need" false
 if ! probe "$out/track_unscaled.toml" "$largest" "$out/probe_unscaled"; then
   need=$(sed -n 's/.*raise it to at least \([0-9]*\).*/\1/p' "$out/probe_unscaled.txt" | head -1)
   [ -n "$need" ] || { echo "unscaled probe failed: $(tail -2 "$out/probe_unscaled.txt")" >&2; exit 1; }
-  need=$(awk -v n="$need" 'BEGIN { printf "%d", n * 1.02 + 1 }')
+  need=$(awk -v n="$need" 'BEGIN { printf "%d", n / 0.8 + 1 }')
   variant unscaled "$need" false
 fi
 values=$(printf '%s\n' $skins | paste -sd, -)
@@ -110,13 +124,19 @@ sqlite3 -csv -header "$db" "
   WHERE r.campaign IN ('conv_default', 'conv_double', 'conv_unscaled') AND r.status = 'finished'
   ORDER BY r.campaign, skin_m" > "$out/convergence.csv"
 column -s, -t "$out/convergence.csv"
+# Planned against finished runs per setting: a run that failed or did not finish is not in the
+# ensemble, and is named here.
+sqlite3 "$db" "SELECT r.run_id || ': ' || r.status || coalesce(' (' || nullif(r.error, '') || ')', '') FROM runs r
+  WHERE r.campaign IN ('conv_default', 'conv_double', 'conv_unscaled') AND r.status != 'finished'" | sed 's/^/not in the ensemble: /' >&2
 awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6; pf[$1] += $9; px[$1] += $10; pn[$1] += $11 }
   END {
-    for (c in n) { m[c] = s[c] / n[c]; v[c] = n[c] > 1 ? (q[c] - n[c] * m[c] * m[c]) / (n[c] - 1) : 0; if (v[c] < 0) v[c] = 0
+    k = split("default double unscaled", order, " ")
+    for (i = 1; i <= k; ++i) { c = order[i]; if (!(c in n)) continue
+      m[c] = s[c] / n[c]; v[c] = n[c] > 1 ? (q[c] - n[c] * m[c] * m[c]) / (n[c] - 1) : 0; if (v[c] < 0) v[c] = 0
       mb[c] = b[c] / n[c]; vb[c] = n[c] > 1 ? (bq[c] - n[c] * mb[c] * mb[c]) / (n[c] - 1) : 0; if (vb[c] < 0) vb[c] = 0
       printf "%s: %d run(s), settlement %.3f +- %.3f mm (s.d.), broken bonds %.2f +- %.2f %%; from cycle 2 on, peak contact force %.0f N/m, plate push %.1f / %.1f kPa\n",
         c, n[c], m[c], sqrt(v[c]), 100 * mb[c], 100 * sqrt(vb[c]), pf[c] / n[c], px[c] / n[c], pn[c] / n[c] }
-    if ("unscaled" in n) for (c in n) if (c != "unscaled") {
+    if ("unscaled" in n) for (i = 1; i <= 2; ++i) { c = order[i]; if (!(c in n)) continue
       se = sqrt(v[c] / n[c] + v["unscaled"] / n["unscaled"]); seb = sqrt(vb[c] / n[c] + vb["unscaled"] / n["unscaled"])
       printf "%s vs unscaled: settlement %+.1f %%", c, 100 * (m[c] - m["unscaled"]) / m["unscaled"]
       if (n[c] > 1 && n["unscaled"] > 1) printf " +- %.1f %% (standard error)", 100 * se / m["unscaled"]
