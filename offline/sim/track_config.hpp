@@ -55,7 +55,8 @@ struct TrackConfig {
   double failure_element_area = 0.2;
 
   // Numerics (README: the tractability decisions; all printed at start, stored in the results).
-  std::int64_t steps_per_cycle = 2000;  // sets dt = 1 / (f steps_per_cycle)
+  // sets dt = 1 / (f steps_per_cycle); 4,000: within 1 +- 6 % of unscaled at N = 100 (docs/tpsa.md)
+  std::int64_t steps_per_cycle = 4000;
   bool mass_scaling = true;   // raise DEM inertial masses when dt exceeds the DEM's stable step
   bool mass_scaling_fixed = false;  // derive them once (dem::SolverSettings::mass_scaling_fixed)
   double dt_safety = 0.8;     // scaled masses make dt this fraction of each disc's sqrt(m/k)
