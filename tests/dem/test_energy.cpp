@@ -116,6 +116,7 @@ TEST_CASE("energy ledger closes with friction, dashpots, local damping, gravity 
 // sum dF dx / 2 and only halved with dt. Measured: max |balance| / max |boundary work| over
 // 0.1 s = 4.3e-7 at dt = 1e-5 s and 1.1e-7 at 5e-6 s (ratio 4.0); the old booking gave 7.4e-3
 // and 3.7e-3 (ratio 2.0).
+namespace {
 double driven_lid_residual(double dt, bool disc_lid = false) {
   dem::World w;
   auto mat = add_material(w, 2700, 1e6, 1e6, 0.0);
@@ -143,23 +144,24 @@ double driven_lid_residual(double dt, bool disc_lid = false) {
   return worst / work;
 }
 
-TEST_CASE("a driven wall's work is booked to second order in dt", "[dem][energy]") {
-  const double e1 = driven_lid_residual(1e-5), e2 = driven_lid_residual(5e-6);
+// Second order: halving dt divides the residual by 4 (a first-order booking: by 2).
+void check_second_order(double e1, double e2, double bound) {
   INFO("residual " << e1 << " at dt, " << e2 << " at dt/2");
-  CHECK(e1 < 1e-4);
+  CHECK(e1 < bound);
   CHECK(e1 / e2 > 3.2);
   CHECK(e1 / e2 < 4.8);
+}
+}  // namespace
+
+TEST_CASE("a driven wall's work is booked to second order in dt", "[dem][energy]") {
+  check_second_order(driven_lid_residual(1e-5), driven_lid_residual(5e-6), 1e-4);
 }
 
 TEST_CASE("a prescribed disc's reaction work is booked to second order in dt", "[dem][energy]") {
   // The same with the lid a fixed disc driven at the same velocity: its reaction's work is booked
   // by the same trapezoid (integrate_range, finish_forces). Measured 1.8e-5 and 4.5e-6 (ratio 4.0);
   // the left rectangle it replaced, dt F^n . v, gave 3.4e-3 and 1.7e-3 (ratio 2.0).
-  const double e1 = driven_lid_residual(1e-5, true), e2 = driven_lid_residual(5e-6, true);
-  INFO("residual " << e1 << " at dt, " << e2 << " at dt/2");
-  CHECK(e1 < 1e-4);
-  CHECK(e1 / e2 > 3.2);
-  CHECK(e1 / e2 < 4.8);
+  check_second_order(driven_lid_residual(1e-5, true), driven_lid_residual(5e-6, true), 1e-4);
 }
 
 TEST_CASE("mass scaling's re-derived masses: booked once, at a rebuild as mass_change, at a reconfigure as work",

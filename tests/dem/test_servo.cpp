@@ -111,20 +111,28 @@ TEST_CASE("servo follows a cyclic target on a packing", "[dem][servo]") {
   CHECK(std::sqrt(sum2 / count) < 0.03 * 15e3);
 }
 
-TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
-  // A plate of mass m with no discs in reach under a constant force: x = F t^2 / (2 m).
+namespace {
+// A plate (wall 0, 0.2 m long, 5 kg/m) with no disc in reach, driven by the given servo mode.
+dem::World free_plate(dem::Servo s) {
   dem::World w;
   auto mat = add_material(w, 2700, 1e7, 1e7, 0.5);
   add_disc(w, 0.0, -1.0, 0.01, mat, 0.0, 0.0, true);  // far away
   add_wall(w, {-0.1, 0.0}, {0.1, 0.0}, 1e7, 1e7, 0.5);
-  dem::Servo s;
   s.wall_id = w.walls[0].id;
-  s.mode = dem::Servo::Mode::Force;
   s.direction = {0.0, -1.0};
   s.mass = 5.0;
+  w.servos.push_back(s);
+  return w;
+}
+}  // namespace
+
+TEST_CASE("force-driven plate: m a = F(t) - push", "[dem][servo]") {
+  // A plate of mass m with no discs in reach under a constant force: x = F t^2 / (2 m).
+  dem::Servo s;
+  s.mode = dem::Servo::Mode::Force;
   s.history_t = {0.0, 1.0};
   s.history_f = {10.0, 10.0};
-  w.servos.push_back(s);
+  dem::World w = free_plate(s);
   w.settings.dt = 1e-4;
   w.initialize();
   w.run(1000);
@@ -139,19 +147,12 @@ TEST_CASE("force-driven haversine plate: m a = sigma(t) L - push", "[dem][servo]
   // x(t) = (L / m) [(s0 + D/2) t^2 / 2 + (D/2) (cos wt - 1) / w^2]. The plate's update (v, then x,
   // with the force at the step's start) is first order in dt: measured 4.9e-6 of x over 10,000
   // steps; tolerance 5e-5 (a force not times L, or a haversine off by a step, is far outside).
-  dem::World w;
-  auto mat = add_material(w, 2700, 1e7, 1e7, 0.5);
-  add_disc(w, 0.0, -1.0, 0.01, mat, 0.0, 0.0, true);  // far away
-  add_wall(w, {-0.1, 0.0}, {0.1, 0.0}, 1e7, 1e7, 0.5);
   dem::Servo s;
-  s.wall_id = w.walls[0].id;
   s.mode = dem::Servo::Mode::ForceHaversine;
-  s.direction = {0.0, -1.0};
-  s.mass = 5.0;
   s.stress_min = 10.0;
   s.stress_max = 420.0;
   s.frequency = 15.0;
-  w.servos.push_back(s);
+  dem::World w = free_plate(s);
   const double dt = 1e-5;
   w.settings.dt = dt;
   w.initialize();
