@@ -52,13 +52,18 @@ Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, do
 
 Interface::~Interface() { w_.remove_fix(fix_name_); }
 
-double Interface::work_on_discs() const {
-  double W = 0.0;
+void Interface::check_walls() const {
   for (std::size_t k = 0; k < walls_.size(); ++k) {
     if (walls_[k] >= w_.walls.size() || w_.walls[walls_[k]].id != wall_ids_[k])
-      throw std::logic_error("coupled: interface wall " + std::to_string(wall_ids_[k]) + " moved in the world's wall list");
-    W += w_.walls[walls_[k]].work;
+      throw std::logic_error("coupled: interface wall " + std::to_string(wall_ids_[k]) +
+                             " moved in the world's wall list (walls are referred to by id)");
   }
+}
+
+double Interface::work_on_discs() const {
+  check_walls();
+  double W = 0.0;
+  for (std::size_t k : walls_) W += w_.walls[k].work;
   return W;
 }
 
@@ -81,11 +86,7 @@ void Interface::before_dem_step() {
     throw std::logic_error("coupled step: the DEM step " + io::format_number(w_.dt()) + " s differs from the coupled step " +
                            io::format_number(dt) + " s; give the world settings.dt = the coupled step");
   }
-  for (std::size_t k = 0; k < walls_.size(); ++k) {
-    if (walls_[k] >= w_.walls.size() || w_.walls[walls_[k]].id != wall_ids_[k])
-      throw std::logic_error("coupled step: interface wall " + std::to_string(wall_ids_[k]) +
-                             " moved in the world's wall list (walls are referred to by id)");
-  }
+  check_walls();
   const double fe_damping = fe_damping_;
   fy_ = wall_fy_ = 0.0;
   std::fill(fx_node_.begin(), fx_node_.end(), 0.0);

@@ -89,6 +89,8 @@ class Interface {
   std::string fix_name_;
   std::vector<double> x_old_, y_old_;
   double fy_ = 0.0, wall_fy_ = 0.0;
+  // Throws std::logic_error when an interface wall is not where its id was (walls are by id).
+  void check_walls() const;
   double work_walls_ = 0.0, work_nodes_ = 0.0;
   double seconds_ = 0.0;  // not checkpointed: the time of this process
   std::vector<double> fx_node_, fy_node_;  // forces handed to each top node this step

@@ -175,12 +175,10 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       std::to_string(m.fe_subcycles()) + ", local damping " + io::format_number(c.local_damping) + " (settling " +
       io::format_number(c.settle_damping) + "), FE damping " + io::format_number(c.fe_damping) + ", " +
       std::to_string(w.threads()) + " thread(s)");
-  log(c.actuator == "force" ? "load: a force-driven plate of " + io::format_number(c.plate_mass) + " kg/m, haversine " +
-                                  io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) + " kPa at " +
-                                  io::format_number(c.frequency) + " Hz times its width"
-                            : "load: the plate a stress servo (gain " + io::format_number(c.servo_gain) + ") following the haversine " +
-                                  io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) + " kPa at " +
-                                  io::format_number(c.frequency) + " Hz");
+  const std::string haversine = "haversine " + io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) +
+                                " kPa at " + io::format_number(c.frequency) + " Hz";
+  log(c.actuator == "force" ? "load: a force-driven plate of " + io::format_number(c.plate_mass) + " kg/m, " + haversine + " times its width"
+                            : "load: the plate a stress servo (gain " + io::format_number(c.servo_gain) + ") following the " + haversine);
 
   // The results database: the run's row first (a finished run of that id is not overwritten).
   results::ResultsDb db = results::ResultsDb::open(sum.db_path);
