@@ -19,7 +19,8 @@ namespace ts::dem {
 // stiffness given per bond (N/m, the other reading of the seed paper's value) is k / A in N/m^3.
 inline double bond_area(double lambda, double ra, double rb) { return 2.0 * lambda * std::min(ra, rb); }
 
-enum class BondBreak : std::uint8_t { Intact = 0, Tension = 1, Shear = 2 };
+// Lost: retired with a disc that left the world's domain (World::retire_lost); not a break.
+enum class BondBreak : std::uint8_t { Intact = 0, Tension = 1, Shear = 2, Lost = 3 };
 
 struct BondEvent {
   std::int64_t step = 0;
@@ -73,9 +74,10 @@ struct Bonds {
     inertia.push_back(0.0);
     return size() - 1;
   }
-  std::size_t intact() const {
+  std::size_t intact() const { return count(BondBreak::Intact); }
+  std::size_t count(BondBreak s) const {
     std::size_t n = 0;
-    for (std::uint8_t s : state) n += s == 0;
+    for (std::uint8_t v : state) n += v == static_cast<std::uint8_t>(s);
     return n;
   }
 };

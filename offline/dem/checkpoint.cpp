@@ -35,6 +35,7 @@ void World::state_io(Self& w, IO& io) {
     io.pod(s.target);
   }
   io.vec(w.bond_events);
+  io.vec(w.lost);
   io.vec(w.pairs_.row_start);
   io.vec(w.pairs_.j);
   io.vec(w.pairs_.image);

@@ -7,6 +7,8 @@
 
 namespace ts::dem {
 
+inline constexpr std::uint8_t kLostDisc = 3;  // Discs::fixed of a disc retired by World's domain
+
 struct Discs {
   // Kinematics. Velocities are stored at half steps (leapfrog): v^{n-1/2} between steps.
   std::vector<double> x, y, vx, vy, omega, theta;
@@ -17,7 +19,8 @@ struct Discs {
   std::vector<double> radius, mass, inertia, inv_mass, inv_inertia;
   std::vector<std::int32_t> material;
   // 0: free; 1: fixed (velocity and spin prescribed, forces not integrated); 2: member of a
-  // rigid clump (moved by the clump).
+  // rigid clump (moved by the clump); 3 (kLostDisc): lost, retired where it left the world's
+  // domain (SolverSettings::domain): at rest, in no contact, out of the ledger.
   std::vector<std::uint8_t> fixed;
   // Degrees of freedom of a free disc (fixed == 0) whose velocity is prescribed (a
   // VelocityDrive sets it every step): bit 0 x, bit 1 y, bit 2 rotation; the others stay free.

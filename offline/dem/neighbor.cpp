@@ -42,11 +42,13 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   for (std::size_t i = 0; i < n; ++i) {
     rmin = std::min(rmin, d.radius[i]);
     rmax = std::max(rmax, d.radius[i]);
+    if (d.fixed[i] == kLostDisc) continue;  // retired where it left: no contacts, not in the grid's extent
     xmin = std::min(xmin, d.x[i]);
     xmax = std::max(xmax, d.x[i]);
     ymin = std::min(ymin, d.y[i]);
     ymax = std::max(ymax, d.y[i]);
   }
+  if (xmin > xmax) xmin = xmax = ymin = ymax = 0.0;  // every disc lost
   // Size classes by factors of two in radius, at most 8.
   int n_levels = 1;
   if (n > 0 && rmax > 2.0 * rmin) {
@@ -106,8 +108,9 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   cell_of_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     Level& L = levels_[static_cast<std::size_t>(level_of_[i])];
-    int cx = std::clamp(static_cast<int>(std::floor((d.x[i] - L.ox) / L.cx)), 0, L.nx - 1);
-    int cy = std::clamp(static_cast<int>(std::floor((d.y[i] - L.oy) / L.cy)), 0, L.ny - 1);
+    // Clamped before the cast: a lost disc, outside the grid's extent, goes to an edge cell.
+    const int cx = static_cast<int>(std::clamp(std::floor((d.x[i] - L.ox) / L.cx), 0.0, static_cast<double>(L.nx - 1)));
+    const int cy = static_cast<int>(std::clamp(std::floor((d.y[i] - L.oy) / L.cy), 0.0, static_cast<double>(L.ny - 1)));
     cell_of_[i] = cx + L.nx * cy;
     ++L.cell_start[static_cast<std::size_t>(cell_of_[i]) + 1];
   }
@@ -138,7 +141,7 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
     L.x[q] = d.x[i];
     L.y[q] = d.y[i];
     L.r[q] = d.radius[i];
-    L.fixed1[q] = d.fixed[i] == 1 ? 1 : 0;
+    L.fixed1[q] = d.fixed[i] == 1 ? 1 : (d.fixed[i] == kLostDisc ? 2 : 0);
     L.clump[q] = d.clump[i];
     slot_of_[i] = static_cast<std::int32_t>(q);
   }
@@ -158,7 +161,8 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
                   double ri) __attribute__((always_inline)) {
     for (std::int32_t q = q0; q < q1; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
-      if (fixed_i && L.fixed1[qu]) continue;
+      const std::uint8_t f = L.fixed1[qu];
+      if ((f & 2) || (fixed_i && f)) continue;  // a lost disc; two fixed discs
       if (clump_i >= 0 && clump_i == L.clump[qu]) continue;  // one rigid body
       double dx = L.x[qu] - xi, dy = L.y[qu] - yi;
       int kx = 0, ky = 0;
@@ -191,6 +195,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   for (std::size_t i = blk * n / blocks; i < (blk + 1) * n / blocks; ++i) {
     const int a = level_of_[i];
     const double xi = d.x[i], yi = d.y[i], ri = d.radius[i];
+    if (d.fixed[i] == kLostDisc) continue;
     const bool fixed_i = d.fixed[i] == 1;
     const std::int32_t clump_i = d.clump[i];
     for (std::size_t b = static_cast<std::size_t>(a); b < levels_.size(); ++b) {
@@ -287,11 +292,13 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   double reach = skin, xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (std::size_t i = 0; i < n; ++i) {
     reach = std::max(reach, d.radius[i] + skin);
+    if (d.fixed[i] == kLostDisc) continue;
     xmin = std::min(xmin, d.x[i]);
     xmax = std::max(xmax, d.x[i]);
     ymin = std::min(ymin, d.y[i]);
     ymax = std::max(ymax, d.y[i]);
   }
+  if (xmin > xmax) xmin = xmax = ymin = ymax = 0.0;  // every disc lost
   const int gx = n == 0 ? 1 : std::clamp(static_cast<int>((xmax - xmin) / (4.0 * reach)) + 1, 1, 256);
   const int gy = n == 0 ? 1 : std::clamp(static_cast<int>((ymax - ymin) / (4.0 * reach)) + 1, 1, 256);
   const double hx = n == 0 ? 1.0 : std::max((xmax - xmin) / gx, 1e-300), hy = n == 0 ? 1.0 : std::max((ymax - ymin) / gy, 1e-300);
@@ -321,7 +328,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   }
   // Within a cell the walls are in index order: each disc's candidates come out in index order.
   for (std::size_t i = 0; i < n; ++i) {
-    if (d.fixed[i] != 1) {
+    if (d.fixed[i] != 1 && d.fixed[i] != kLostDisc) {
       const double cut = d.radius[i] + skin, xi = d.x[i], yi = d.y[i];
       const std::size_t c = static_cast<std::size_t>(gcell(xi, xmin, hx, gx) + gx * gcell(yi, ymin, hy, gy));
       for (std::int32_t k = wall_cell_start_[c]; k < wall_cell_start_[c + 1]; ++k) {

@@ -8,7 +8,13 @@ namespace ts::dem {
 
 namespace {
 const char* mode_name(BondBreak m) {
-  return m == BondBreak::Tension ? "tension" : (m == BondBreak::Shear ? "shear" : "intact");
+  switch (m) {
+    case BondBreak::Tension: return "tension";
+    case BondBreak::Shear: return "shear";
+    case BondBreak::Lost: return "lost";
+    case BondBreak::Intact: break;
+  }
+  return "intact";
 }
 }  // namespace
 
@@ -30,7 +36,7 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
   walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
   energy_ = open("energy.csv",
                  "step,time_s,kinetic,strain,friction,viscous,local_damping,"
-                 "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change");
+                 "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change,lost");
   if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
   if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
   if (bonds) {
@@ -75,7 +81,7 @@ void OutputWriter::write_step(const World& w) {
   if (w.settings.track_energy) {
     const EnergyLedger e = w.energy();
     energy_ << step << t << e.kinetic << e.strain << e.friction << e.viscous << e.local_damping
-            << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break << e.rolling << e.mass_change;
+            << e.gravity_work << e.boundary_work << e.balance() << e.bond_strain << e.bond_break << e.rolling << e.mass_change << e.lost;
     energy_.end_row();
   }
   if (servo_.is_open()) {

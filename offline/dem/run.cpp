@@ -26,8 +26,9 @@ void initialize_scene(Scene& scene) {
 namespace {
 // The checkpoint of a DEM scene (common/checkpoint.hpp, common/stage_runner.hpp); layout 3 added
 // break causes, driven degrees of freedom, clump loads and rolling-resistance history; layout 4
-// the stage runner's position before the world; layout 5 the ledger's mass_change term.
-constexpr char kMagic[9] = "TSDEMCK5";
+// the stage runner's position before the world; layout 5 the ledger's mass_change term;
+// layout 6 its lost term and the discs the domain retired.
+constexpr char kMagic[9] = "TSDEMCK6";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {
@@ -134,7 +135,17 @@ RunSummary run_scene(Scene& scene, const RunOptions& options) {
          << ", \"inertia_kg_m2_per_m\": " << w.clumps.inertia[c] << ", \"x\": " << w.clumps.x[c] << ", \"y\": " << w.clumps.y[c]
          << "}";
   }
+  // Discs the domain retired (solver.domain), each once, with where and when it left.
+  json << "],\n  \"lost_discs\": [";
+  for (std::size_t k = 0; k < w.lost.size(); ++k) {
+    const LostDisc& l = w.lost[k];
+    json << (k ? ", " : "") << "{\"id\": " << l.id << ", \"step\": " << l.step << ", \"time_s\": " << l.time << ", \"x\": " << l.x
+         << ", \"y\": " << l.y << ", \"vx\": " << l.vx << ", \"vy\": " << l.vy << ", \"energy_j\": " << l.energy
+         << ", \"bonds\": " << l.bonds << "}";
+  }
   json << "]\n}\n";
+  if (options.progress && !w.lost.empty())
+    std::fprintf(stderr, "dem: %zu disc(s) left the domain and were retired (run.json lost_discs)\n", w.lost.size());
   return s;
 }
 

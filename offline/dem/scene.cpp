@@ -55,6 +55,13 @@ void read_solver(const Table& t, Scene& s) {
   }
   st.skin = t.number_or("skin", 0.0);
   if (st.skin < 0.0) t.fail("skin", "must be >= 0 (0 = automatic)");
+  if (t.has("domain")) {
+    // Where free discs may be: one leaving it is retired (dem::Domain).
+    const std::vector<double> d = t.numbers("domain");
+    if (d.size() != 4) t.fail("domain", "expected [xlo, xhi, ylo, yhi] (m)");
+    if (!(d[1] > d[0] && d[3] > d[2])) t.fail("domain", "expected [xlo, xhi, ylo, yhi] with xhi > xlo and yhi > ylo");
+    st.domain = {d[0], d[1], d[2], d[3]};
+  }
   st.dt_safety = t.number_or("dt_safety", 0.8);
   if (!(st.dt_safety > 0.0 && st.dt_safety <= 1.0)) t.fail("dt_safety", "must be in (0, 1]");
   st.mass_scaling = t.boolean_or("mass_scaling", false);

@@ -71,6 +71,9 @@ void World::reconfigure() {
 void World::setup() {
   if (materials.empty()) throw std::invalid_argument("no materials defined");
   const std::size_t n = discs.size();
+  if (!(settings.domain.xlo < settings.domain.xhi) || !(settings.domain.ylo < settings.domain.yhi)) {
+    throw std::invalid_argument("domain: needs xlo < xhi and ylo < yhi");
+  }
   double rmin = 1e300, rmax = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!(discs.radius[i] > 0.0) || !std::isfinite(discs.radius[i])) {
@@ -81,6 +84,11 @@ void World::setup() {
     }
     rmin = std::min(rmin, discs.radius[i]);
     rmax = std::max(rmax, discs.radius[i]);
+    // A free disc starts inside the domain (leaving it during the run retires it).
+    if (discs.fixed[i] == 0 && discs.prescribed[i] == 0 && !settings.domain.contains(discs.x[i], discs.y[i])) {
+      throw std::invalid_argument("disc " + std::to_string(discs.id[i]) + " at (" + std::to_string(discs.x[i]) + ", " +
+                                  std::to_string(discs.y[i]) + ") m: outside the domain");
+    }
   }
   skin_ = settings.skin > 0.0 ? settings.skin : (n > 0 ? 0.25 * rmin : 0.0);
   const double reach = 2.0 * (2.0 * rmax + skin_);

@@ -12,8 +12,10 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,6 +35,33 @@
 namespace ts::dem {
 
 inline constexpr std::size_t kAutoThreadsMinDiscs = 2000;
+
+// Where the discs may be (m). A free disc whose centre leaves it is lost: at a neighbour rebuild
+// it is retired where it is (Discs::fixed = kLostDisc: at rest, in no contact, its intact bonds
+// BondBreak::Lost), its kinetic and stored energy booked as EnergyLedger::lost and the
+// retirement listed in World::lost. It goes with the leaving discs it touches or is bonded to,
+// once none of them touches a wall or a disc inside, or is bonded to one (world_domain.cpp). So one grain flung out of an open box (over a wall's top, past
+// its end) does not fall for ever, stretching the neighbour grid and forcing a rebuild every step
+// (LAMMPS deletes such "lost atoms" with thermo_modify lost ignore, PFC with its domain's
+// "destroy" condition). Unbounded by default; fixed, driven and clump-member discs are never
+// retired.
+struct Domain {
+  double xlo = -std::numeric_limits<double>::infinity(), xhi = std::numeric_limits<double>::infinity();
+  double ylo = -std::numeric_limits<double>::infinity(), yhi = std::numeric_limits<double>::infinity();
+  bool bounded() const { return std::isfinite(xlo) || std::isfinite(xhi) || std::isfinite(ylo) || std::isfinite(yhi); }
+  bool contains(double x, double y) const { return x >= xlo && x <= xhi && y >= ylo && y <= yhi; }
+};
+
+// A disc retired by the domain.
+struct LostDisc {
+  std::int64_t step = 0;
+  double time = 0.0;
+  std::int64_t id = 0, grain = -1;  // user id, grain id
+  std::int32_t tag = 0;
+  double x = 0.0, y = 0.0, vx = 0.0, vy = 0.0, radius = 0.0;
+  double energy = 0.0;       // kinetic and stored energy it took (J per metre)
+  std::int64_t bonds = 0;    // intact bonds retired with it
+};
 inline constexpr std::size_t kBuiltinFixes = 2;  // loads, servos (World::fixes())
 
 struct SolverSettings {
@@ -63,6 +92,7 @@ struct SolverSettings {
   // Time the phases of each step into World::profile (thread 0's view: a phase's wall time, load
   // imbalance included in the phase that waits). Off by default; two clock reads per phase.
   bool profile = false;
+  Domain domain;  // a free disc leaving it is retired (Domain)
 };
 
 // Where a step's time goes (seconds, accumulated while SolverSettings::profile is on).
@@ -115,9 +145,12 @@ struct EnergyLedger {
   // velocity's dt^2/8 F^2 (1/m' - 1/m); the same for I and w); a numerical input, booked so that
   // the ledger still closes and its size is seen.
   double mass_change = 0.0;
+  // Kinetic and stored energy (its contacts' and intact bonds' springs) carried out of the world
+  // by discs retired where they left the domain (SolverSettings::domain).
+  double lost = 0.0;
   double initial = 0.0;                // kinetic + strain + bond strain at t = 0
   double balance() const {
-    return kinetic + strain + bond_strain + friction + rolling + viscous + local_damping + bond_break -
+    return kinetic + strain + bond_strain + friction + rolling + viscous + local_damping + bond_break + lost -
            gravity_work - boundary_work - mass_change - initial;
   }
   double scale() const;  // magnitude used to judge balance()
@@ -158,6 +191,8 @@ class World {
   PeriodicCell cell;
   // Every bond break so far, in order (step, then bond index).
   std::vector<BondEvent> bond_events;
+  // Every disc retired by the domain so far, in order (step, then tag).
+  std::vector<LostDisc> lost;
   StepProfile profile;  // filled while settings.profile is on
 
   // Call once after setup: derives contact parameters, the time step and the first contact
@@ -225,6 +260,7 @@ class World {
   void estimate_dt(bool first);
   bool needs_rebuild() const;
   void rebuild();
+  void retire_lost();  // at a rebuild: free discs outside settings.domain (world_domain.cpp)
   void reorder();
   void compute_forces();  // force pass between steps: springs take no increment
   // clock: thread 0's, to time the phases (null: not timed).

@@ -75,6 +75,7 @@ void World::reorder() {
 }
 
 void World::rebuild() {
+  if (initialized_ && settings.domain.bounded()) retire_lost();
   const std::size_t n = discs.size();
   // Keep contact history keyed by the discs' permanent tags (and the walls' ids).
   carry_pairs_.clear();

@@ -98,7 +98,7 @@ void World::estimate_dt(bool first) {
   const double target = scale ? settings.mass_scaling_dt / (settings.dt_safety * damping_factor)
                               : 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (discs.fixed[i] == 1) continue;
+    if (discs.fixed[i] == 1 || discs.fixed[i] == kLostDisc) continue;
     const std::size_t a = static_cast<std::size_t>(discs.material[i]);
     const double r2 = discs.radius[i] * discs.radius[i];
     const double kt = std::max(scratch_kt_[i], zmin * kmax[a]);

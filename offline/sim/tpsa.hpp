@@ -75,6 +75,7 @@ class TpsaModel {
   struct Reference {
     double time = 0.0, plate_displacement = 0.0, ballast_height = 0.0;
     std::int64_t bonds_intact = 0;
+    std::int64_t bonds_lost = 0;   // retired with lost discs (not breaks)
     double gravity_work = 0.0, boundary_work = 0.0;  // DEM ledger
     double interface_work = 0.0;   // the interface walls' work on the discs (DEM booking)
     double coupled_balance = 0.0;  // the coupled ledger's balance

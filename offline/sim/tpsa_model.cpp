@@ -114,6 +114,14 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   servo(plate.id, {0.0, -1.0}, c.stress_min, false);
   servo(kLeftId, {1.0, 0.0}, c.confinement, true);
   servo(kRightId, {-1.0, 0.0}, c.confinement, true);
+  // The domain (dem::Domain): a grain flung out of the open box (over a side wall's top: the
+  // plate can pump a free fragment that reached its top through the gap at its end) falls outside
+  // the walls past the FE base and is retired there, instead of falling for ever. Generous across
+  // and above, so that only a grain that has left the box is lost.
+  w.settings.domain.xlo = -0.5 * width_;
+  w.settings.domain.xhi = 1.5 * width_;
+  w.settings.domain.ylo = -c.subgrade_depth - 2.0 * r_max;
+  w.settings.domain.yhi = side_top + width_;
 
   // The step: 1 / (f steps_per_cycle), with DEM mass scaling where it exceeds the stable step.
   dt_ = 1.0 / (c.frequency * static_cast<double>(c.steps_per_cycle));
@@ -254,6 +262,7 @@ void TpsaModel::take_reference() {
   surf /= static_cast<double>(std::max<std::size_t>(1, plate_nodes_.size()));
   ref.ballast_height = w_->walls[plate_].p1.y - surf;
   ref.bonds_intact = static_cast<std::int64_t>(w_->bonds.intact());
+  ref.bonds_lost = static_cast<std::int64_t>(w_->bonds.count(dem::BondBreak::Lost));
   ref.box_width = box_width();
   const dem::EnergyLedger e = w_->energy();
   ref.gravity_work = e.gravity_work;
@@ -312,6 +321,7 @@ void ref_io(IO& io, Ref& r) {
   io.pod(r.plate_displacement);
   io.pod(r.ballast_height);
   io.pod(r.bonds_intact);
+  io.pod(r.bonds_lost);
   io.pod(r.gravity_work);
   io.pod(r.boundary_work);
   io.pod(r.interface_work);

@@ -26,8 +26,9 @@ namespace {
 
 // The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
 // audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 3:
-// the DEM ledger's mass_change term).
-constexpr char kMagic[9] = "TSSIMCK3";
+// the DEM ledger's mass_change term; 4: its lost term, the lost discs, the bonds lost at the
+// reference).
+constexpr char kMagic[9] = "TSSIMCK4";
 
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {
@@ -235,14 +236,14 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   const std::string cycles_header =
       "cycle,time_s,settlement_mm,ballast_compression_mm,axial_strain_pct,subgrade_settlement_mm,broken_bonds,"
       "broken_bond_fraction,peak_contact_force_n,mean_contact_force_n,plate_stress_max_kpa,plate_stress_min_kpa,"
-      "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel,box_width_mm,side_stress_kpa";
+      "input_work_j,dem_energy_residual_rel,coupled_energy_residual_rel,box_width_mm,side_stress_kpa,lost_discs";
   const std::string hyst_header = "cycle,sample,time_s,plate_stress_kpa,axial_strain_pct";
   // Every term of both ledgers at each cycle's end (J/m, accumulated from t = 0 for the DEM, from
   // the start of cycling for the FE), and the coupled balance.
   const std::string energy_header =
       "cycle,dem_kinetic,dem_strain,dem_bond_strain,dem_friction,dem_rolling,dem_viscous,dem_local_damping,dem_bond_break,"
       "dem_gravity_work,dem_boundary_work,interface_work_on_discs,fe_kinetic,fe_strain,fe_plastic,fe_dashpot,fe_local_damping,"
-      "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance,dem_mass_change";
+      "fe_gravity_work,fe_external_work,fe_reaction_work,coupled_balance,dem_mass_change,dem_lost";
   // The files of a snapshot taken at the peak load of cycle n (the paper's Fig. 4).
   auto peak_snapshot = [](std::int64_t n) {
     char fn[64], sn[64], pn[64];
@@ -281,7 +282,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     energy << cycle << e.kinetic << e.strain << e.bond_strain << e.friction << e.rolling << e.viscous << e.local_damping
            << e.bond_break << e.gravity_work << e.boundary_work << m.interface().work_on_discs() << f.kinetic << f.strain
            << f.plastic << f.dashpot << f.local_damping << f.gravity_work << f.external_work << f.reaction_work
-           << m.coupled_energy().balance << e.mass_change;
+           << m.coupled_energy().balance << e.mass_change << e.lost;
     energy.end_row();
   };
   dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time());
@@ -368,7 +369,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       db.put_cycles(sum.run_id, {r0});
       cyc << std::int64_t{0} << w.time() << 0.0 << 0.0 << 0.0 << 0.0 << std::int64_t{0} << 0.0 << 0.0 << 0.0 << m.plate_stress() / 1e3
           << m.plate_stress() / 1e3 << 0.0 << 0.0 << 0.0 << 1e3 * m.box_width()
-          << 0.5 * (w.servos[1].measured + w.servos[2].measured) / 1e3;
+          << 0.5 * (w.servos[1].measured + w.servos[2].measured) / 1e3 << static_cast<std::int64_t>(w.lost.size());
       cyc.end_row();
       energy_row(0);
     };
@@ -378,6 +379,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   double output_s = 0.0;  // per-cycle records, snapshots, progress (this process)
   auto last_print = t_cyclic;
   std::int64_t cycles_at_start = -1;
+  std::size_t lost_reported = w.lost.size();  // a resume reported those before
   {
     run::Stage s;
     s.name = "cyclic";
@@ -457,7 +459,9 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       r.subgrade_settlement_mm = 1e3 * m.subgrade_settlement();
       r.ballast_compression_mm = r.settlement_mm - r.subgrade_settlement_mm;
       r.axial_strain_pct = 100.0 * axial_strain();
-      r.broken_bonds = m.ref.bonds_intact - static_cast<std::int64_t>(w.bonds.intact());
+      // Bonds retired with a lost disc were intact and did not break.
+      r.broken_bonds = m.ref.bonds_intact - static_cast<std::int64_t>(w.bonds.intact()) -
+                       (static_cast<std::int64_t>(w.bonds.count(dem::BondBreak::Lost)) - m.ref.bonds_lost);
       r.broken_bond_fraction = m.ref.bonds_intact > 0 ? static_cast<double>(r.broken_bonds) / static_cast<double>(m.ref.bonds_intact) : 0.0;
       double peak = 0.0, total = 0.0;
       std::size_t n = 0;
@@ -482,8 +486,17 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       cyc << r.cycle << r.time_s << r.settlement_mm << r.ballast_compression_mm << r.axial_strain_pct << r.subgrade_settlement_mm
           << r.broken_bonds << r.broken_bond_fraction << r.peak_contact_force_n << r.mean_contact_force_n << r.plate_stress_max_kpa
           << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel << 1e3 * m.box_width()
-          << acc.side_stress_sum / (2.0 * static_cast<double>(spc)) / 1e3;
+          << acc.side_stress_sum / (2.0 * static_cast<double>(spc)) / 1e3 << static_cast<std::int64_t>(w.lost.size());
       cyc.end_row();
+      // A grain that left the box (dem::Domain): said once, when it goes (a warning even with --quiet).
+      for (; lost_reported < w.lost.size(); ++lost_reported) {
+        const dem::LostDisc& l = w.lost[lost_reported];
+        std::fprintf(stderr,
+                     "sim: warning: disc %lld (grain %lld, radius %.3g mm, %lld intact bonds) left the box at (%.3f, %.3f) m in cycle %lld "
+                     "and was retired (%.3g J/m of kinetic and stored energy booked as lost)\n",
+                     static_cast<long long>(l.id), static_cast<long long>(l.grain), 1e3 * l.radius, static_cast<long long>(l.bonds), l.x, l.y,
+                     static_cast<long long>(l.time >= m.ref.time ? break_cycle(l.time - m.ref.time, c.frequency) : 0), l.energy);
+      }
       energy_row(r.cycle);
       acc.stress_max = -1e300;
       acc.stress_min = 1e300;
@@ -629,7 +642,14 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     << ", \"dem_walls\": " << w.profile.walls << ", \"dem_bonds\": " << w.profile.bonds << ", \"dem_reduce\": " << w.profile.reduce
     << ", \"dem_integrate\": " << w.profile.integrate << ", \"dem_rebuild\": " << w.profile.rebuild << ", \"dem_finish\": " << w.profile.finish
     << ", \"fixes_servos_and_interface\": " << w.profile.fixes << ", \"steps_timed\": " << w.profile.steps
-    << ", \"neighbour_rebuilds\": " << w.rebuilds() << "}"
+    << ", \"neighbour_rebuilds\": " << w.rebuilds() << "}" << ",\n  \"lost_discs\": [";
+  for (std::size_t k = 0; k < w.lost.size(); ++k) {
+    const dem::LostDisc& l = w.lost[k];
+    j << (k ? ", " : "") << "{\"id\": " << l.id << ", \"grain\": " << l.grain << ", \"radius_mm\": " << 1e3 * l.radius
+      << ", \"cycle\": " << (l.time >= m.ref.time ? break_cycle(l.time - m.ref.time, c.frequency) : 0) << ", \"x_m\": " << l.x
+      << ", \"y_m\": " << l.y << ", \"energy_j\": " << l.energy << ", \"bonds\": " << l.bonds << "}";
+  }
+  j << "]"
     << ",\n  \"database\": \"" << sum.db_path << "\"\n}\n";
   if (o.progress) {
     std::fprintf(stderr, "sim: profile of this run: %.3g s stepping = DEM %.3g s + FE and coupling %.3g s + cycle records %.3g s\n", rr.seconds,

@@ -125,6 +125,21 @@ TEST_CASE("bad scenes name the key path", "[dem][scene]") {
              Catch::Contains("material[0].friction = -1: must be >= 0"));
 }
 
+TEST_CASE("the solver's domain: read, checked, and a disc outside it refused", "[dem][scene][domain]") {
+  auto with = [](const std::string& d) { return replace(kValid, "output_every = 5", "output_every = 5\ndomain = " + d); };
+  dem::Scene s = dem::load_scene(write_scene("domain.toml", with("[-1.0, 1.0, -0.5, 2.0]")));
+  CHECK(s.world.settings.domain.xlo == -1.0);
+  CHECK(s.world.settings.domain.yhi == 2.0);
+  CHECK(s.world.settings.domain.bounded());
+  CHECK_FALSE(dem::load_scene(write_scene("ok.toml", kValid)).world.settings.domain.bounded());
+  CHECK_THAT(error_of(with("[-1.0, 1.0, -0.5]")), Catch::Contains("solver.domain = [ -1.0, 1.0, -0.5 ]: expected [xlo, xhi, ylo, yhi] (m)"));
+  CHECK_THAT(error_of(with("[1.0, -1.0, -0.5, 2.0]")), Catch::Contains("with xhi > xlo and yhi > ylo"));
+  CHECK_THAT(error_of(with("[-1.0, 1.0, -0.5, inf]")), Catch::Contains("solver.domain = [ -1.0, 1.0, -0.5, inf ]: expected an array of finite numbers"));
+  CHECK_THAT(error_of(with("[\"a\", 1.0, -0.5, 2.0]")), Catch::Contains("solver.domain"));
+  // Disc 7 is at (0, 0.1): a domain that leaves it out is refused before any step.
+  CHECK_THAT(error_of(with("[-1.0, 1.0, 0.2, 2.0]")), Catch::Contains("disc 7 at (0.000000, 0.100000) m: outside the domain"));
+}
+
 TEST_CASE("lattice generator matches LAMMPS hex lattice", "[dem][scene]") {
   // lattice hex a, region 0..nx x 0..ny unit cells: 2 nx ny discs, cell a x sqrt(3) a.
   const std::string text = R"(

@@ -49,7 +49,12 @@ awk -F, 'NR > 2 { if ($7 < prev) bad = "broken bonds fell at cycle " $1; prev = 
 # booked by the trapezoidal rule these were 3.1-5.0e-3 and 4.5e-4.
 awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' a/cycles.csv \
   || fail "the coupled energy ledger does not close to 1e-3 (mass-scaled)"
-awk -F, 'NR > 2 && $NF != 0 { seen = 1 } END { exit seen ? 0 : 1 }' a/energy.csv || fail "energy.csv: no mass-scaling term (dem_mass_change)"
+awk -F, 'NR == 1 { for (k = 1; k <= NF; ++k) if ($k == "dem_mass_change") c = k }
+  NR > 2 && c && $c != 0 { seen = 1 } END { exit seen ? 0 : 1 }' a/energy.csv || fail "energy.csv: no mass-scaling term (dem_mass_change)"
+# Nothing leaves the box in the reduced model: no disc lost, no energy booked as lost.
+awk -F, 'NR == 1 { for (k = 1; k <= NF; ++k) if ($k == "dem_lost") c = k }
+  NR > 1 && (!c || $c != 0) { bad = 1 } END { exit bad ? 1 : 0 }' a/energy.csv || fail "energy.csv: dem_lost missing or not 0"
+grep -q '"lost_discs": \[\]' a/run.json || fail "run.json: lost_discs should be empty"
 sed 's/^steps_per_cycle = 3000/steps_per_cycle = 20000\nmass_scaling = false/; s/^cycles = 8/cycles = 3/' track.toml > unscaled.toml
 "$exe" sim --config unscaled.toml --out u --quiet > /dev/null || fail "unscaled sim exit $?"
 awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 5e-4 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' u/cycles.csv \
