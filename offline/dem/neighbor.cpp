@@ -104,11 +104,16 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
     }
     L.cell_start.assign(static_cast<std::size_t>(L.nx) * static_cast<std::size_t>(L.ny) + 1, 0);
   }
-  // Counting sort of discs into their level's cells.
+  // Counting sort of discs into their level's cells. A lost disc is in none (no pairs, and it
+  // does not crowd an edge cell).
   cell_of_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    if (d.fixed[i] == kLostDisc) {
+      cell_of_[i] = -1;
+      continue;
+    }
     Level& L = levels_[static_cast<std::size_t>(level_of_[i])];
-    // Clamped before the cast: a lost disc, outside the grid's extent, goes to an edge cell.
+    // Clamped before the cast (the value may be far outside int for a stray disc).
     const int cx = static_cast<int>(std::clamp(std::floor((d.x[i] - L.ox) / L.cx), 0.0, static_cast<double>(L.nx - 1)));
     const int cy = static_cast<int>(std::clamp(std::floor((d.y[i] - L.oy) / L.cy), 0.0, static_cast<double>(L.ny - 1)));
     cell_of_[i] = cx + L.nx * cy;
@@ -134,6 +139,10 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   }
   slot_of_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    if (cell_of_[i] < 0) {
+      slot_of_[i] = -1;
+      continue;
+    }
     const std::size_t l = static_cast<std::size_t>(level_of_[i]);
     Level& L = levels_[l];
     const std::size_t q = static_cast<std::size_t>(fill_[l][static_cast<std::size_t>(cell_of_[i])]++);
@@ -141,7 +150,7 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
     L.x[q] = d.x[i];
     L.y[q] = d.y[i];
     L.r[q] = d.radius[i];
-    L.fixed1[q] = d.fixed[i] == 1 ? 1 : (d.fixed[i] == kLostDisc ? 2 : 0);
+    L.fixed1[q] = d.fixed[i] == 1 ? 1 : 0;
     L.clump[q] = d.clump[i];
     slot_of_[i] = static_cast<std::int32_t>(q);
   }
@@ -161,8 +170,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
                   double ri) __attribute__((always_inline)) {
     for (std::int32_t q = q0; q < q1; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
-      const std::uint8_t f = L.fixed1[qu];
-      if ((f & 2) || (fixed_i && f)) continue;  // a lost disc; two fixed discs
+      if (fixed_i && L.fixed1[qu]) continue;
       if (clump_i >= 0 && clump_i == L.clump[qu]) continue;  // one rigid body
       double dx = L.x[qu] - xi, dy = L.y[qu] - yi;
       int kx = 0, ky = 0;
@@ -216,8 +224,8 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
         }
         continue;
       }
-      int cx = std::clamp(static_cast<int>(std::floor((xi - L.ox) / L.cx)), 0, L.nx - 1);
-      int cy = std::clamp(static_cast<int>(std::floor((yi - L.oy) / L.cy)), 0, L.ny - 1);
+      const int cx = static_cast<int>(std::clamp(std::floor((xi - L.ox) / L.cx), 0.0, static_cast<double>(L.nx - 1)));
+      const int cy = static_cast<int>(std::clamp(std::floor((yi - L.oy) / L.cy), 0.0, static_cast<double>(L.ny - 1)));
       int sx[3], sy[3];
       const int kx_n = stencil(cx, L.nx, cell.px, sx);
       const int ky_n = stencil(cy, L.ny, cell.py, sy);
@@ -302,7 +310,9 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   const int gx = n == 0 ? 1 : std::clamp(static_cast<int>((xmax - xmin) / (4.0 * reach)) + 1, 1, 256);
   const int gy = n == 0 ? 1 : std::clamp(static_cast<int>((ymax - ymin) / (4.0 * reach)) + 1, 1, 256);
   const double hx = n == 0 ? 1.0 : std::max((xmax - xmin) / gx, 1e-300), hy = n == 0 ? 1.0 : std::max((ymax - ymin) / gy, 1e-300);
-  auto gcell = [&](double v, double lo, double h, int g) { return std::clamp(static_cast<int>(std::floor((v - lo) / h)), 0, g - 1); };
+  auto gcell = [&](double v, double lo, double h, int g) {
+    return static_cast<int>(std::clamp(std::floor((v - lo) / h), 0.0, static_cast<double>(g - 1)));  // clamped before the cast
+  };
   wall_cell_start_.assign(static_cast<std::size_t>(gx * gy) + 1, 0);
   wall_cells_.clear();
   for (int pass = 0; pass < 2; ++pass) {

@@ -55,7 +55,7 @@ class NeighborSearch {
     // The items' positions, radii, "fixed" flags and clumps, in the items' order: the search
     // scans a cell's candidates contiguously instead of gathering them from the disc arrays.
     std::vector<double> x, y, r;
-    std::vector<std::uint8_t> fixed1;      // 1: fixed (fixed-fixed pairs are skipped), 2: lost (no pairs)
+    std::vector<std::uint8_t> fixed1;      // fixed == 1 (fixed-fixed pairs are skipped)
     std::vector<std::int32_t> clump;
     bool half = false;  // a half stencil serves this level's own pairs (no wrap onto itself)
   };

@@ -35,6 +35,7 @@ View make_view(const World& w, const PictureOptions& o) {
     const auto& d = w.discs;
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (std::size_t i = 0; i < d.size(); ++i) {
+      if (d.fixed[i] == kLostDisc) continue;  // retired outside the domain: not in the picture
       x0 = std::min(x0, d.x[i] - d.radius[i]);
       x1 = std::max(x1, d.x[i] + d.radius[i]);
       y0 = std::min(y0, d.y[i] - d.radius[i]);
@@ -87,6 +88,7 @@ std::string picture_svg(const World& w, const PictureOptions& o) {
   s << "<g stroke=\"" << (o.faint_discs ? "#bbb" : "#333") << "\" stroke-width=\"0.4\">\n";
   const auto& d = w.discs;
   for (std::size_t i = 0; i < d.size(); ++i) {
+    if (d.fixed[i] == kLostDisc) continue;
     s << "<circle cx=\"" << v.px(d.x[i]) << "\" cy=\"" << v.py(d.y[i]) << "\" r=\"" << d.radius[i] * v.scale
       << "\" fill=\"" << (o.faint_discs ? std::string("#eeeeee") : grain_colour(d.grain[i])) << "\"/>\n";
   }

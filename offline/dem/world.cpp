@@ -84,11 +84,6 @@ void World::setup() {
     }
     rmin = std::min(rmin, discs.radius[i]);
     rmax = std::max(rmax, discs.radius[i]);
-    // A free disc starts inside the domain (leaving it during the run retires it).
-    if (discs.fixed[i] == 0 && discs.prescribed[i] == 0 && !settings.domain.contains(discs.x[i], discs.y[i])) {
-      throw std::invalid_argument("disc " + std::to_string(discs.id[i]) + " at (" + std::to_string(discs.x[i]) + ", " +
-                                  std::to_string(discs.y[i]) + ") m: outside the domain");
-    }
   }
   skin_ = settings.skin > 0.0 ? settings.skin : (n > 0 ? 0.25 * rmin : 0.0);
   const double reach = 2.0 * (2.0 * rmax + skin_);
@@ -140,6 +135,15 @@ void World::setup() {
   }
   setup_clumps();
   setup_drives(*this);
+  // A free disc starts inside the domain (leaving it during the run retires it). Checked once
+  // clumps and drives have marked their discs, and only for discs new since the last set-up: a
+  // leaving disc that waits for what it touches is outside at a reconfigure, legitimately.
+  for (std::size_t i = initialized_ ? setup_discs_ : 0; i < n; ++i) {
+    if (discs.fixed[i] == 0 && discs.prescribed[i] == 0 && outside_domain(discs.x[i], discs.y[i])) {
+      throw std::invalid_argument("disc " + std::to_string(discs.id[i]) + " at (" + std::to_string(discs.x[i]) + ", " +
+                                  std::to_string(discs.y[i]) + ") m: outside the domain");
+    }
+  }
   resolve_servo_walls(*this);
   derive_parameters();
   // Whether any degree of freedom is prescribed (a fixed disc, a velocity drive): their reactions'

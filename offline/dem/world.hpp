@@ -44,7 +44,7 @@ inline constexpr std::size_t kAutoThreadsMinDiscs = 2000;
 // its end) does not fall for ever, stretching the neighbour grid and forcing a rebuild every step
 // (LAMMPS deletes such "lost atoms" with thermo_modify lost ignore, PFC with its domain's
 // "destroy" condition). Unbounded by default; fixed, driven and clump-member discs are never
-// retired.
+// retired (so neither are clumped grains), and a periodic dimension is not bounded by it.
 struct Domain {
   double xlo = -std::numeric_limits<double>::infinity(), xhi = std::numeric_limits<double>::infinity();
   double ylo = -std::numeric_limits<double>::infinity(), yhi = std::numeric_limits<double>::infinity();
@@ -57,7 +57,7 @@ struct LostDisc {
   std::int64_t step = 0;
   double time = 0.0;
   std::int64_t id = 0, grain = -1;  // user id, grain id
-  std::int32_t tag = 0;
+  std::int64_t tag = 0;              // creation index (64 bits: no padding in the checkpoint)
   double x = 0.0, y = 0.0, vx = 0.0, vy = 0.0, radius = 0.0;
   double energy = 0.0;       // kinetic and stored energy it took (J per metre)
   std::int64_t bonds = 0;    // intact bonds retired with it
@@ -261,6 +261,11 @@ class World {
   bool needs_rebuild() const;
   void rebuild();
   void retire_lost();  // at a rebuild: free discs outside settings.domain (world_domain.cpp)
+  // Outside settings.domain in a non-periodic dimension (a periodic one wraps, it is not bounded).
+  bool outside_domain(double x, double y) const {
+    const Domain& d = settings.domain;
+    return (!cell.px && (x < d.xlo || x > d.xhi)) || (!cell.py && (y < d.ylo || y > d.yhi));
+  }
   void reorder();
   void compute_forces();  // force pass between steps: springs take no increment
   // clock: thread 0's, to time the phases (null: not timed).

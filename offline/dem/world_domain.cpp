@@ -22,11 +22,10 @@ namespace ts::dem {
 
 void World::retire_lost() {
   const std::size_t n = std::min(discs.size(), setup_discs_);
-  const Domain& box = settings.domain;
   std::vector<std::uint8_t> leaving;
   for (std::size_t i = 0; i < n; ++i) {
     if (discs.fixed[i] != 0 || discs.prescribed[i] != 0) continue;
-    if (box.contains(discs.x[i], discs.y[i])) continue;
+    if (!outside_domain(discs.x[i], discs.y[i])) continue;
     if (leaving.empty()) leaving.assign(n, 0);
     leaving[i] = 1;
   }
@@ -82,7 +81,8 @@ void World::retire_lost() {
       const double e = ContactLaw::stored_energy(pair_params(i, j), pair_ov_[pu], series(discs.radius[i], discs.radius[j]),
                                                  history_at(pair_hist_, pu).data());
       stored += e;
-      share[i] += e;
+      share[i] += 0.5 * e;  // half each: the record does not depend on the discs' order
+      share[j] += 0.5 * e;
     }
     if (!leaving[i]) continue;
     for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {

@@ -55,7 +55,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   for (std::size_t i = begin; i < end; ++i) {
     const double is_free = fixed[i] == 0 ? 1.0 : 0.0;
     const double is_fixed = fixed[i] == 1 ? 1.0 : 0.0;
-    const double moves = fixed[i] == 2 ? 0.0 : 1.0;
+    const double moves = (fixed[i] == 2 || fixed[i] == kLostDisc) ? 0.0 : 1.0;  // a lost disc stays, even if driven
     const std::uint8_t pm = presc_dof[i];
     const double free_x = is_free * ((pm & 1) ? 0.0 : 1.0);
     const double free_y = is_free * ((pm & 2) ? 0.0 : 1.0);

@@ -247,8 +247,13 @@ double TpsaModel::plate_x0() const { return std::min(w_->walls[plate_].p1.x, w_-
 double TpsaModel::rms_speed() const {
   const dem::Discs& d = w_->discs;
   double v2 = 0.0;
-  for (std::size_t i = 0; i < d.size(); ++i) v2 += d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i];
-  return d.size() ? std::sqrt(v2 / static_cast<double>(d.size())) : 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (d.fixed[i] == dem::kLostDisc) continue;  // out of the model, at rest
+    v2 += d.vx[i] * d.vx[i] + d.vy[i] * d.vy[i];
+    ++n;
+  }
+  return n ? std::sqrt(v2 / static_cast<double>(n)) : 0.0;
 }
 
 void TpsaModel::take_reference() {

@@ -339,6 +339,23 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     s.note = note;
     db.put_stage(sum.run_id, s);
   };
+  // A grain that left the box (dem::Domain): warned at the step it goes, before a checkpoint can
+  // hold it, even with --quiet (a resume: those lost before its checkpoint were warned by the run
+  // that wrote it). Its cycle: 0 before cycling began.
+  auto lost_cycle = [&](const dem::LostDisc& l) -> std::int64_t {
+    return m.ref.time > 0.0 && l.time >= m.ref.time ? break_cycle(l.time - m.ref.time, c.frequency) : 0;
+  };
+  std::size_t lost_reported = w.lost.size();
+  auto report_lost = [&] {
+    for (; lost_reported < w.lost.size(); ++lost_reported) {
+      const dem::LostDisc& l = w.lost[lost_reported];
+      std::fprintf(stderr,
+                   "sim: warning: disc %lld (grain %lld, radius %.3g mm, %lld intact bonds) left the box at (%.3f, %.3f) m in cycle %lld "
+                   "and was retired (%.3g J/m of kinetic and stored energy booked as lost)\n",
+                   static_cast<long long>(l.id), static_cast<long long>(l.grain), 1e3 * l.radius, static_cast<long long>(l.bonds), l.x, l.y,
+                   static_cast<long long>(lost_cycle(l)), l.energy);
+    }
+  };
   // Settling: until the discs are at rest and the servos hold their targets.
   {
     run::Stage s;
@@ -347,6 +364,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     s.begin = [&] { m.settle_settings(c); };
     s.resume = s.begin;
     s.step = [&] { w.step(); };
+    s.observe = [&](std::int64_t, bool) { report_lost(); };
     s.done = [&](std::int64_t k) {
       if (k % 200 != 0 || w.time() < 0.02) return false;
       bool held = m.rms_speed() < c.settle_speed;
@@ -379,7 +397,6 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   double output_s = 0.0;  // per-cycle records, snapshots, progress (this process)
   auto last_print = t_cyclic;
   std::int64_t cycles_at_start = -1;
-  std::size_t lost_reported = w.lost.size();  // a resume reported those before
   {
     run::Stage s;
     s.name = "cyclic";
@@ -409,6 +426,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       return true;
     };
     s.observe = [&](std::int64_t k, bool) {
+      report_lost();
       if (cycles_at_start < 0) cycles_at_start = acc.cycle;
       const double sp = m.plate_stress();
       acc.stress_max = std::max(acc.stress_max, sp);
@@ -488,15 +506,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
           << r.plate_stress_min_kpa << r.input_work_j << r.energy_residual_rel << r.coupled_energy_residual_rel << 1e3 * m.box_width()
           << acc.side_stress_sum / (2.0 * static_cast<double>(spc)) / 1e3 << static_cast<std::int64_t>(w.lost.size());
       cyc.end_row();
-      // A grain that left the box (dem::Domain): said once, when it goes (a warning even with --quiet).
-      for (; lost_reported < w.lost.size(); ++lost_reported) {
-        const dem::LostDisc& l = w.lost[lost_reported];
-        std::fprintf(stderr,
-                     "sim: warning: disc %lld (grain %lld, radius %.3g mm, %lld intact bonds) left the box at (%.3f, %.3f) m in cycle %lld "
-                     "and was retired (%.3g J/m of kinetic and stored energy booked as lost)\n",
-                     static_cast<long long>(l.id), static_cast<long long>(l.grain), 1e3 * l.radius, static_cast<long long>(l.bonds), l.x, l.y,
-                     static_cast<long long>(l.time >= m.ref.time ? break_cycle(l.time - m.ref.time, c.frequency) : 0), l.energy);
-      }
+
       energy_row(r.cycle);
       acc.stress_max = -1e300;
       acc.stress_min = 1e300;
@@ -646,7 +656,7 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   for (std::size_t k = 0; k < w.lost.size(); ++k) {
     const dem::LostDisc& l = w.lost[k];
     j << (k ? ", " : "") << "{\"id\": " << l.id << ", \"grain\": " << l.grain << ", \"radius_mm\": " << 1e3 * l.radius
-      << ", \"cycle\": " << (l.time >= m.ref.time ? break_cycle(l.time - m.ref.time, c.frequency) : 0) << ", \"x_m\": " << l.x
+      << ", \"cycle\": " << lost_cycle(l) << ", \"x_m\": " << l.x
       << ", \"y_m\": " << l.y << ", \"energy_j\": " << l.energy << ", \"bonds\": " << l.bonds << "}";
   }
   j << "]"

@@ -634,7 +634,7 @@ void Preparation::measure() {
   r_.plate_grains = r_.layers.empty() ? 0 : r_.layers.back().plate_grains;
   r_.discs = w_.discs.size();
   r_.bonds = w_.bonds.size();
-  r_.bonds_broken = w_.bonds.size() - w_.bonds.intact();
+  r_.bonds_broken = w_.bonds.count(dem::BondBreak::Tension) + w_.bonds.count(dem::BondBreak::Shear);
   r_.dt = w_.dt();
   const double range = r_.surface.inner_range(), limit = c_.surface_range_d50 * r_.d50_target;
   const double miss = r_.unit_weight_mean_surface / c_.unit_weight - 1.0;

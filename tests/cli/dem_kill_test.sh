@@ -13,6 +13,8 @@ sed -e 's/^steps = 6000$/steps = 400000/' -e 's/^output_every = 500$/output_ever
 grep -q '^steps = 400000$' "$out/long.toml" || { echo "FAIL the scene template changed"; exit 1; }
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500 > /dev/null
 fail=0
+# Disc 12 leaves the domain about half way (step ~203,000): the kills and resumes cross its retirement.
+grep -q '"lost_discs": \[{"id": 12, "step": 2' "$out/full/run.json" || { echo "FAIL disc 12 was not retired mid-run (run.json lost_discs)"; fail=1; }
 round_check() {  # no torn rows: every CSV line has the header's number of fields
   local torn; torn=$(torn_rows "$out"/killed)
   if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi

@@ -157,19 +157,40 @@ TEST_CASE("the domain's rules hold in a random gas, with restarts from checkpoin
   std::vector<char> seen(n, 0);
   int restarts = 0, waited = 0;
   std::vector<char> connected(n + 1, 0);  // by user id: touching or bonded before the step
+  struct Link {
+    std::int64_t a, b;  // user ids; b = 0: a wall
+  };
+  std::vector<Link> links;  // the contacts and intact bonds before the step
+  std::vector<char> was_lost(n + 1, 0);
   for (int s = 0; s < 6000; ++s) {
     std::fill(connected.begin(), connected.end(), 0);
+    links.clear();
     for (const dem::ContactView& c : w.contacts()) {
       connected[static_cast<std::size_t>(c.i)] = 1;
       if (!c.wall) connected[static_cast<std::size_t>(c.j)] = 1;
+      links.push_back({c.i, c.wall ? 0 : c.j});
     }
     for (std::size_t b = 0; b < w.bonds.size(); ++b)
-      if (w.bonds.state[b] == 0)
-        connected[static_cast<std::size_t>(w.bonds.tag_a[b]) + 1] = connected[static_cast<std::size_t>(w.bonds.tag_b[b]) + 1] = 1;
+      if (w.bonds.state[b] == 0) {
+        const std::int64_t a = w.bonds.tag_a[b] + 1, c = w.bonds.tag_b[b] + 1;  // ids are tags + 1 (helpers.hpp)
+        connected[static_cast<std::size_t>(a)] = connected[static_cast<std::size_t>(c)] = 1;
+        links.push_back({a, c});
+      }
+    for (std::size_t i = 0; i < n; ++i) was_lost[static_cast<std::size_t>(w.discs.id[i])] = w.discs.fixed[i] == dem::kLostDisc;
     const std::int64_t rebuilds = w.rebuilds();
     ref.step();
     w.step();
     const bool rebuilt = w.rebuilds() != rebuilds;
+    // The converse: a disc retired in this step touched no wall, and whatever it touched or was
+    // bonded to was retired with it.
+    std::vector<char> now_lost(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      now_lost[static_cast<std::size_t>(w.discs.id[i])] = w.discs.fixed[i] == dem::kLostDisc && !was_lost[static_cast<std::size_t>(w.discs.id[i])];
+    for (const Link& l : links) {
+      const bool la = now_lost[static_cast<std::size_t>(l.a)], lb = l.b > 0 && now_lost[static_cast<std::size_t>(l.b)];
+      if (l.b == 0) REQUIRE(!la);
+      else REQUIRE(la == lb);
+    }
     if (u(rng) > 0.996) {  // about 24 restarts: checkpoint, a fresh world of the same scene, load
       std::stringstream ck;
       w.save(ck);
@@ -200,6 +221,7 @@ TEST_CASE("the domain's rules hold in a random gas, with restarts from checkpoin
   CHECK(lost_now > 10);  // the test tests: many discs leave
   CHECK(lost_now < n - 10);
   CHECK(restarts > 5);
+  CHECK(waited > 0);  // some discs outside did wait for what they touched
   REQUIRE(w.lost.size() == lost_now);
   for (const dem::LostDisc& l : w.lost) CHECK(seen[static_cast<std::size_t>(l.tag)]);
   CHECK(w.discs.fixed[at(w, static_cast<int>(n - 1))] == 1);  // the fixed disc stays fixed
@@ -240,4 +262,65 @@ TEST_CASE("domain set-ups that cannot work are refused", "[dem][domain]") {
   dem::World nan = world(0.0, false);
   nan.settings.domain.ylo = std::nan("");
   CHECK_THROWS(nan.initialize());
+}
+
+TEST_CASE("a disc sliding on a wall past the domain waits until it leaves the wall, then is retired", "[dem][domain]") {
+  // A frictionless base wall from x = 0 to 1 m; the domain ends at x = 0.5. The disc slides at
+  // 1 m/s: outside the domain from t = 0.05 s, it touches the wall until it tips off its end
+  // (t ~ 0.56 s), and is retired only then: a wall force is not taken away from a disc.
+  dem::World w;
+  const auto mat = add_material(w, 2700, 1e7, 1e7, 0.0);
+  add_disc(w, 0.45, 0.01, 0.01, mat, 1.0, 0.0);
+  add_wall(w, {0.0, 0.0}, {1.0, 0.0}, 1e7, 1e7, 0.0);
+  w.settings.gravity = {0.0, -kG};
+  w.settings.dt = 1e-5;
+  w.settings.domain = {-0.1, 0.5, -0.5, 1.0};
+  w.initialize();
+  w.run(30000);  // t = 0.3 s: at x = 0.75 m, on the wall
+  CHECK(w.discs.x[0] == Approx(0.75).epsilon(1e-6));
+  CHECK(w.discs.fixed[0] == 0);
+  CHECK(w.lost.empty());
+  CHECK(w.active_wall_contacts() == 1);
+  w.run(70000);  // t = 1.0 s: it left the wall at 0.56 s and fell
+  REQUIRE(w.lost.size() == 1);
+  CHECK(w.discs.fixed[0] == dem::kLostDisc);
+  CHECK(w.lost[0].x > 1.0);
+}
+
+TEST_CASE("a periodic dimension is not bounded by the domain; clump members and waiting discs are not refused", "[dem][domain][clumps]") {
+  // Periodic in x with a domain of the same x range: a disc crossing the cell's edge wraps and is
+  // not retired (between rebuilds it is past the edge by up to half the skin).
+  dem::World p;
+  const auto mat = add_material(p, 2700, 1e7, 1e7, 0.5);
+  add_disc(p, 0.09, 0.05, 0.005, mat, 2.0, 0.0);
+  p.cell.px = true;
+  p.cell.xlo = 0.0;
+  p.cell.xhi = 0.1;
+  p.settings.dt = 1e-5;
+  p.settings.domain = {0.0, 0.1, 0.0, 0.1};
+  p.initialize();
+  p.run(2000);  // 0.02 s at 2 m/s: crosses x = 0.1 four times
+  CHECK(p.lost.empty());
+  CHECK(p.discs.fixed[0] == 0);
+  // A clump member may start outside the domain: clump members are never retired.
+  dem::World c;
+  const auto mc = add_material(c, 2700, 1e7, 1e7, 0.5);
+  add_disc(c, 2.0, 0.0, 0.01, mc);
+  add_disc(c, 2.02, 0.0, 0.01, mc);
+  c.clumps.add(7, {0, 1});
+  c.settings.dt = 1e-5;
+  c.settings.domain = {-1.0, 1.0, -1.0, 1.0};
+  CHECK_NOTHROW(c.initialize());
+  // A reconfigure while a leaving disc waits (outside, still touching a wall) is not refused.
+  dem::World s;
+  const auto ms = add_material(s, 2700, 1e7, 1e7, 0.0);
+  add_disc(s, 0.45, 0.01, 0.01, ms, 1.0, 0.0);
+  add_wall(s, {0.0, 0.0}, {1.0, 0.0}, 1e7, 1e7, 0.0);
+  s.settings.gravity = {0.0, -kG};
+  s.settings.dt = 1e-5;
+  s.settings.domain = {-0.1, 0.5, -0.5, 1.0};
+  s.initialize();
+  s.run(20000);
+  REQUIRE(s.discs.x[0] > 0.5);
+  CHECK_NOTHROW(s.reconfigure());
 }
