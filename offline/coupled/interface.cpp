@@ -27,10 +27,16 @@ class CouplingFix final : public dem::Fix {
 Interface::Interface(dem::World& world, fem::Model& fe, double kn, double ks, double friction)
     : w_(world), m_(fe), nodes_(fe.mesh().top) {
   std::int64_t next_id = 1;
-  for (const dem::Wall& wl : world.walls) next_id = std::max(next_id, wl.id + 1);
+  std::int32_t surface = 1;
+  for (const dem::Wall& wl : world.walls) {
+    next_id = std::max(next_id, wl.id + 1);
+    surface = std::max(surface, wl.surface + 1);
+  }
   for (std::size_t k = 0; k + 1 < nodes_.size(); ++k) {
     dem::Wall wall;
     wall.id = next_id++;
+    // One surface: a grain touches the FE surface once, at its closest segment (dem::Wall::surface).
+    wall.surface = surface;
     wall.p1 = {fe.x(nodes_[k]), fe.y(nodes_[k])};
     wall.p2 = {fe.x(nodes_[k + 1]), fe.y(nodes_[k + 1])};
     wall.kn = kn;

@@ -80,6 +80,7 @@ void World::load(std::istream& in) {
   if (!initialized_) throw std::runtime_error("checkpoint: load into an initialized world of the same scene");
   io::BinaryReader r{in};
   state_io(*this, r);
+  wwin_.assign(wall_pairs_.size(), 0);  // derived in each force pass (surface_winners), sized as the lists
 }
 
 }  // namespace ts::dem

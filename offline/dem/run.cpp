@@ -27,8 +27,8 @@ namespace {
 // The checkpoint of a DEM scene (common/checkpoint.hpp, common/stage_runner.hpp); layout 3 added
 // break causes, driven degrees of freedom, clump loads and rolling-resistance history; layout 4
 // the stage runner's position before the world; layout 5 the ledger's mass_change term;
-// layout 6 its lost term and the discs the domain retired.
-constexpr char kMagic[9] = "TSDEMCK6";
+// layout 6 its lost term and the discs the domain retired; 7 the walls' surface ids.
+constexpr char kMagic[9] = "TSDEMCK7";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {

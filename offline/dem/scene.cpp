@@ -358,6 +358,10 @@ void read_wall(const Table& t, World& w, std::set<std::int64_t>& ids) {
   auto v2 = t.vec2_or("v2", {v.x, v.y});
   wall.v1 = {v1[0], v1[1]};
   wall.v2 = {v2[0], v2[1]};
+  // Segments of one smooth surface (a polyline): one contact per disc, with the closest (Wall::surface).
+  const std::int64_t surface = t.integer_or("surface", 0);
+  if (surface < 0 || surface > 1000000) t.fail("surface", "must be an integer in [0, 1000000] (0: a wall on its own)");
+  wall.surface = static_cast<std::int32_t>(surface);
   t.finish();
   w.walls.push_back(wall);
 }

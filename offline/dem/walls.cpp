@@ -14,10 +14,13 @@ void assign_vertex_ownership(std::vector<Wall>& walls, double tolerance) {
     W.vertex2 = -1;
     for (std::size_t u = 0; u < w; ++u) {
       const Wall& U = walls[u];
-      if (close(W.p1, U.p1)) { W.owns_p1 = false; W.vertex1 = U.vertex1; }
-      if (close(W.p1, U.p2)) { W.owns_p1 = false; W.vertex1 = U.vertex2; }
-      if (close(W.p2, U.p1)) { W.owns_p2 = false; W.vertex2 = U.vertex1; }
-      if (close(W.p2, U.p2)) { W.owns_p2 = false; W.vertex2 = U.vertex2; }
+      // Segments of one surface share their vertices without ownership: a disc's one contact with
+      // the surface is its closest segment (Wall::surface), whichever owns the point.
+      const bool keep = W.surface > 0 && W.surface == U.surface;
+      if (close(W.p1, U.p1)) { W.owns_p1 = W.owns_p1 && keep; W.vertex1 = U.vertex1; }
+      if (close(W.p1, U.p2)) { W.owns_p1 = W.owns_p1 && keep; W.vertex1 = U.vertex2; }
+      if (close(W.p2, U.p1)) { W.owns_p2 = W.owns_p2 && keep; W.vertex2 = U.vertex1; }
+      if (close(W.p2, U.p2)) { W.owns_p2 = W.owns_p2 && keep; W.vertex2 = U.vertex2; }
     }
     if (W.vertex1 < 0) W.vertex1 = next_vertex++;
     if (W.vertex2 < 0) W.vertex2 = next_vertex++;

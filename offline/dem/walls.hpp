@@ -24,6 +24,16 @@ struct Wall : ContactLaw::WallCoefficients {
   // shares the vertex (flat or concave junctions; Su et al. 2011, Chem. Eng. Sci. 66:6069).
   bool owns_p1 = true, owns_p2 = true;
   std::int32_t vertex1 = -1, vertex2 = -1;  // shared-vertex ids
+  // A surface: walls with the same id > 0 are segments of one smooth surface (the FE surface under
+  // the ballast, a polyline of near-flat segments). A disc makes one contact with a surface, with
+  // its closest segment: its overlap, r - min over the segments of the distance, is continuous as
+  // the disc moves and the segments turn. The per-wall rules above are not: a disc on a vertex of
+  // two segments turning from flat to concave (a node pushed down under the grain) gains a second
+  // face contact with about the first one's overlap in one step, so its force doubles and energy
+  // appears from nothing (the ledger bursts of the coupled model, 2.6-7.3e-3 of the input). When
+  // the closest segment changes, the contact's history (shear spring, dashpot, rolling) moves with
+  // it. 0: a wall on its own.
+  std::int32_t surface = 0;
 
   // Outputs of the last force evaluation: total force and moment (about the wall midpoint)
   // exerted by the discs on the wall, and its split onto the two end points.

@@ -113,6 +113,7 @@ void World::setup() {
   for (const Wall& w : walls) extent = std::max({extent, std::fabs(w.p1.x), std::fabs(w.p1.y),
                                                  std::fabs(w.p2.x), std::fabs(w.p2.y)});
   assign_vertex_ownership(walls, 1e-9 * extent);
+  any_surface_ = std::any_of(walls.begin(), walls.end(), [](const Wall& w) { return w.surface > 0; });
   for (Wall& w : walls) {
     w.p1_build = w.p1;
     w.p2_build = w.p2;

@@ -281,11 +281,14 @@ class World {
   // Opt: the optional sub-models of the contact law in use (ContactLaw::kDamped, kRolls).
   template <bool Periodic, bool Energy, bool SingleMaterial, unsigned Opt>
   void pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
-  template <bool Energy, unsigned Opt>
+  // Surfaces: some wall is part of a surface (Wall::surface); without, the kernel is the per-wall
+  // one alone (the same arithmetic as before surfaces existed, so runs without them are unchanged).
+  template <bool Energy, unsigned Opt, bool Surfaces>
   void wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   template <bool Energy>
   void bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc);
   void index_bonds();  // disc indices of bond ends and the per-disc bond lists
+  void surface_winners(std::size_t i);  // disc i's one contact per wall surface (Wall::surface)
   template <bool Energy, bool First>
   void integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc);
   [[noreturn]] void report_blow_up() const;
@@ -327,6 +330,8 @@ class World {
   std::array<std::vector<double>, ContactLaw::kHistory> wall_hist_;
   std::vector<double> wfx_, wfy_, wmd_, wcx_, wcy_, wxi_, wov_, wpow_;
   std::vector<std::uint8_t> wactive_;
+  std::vector<std::uint8_t> wwin_;  // per entry: its surface's closest segment in touch (surface_winners)
+  bool any_surface_ = false;        // some wall is part of a surface (Wall::surface > 0)
   std::vector<std::int64_t> built_wall_ids_;  // wall ids by index at the last build (history keys)
   // Contact history carried across a rebuild, bucketed by the lower disc tag (pairs) or by the
   // disc's tag (walls): a counting sort, then a scan of a few entries per new contact (rebuild).

@@ -122,8 +122,52 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   acc.contacts += contacts;
 }
 
+// The closest segment of each surface that disc i touches (Wall::surface), marked in wwin_; when
+// it is not the segment that held the surface's contact history (the one in touch before, or the
+// one a rebuild carried it to), the history moves to it. Serial per disc: its row is in one thread.
+void World::surface_winners(std::size_t i) {
+  const std::int32_t r0 = wall_pairs_.row_start[i], r1 = wall_pairs_.row_start[i + 1];
+  const double xi = discs.x[i], yi = discs.y[i], r2 = discs.radius[i] * discs.radius[i];
+  for (std::int32_t e = r0; e < r1; ++e) wwin_[static_cast<std::size_t>(e)] = 0;
+  for (std::int32_t e = r0; e < r1; ++e) {
+    const std::size_t eu = static_cast<std::size_t>(e);
+    const Wall& W = walls[static_cast<std::size_t>(wall_pairs_.wall[eu])];
+    if (W.surface == 0) continue;
+    // The surface's first entry in this row decides for all of its entries.
+    bool first = true;
+    for (std::int32_t f = r0; f < e && first; ++f)
+      first = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(f)])].surface != W.surface;
+    if (!first) continue;
+    std::int32_t best = -1, holder = -1;
+    double best_d2 = r2;
+    for (std::int32_t f = e; f < r1; ++f) {
+      const std::size_t fu = static_cast<std::size_t>(f);
+      const Wall& U = walls[static_cast<std::size_t>(wall_pairs_.wall[fu])];
+      if (U.surface != W.surface) continue;
+      double t, qx, qy;
+      project(U, xi, yi, t, qx, qy);
+      const double d2 = (xi - qx) * (xi - qx) + (yi - qy) * (yi - qy);
+      if (d2 < best_d2) {  // strictly closer: the first (lowest entry) wins a tie
+        best_d2 = d2;
+        best = f;
+      }
+      for (int q = 0; q < ContactLaw::kHistory && holder < 0; ++q)
+        if (wall_hist_[static_cast<std::size_t>(q)][fu] != 0.0) holder = f;
+    }
+    if (best < 0) continue;
+    wwin_[static_cast<std::size_t>(best)] = 1;
+    if (holder >= 0 && holder != best) {
+      for (int q = 0; q < ContactLaw::kHistory; ++q) {
+        auto& h = wall_hist_[static_cast<std::size_t>(q)];
+        h[static_cast<std::size_t>(best)] = h[static_cast<std::size_t>(holder)];
+        h[static_cast<std::size_t>(holder)] = 0.0;
+      }
+    }
+  }
+}
+
 // Disc-wall entries (the wall is the first body, the disc the second), through the same law.
-template <bool Energy, unsigned Opt>
+template <bool Energy, unsigned Opt, bool Surfaces>
 void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double dt = increment_dt_;
   double friction = 0.0, viscous = 0.0, max_overlap = 0.0, rolling = 0.0;
@@ -134,11 +178,17 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     const Wall& W = walls[wi_idx];
     const double xi = discs.x[i], yi = discs.y[i], ri = discs.radius[i];
     const double vxi = discs.vx[i], vyi = discs.vy[i], wi = discs.omega[i];
+    // At a disc's first entry (ranges are whole rows: force_part): its one contact with each
+    // surface (Wall::surface), the closest segment in touch, and the contact's history moved to it
+    // from the segment that held it.
+    if constexpr (Surfaces)
+      if (static_cast<std::int32_t>(e) == wall_pairs_.row_start[i]) surface_winners(i);
     double t, qx, qy;
     project(W, xi, yi, t, qx, qy);
     const double dx = xi - qx, dy = yi - qy;
     const double d2 = dx * dx + dy * dy;
     bool active = d2 < ri * ri;
+    if constexpr (Surfaces) active = active && (W.surface == 0 || wwin_[e]);
     if (active && (t <= 0.0 || t >= 1.0)) {
       // Vertex contact: only through the owning wall, and not when the disc touches the
       // interior of another wall sharing the vertex.
@@ -150,6 +200,8 @@ void World::wall_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
         if (static_cast<std::size_t>(e2) == e) continue;
         const Wall& U = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e2)])];
         if (U.vertex1 != vid && U.vertex2 != vid) continue;
+        if constexpr (Surfaces)
+          if (W.surface > 0 && U.surface == W.surface) continue;  // one surface: its closest segment decides
         double t2, q2x, q2y;
         project(U, xi, yi, t2, q2x, q2y);
         const double ux = xi - q2x, uy = yi - q2y;
@@ -338,19 +390,20 @@ void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
   using Kernel = void (World::*)(std::size_t, std::size_t, ThreadAcc&);
   constexpr unsigned kOpt = ContactLaw::kOptionalCombinations;
   // Pair kernels by index ((periodic * 2 + energy) * 2 + single material) * kOpt + optional
-  // sub-models in use; wall kernels by energy * kOpt + optional.
+  // sub-models in use; wall kernels by (surfaces * 2 + energy) * kOpt + optional.
   static constexpr auto pair_kernels = []<std::size_t... I>(std::index_sequence<I...>) {
     return std::array<Kernel, sizeof...(I)>{
         &World::pair_forces<((I / kOpt) & 4) != 0, ((I / kOpt) & 2) != 0, ((I / kOpt) & 1) != 0,
                             static_cast<unsigned>(I % kOpt)>...};
   }(std::make_index_sequence<8 * kOpt>{});
   static constexpr auto wall_kernels = []<std::size_t... I>(std::index_sequence<I...>) {
-    return std::array<Kernel, sizeof...(I)>{&World::wall_forces<(I / kOpt) != 0, static_cast<unsigned>(I % kOpt)>...};
-  }(std::make_index_sequence<2 * kOpt>{});
+    return std::array<Kernel, sizeof...(I)>{
+        &World::wall_forces<((I / kOpt) & 1) != 0, static_cast<unsigned>(I % kOpt), ((I / kOpt) & 2) != 0>...};
+  }(std::make_index_sequence<4 * kOpt>{});
   const std::size_t energy = settings.track_energy ? 1 : 0;
   const std::size_t flags = (cell.any() ? 4 : 0) + 2 * energy + (materials.size() == 1 ? 1 : 0);
   const Kernel pair_kernel = pair_kernels[flags * kOpt + optional_];
-  const Kernel wall_kernel = wall_kernels[energy * kOpt + optional_];
+  const Kernel wall_kernel = wall_kernels[((any_surface_ ? 2 : 0) + energy) * kOpt + optional_];
   const std::size_t n = discs.size();
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
   double* __restrict fx = discs.fx.data();
@@ -373,7 +426,14 @@ void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
   acc.bond_break = 0.0;
   (this->*pair_kernel)(np * t / T, np * (t + 1) / T, acc);
   if (clock) clock->lap(profile.pairs);
-  if (nw > 0) (this->*wall_kernel)(nw * t / T, nw * (t + 1) / T, acc);
+  if (nw > 0) {
+    // Whole rows per thread (a disc's surface contact is decided over its row: surface_winners).
+    const std::size_t nd = wall_pairs_.row_start.size() - 1;
+    auto cut = [&](std::size_t k) {
+      return static_cast<std::size_t>(*std::lower_bound(wrow, wrow + nd + 1, static_cast<std::int32_t>(nw * k / T)));
+    };
+    (this->*wall_kernel)(cut(t), cut(t + 1), acc);
+  }
   if (clock) clock->lap(profile.walls);
   const std::size_t nb = bonds.size();
   if (nb > 0) {

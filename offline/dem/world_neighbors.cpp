@@ -193,6 +193,7 @@ void World::rebuild() {
   }
   for (auto* v : {&wfx_, &wfy_, &wmd_, &wcx_, &wcy_, &wxi_, &wov_, &wpow_}) v->assign(nw, 0.0);
   wactive_.assign(nw, 0);
+  wwin_.assign(nw, 0);
 
   for (std::size_t i = 0; i < n; ++i) {
     discs.x_build[i] = discs.x[i];

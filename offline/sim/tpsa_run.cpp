@@ -27,8 +27,8 @@ namespace {
 // The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
 // audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 3:
 // the DEM ledger's mass_change term; 4: its lost term, the lost discs, the bonds lost at the
-// reference).
-constexpr char kMagic[9] = "TSSIMCK4";
+// reference; 5: the walls' surface ids).
+constexpr char kMagic[9] = "TSSIMCK5";
 
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {

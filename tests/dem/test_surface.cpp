@@ -1,0 +1,109 @@
+// Wall surfaces (Wall::surface): a disc makes one contact with a polyline of segments, with the
+// closest one, so its overlap is continuous and no energy appears where a vertex turns concave.
+// Checked by energy conservation of a disc pressed into, and sliding across, a shallow V (the
+// shape an FE surface takes under a grain), against the per-wall rule that this replaces for
+// surfaces; and by the shear spring's force carried from one segment to the next.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "dem/world.hpp"
+#include "helpers.hpp"
+
+using namespace ts;
+using namespace ts::test;
+
+namespace {
+
+constexpr double kPush = 1e4;  // N/m, pressing the disc down: 1 mm of overlap at kn = 1e7 N/m
+
+// A shallow V (each side 1.1 deg down to a vertex 1 mm below its ends at x = +-0.05 m), a disc
+// pressed into it by a constant load and sliding across it at `vx`, frictionless or not.
+dem::World disc_across_a_v(std::int32_t surface, double friction, double vx) {
+  dem::World w;
+  const auto mat = add_material(w, 2700, 1e7, 1e7, friction);
+  add_disc(w, -0.03, 0.01 - 0.001 - 0.0004, 0.01, mat, vx, 0.0);
+  add_wall(w, {-0.05, 0.0}, {0.0, -0.001}, 1e7, 1e7, friction);
+  add_wall(w, {0.0, -0.001}, {0.05, 0.0}, 1e7, 1e7, friction);
+  for (dem::Wall& x : w.walls) x.surface = surface;
+  dem::BodyLoad down;
+  down.disc_tag = 0;
+  down.fy = -kPush;
+  w.loads.push_back(down);
+  w.settings.dt = 1e-6;
+  w.initialize();
+  return w;
+}
+
+// The largest jump of the ledger's balance over one step, over the energy of the pressed
+// contact kPush^2 / (2 kn) = 5 J; and how often the disc crossed the vertex (x = 0).
+double worst_step_jump(dem::World& w, int steps, int& crossings) {
+  double last = w.energy().balance(), worst = 0.0;
+  crossings = 0;
+  for (int s = 0; s < steps; ++s) {
+    const double x0 = w.discs.x[0];
+    w.step();
+    crossings += (x0 < 0.0) != (w.discs.x[0] < 0.0);
+    const double b = w.energy().balance();
+    worst = std::max(worst, std::fabs(b - last));
+    last = b;
+  }
+  return worst / (kPush * kPush / 2e7);
+}
+
+}  // namespace
+
+TEST_CASE("a disc pressed across a shallow V: one contact with the surface conserves energy; per-wall contacts create it",
+          "[dem][walls][energy]") {
+  // Frictionless, no damping: the disc swings to and fro across the vertex (the V's slopes pull
+  // it back). Away from the vertex the balance carries leapfrog's O((omega dt)^2) oscillation
+  // (omega = sqrt(kn / m) = 3.4e3 rad/s, dt = 1e-6 s: ~1e-5 of the contact's energy). At the
+  // vertex the closest segment changes and the force turns by the V's 2.3 deg within a step: at
+  // most F 2 theta v dt = 1e4 x 0.04 x 3.5 x 1e-6 = 1.4e-3 J, 2.8e-4 of the contact's energy.
+  int crossed_smooth = 0, crossed_segments = 0;
+  dem::World smooth = disc_across_a_v(1, 0.0, 1.0);
+  const double jump_smooth = worst_step_jump(smooth, 60000, crossed_smooth);
+  dem::World segments = disc_across_a_v(0, 0.0, 1.0);
+  const double jump_segments = worst_step_jump(segments, 60000, crossed_segments);
+  INFO("largest one-step change of the balance over the contact's energy: surface " << jump_smooth << ", per-wall " << jump_segments
+       << "; vertex crossings " << crossed_smooth << ", " << crossed_segments);
+  REQUIRE(crossed_smooth >= 2);
+  REQUIRE(crossed_segments >= 1);
+  CHECK(jump_smooth < 3e-4);
+  // The per-wall rule: near the vertex the second face's contact starts with about the first's
+  // overlap, 1 mm against the V's depth: the force doubles in a step and energy of order the
+  // contact's own appears (measured ~0.3 of it here).
+  CHECK(jump_segments > 1e-2);
+  const dem::EnergyLedger e = smooth.energy();
+  CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
+}
+
+TEST_CASE("a surface's contact history moves to the closest segment: the friction force is not lost at a vertex",
+          "[dem][walls][friction]") {
+  // Driven across at 0.5 m/s without turning, with friction 0.3: the shear spring is at the
+  // Coulomb cap, mu fn. Moving the history along with the contact keeps it there over the vertex;
+  // a fresh spring would need mu fn / (ks vs dt) = 3e3 / 5 = 600 steps to build up again.
+  dem::World w = disc_across_a_v(1, 0.3, 0.5);
+  dem::VelocityDrive slide;
+  slide.disc_tag = 0;
+  slide.dofs = dem::VelocityDrive::X | dem::VelocityDrive::Rotation;
+  slide.vx = 0.5;
+  w.drives.push_back(slide);
+  w.reconfigure();
+  double worst = 1e300;
+  int crossings = 0;
+  std::int64_t last_wall = -1;
+  for (int s = 0; s < 100000; ++s) {  // x from -0.03 to +0.02 m
+    w.step();
+    for (const dem::ContactView& c : w.contacts()) {
+      if (!c.wall) continue;
+      if (last_wall >= 0 && c.j != last_wall) ++crossings;
+      last_wall = c.j;
+      if (s > 2000 && c.fn > 0.0) worst = std::min(worst, std::fabs(c.fs) / (0.3 * c.fn));
+    }
+  }
+  CHECK(w.discs.x[0] > 0.015);
+  INFO("crossings " << crossings << ", smallest |fs| / (mu fn) while sliding " << worst);
+  REQUIRE(crossings >= 1);
+  CHECK(worst > 0.95);
+}
