@@ -12,16 +12,21 @@ void assign_vertex_ownership(std::vector<Wall>& walls, double tolerance) {
     W.owns_p2 = true;
     W.vertex1 = -1;
     W.vertex2 = -1;
-    for (std::size_t u = 0; u < w; ++u) {
-      const Wall& U = walls[u];
-      // Segments of one surface share their vertices without ownership: a disc's one contact with
-      // the surface is its closest segment (Wall::surface), whichever owns the point.
-      const bool keep = W.surface > 0 && W.surface == U.surface;
-      if (close(W.p1, U.p1)) { W.owns_p1 = W.owns_p1 && keep; W.vertex1 = U.vertex1; }
-      if (close(W.p1, U.p2)) { W.owns_p1 = W.owns_p1 && keep; W.vertex1 = U.vertex2; }
-      if (close(W.p2, U.p1)) { W.owns_p2 = W.owns_p2 && keep; W.vertex2 = U.vertex1; }
-      if (close(W.p2, U.p2)) { W.owns_p2 = W.owns_p2 && keep; W.vertex2 = U.vertex2; }
-    }
+    // The first wall (in order) at a point owns it; when that wall is a segment of a surface, every
+    // segment of the same surface at the point owns it too (the disc's one contact with the surface
+    // is its closest segment, Wall::surface, whichever that is).
+    auto resolve = [&](Vec2 p, bool& owns, std::int32_t& vertex) {
+      for (std::size_t u = 0; u < w; ++u) {
+        const Wall& U = walls[u];
+        const bool at1 = close(p, U.p1), at2 = !at1 && close(p, U.p2);
+        if (!at1 && !at2) continue;
+        vertex = at1 ? U.vertex1 : U.vertex2;
+        owns = W.surface > 0 && U.surface == W.surface && (at1 ? U.owns_p1 : U.owns_p2);
+        return;
+      }
+    };
+    resolve(W.p1, W.owns_p1, W.vertex1);
+    resolve(W.p2, W.owns_p2, W.vertex2);
     if (W.vertex1 < 0) W.vertex1 = next_vertex++;
     if (W.vertex2 < 0) W.vertex2 = next_vertex++;
   }

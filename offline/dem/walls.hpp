@@ -19,7 +19,8 @@ struct Wall : ContactLaw::WallCoefficients {
   Vec2 p1, p2;     // end points (m)
   Vec2 v1, v2;     // end-point velocities (m/s); equal for a rigid translation
   // Vertex ownership: a vertex shared by two walls produces a contact only through the wall
-  // that owns it, so a disc at a corner is never counted twice.
+  // that owns it, so a disc at a corner is never counted twice (the segments of one surface all
+  // own their shared vertices: the surface's closest-segment rule counts the disc once).
   // A vertex contact is also dropped when the disc touches the interior of another wall that
   // shares the vertex (flat or concave junctions; Su et al. 2011, Chem. Eng. Sci. 66:6069).
   bool owns_p1 = true, owns_p2 = true;
@@ -32,7 +33,11 @@ struct Wall : ContactLaw::WallCoefficients {
   // face contact with about the first one's overlap in one step, so its force doubles and energy
   // appears from nothing (the ledger bursts of the coupled model, 2.6-7.3e-3 of the input). When
   // the closest segment changes, the contact's history (shear spring, dashpot, rolling) moves with
-  // it. 0: a wall on its own.
+  // it. A disc in a concave pocket of a surface (a V, or two segments it touches at once) is held by
+  // one face at a time, so the rule suits surfaces whose concave curvature radius is well above the
+  // discs' radii (an FE surface of 25 mm segments turning by a few degrees under grains); the
+  // segments of one surface must share kn, ks, friction, damping and rolling coefficients
+  // (World::initialize refuses others). 0: a wall on its own.
   std::int32_t surface = 0;
 
   // Outputs of the last force evaluation: total force and moment (about the wall midpoint)
@@ -50,7 +55,8 @@ struct Wall : ContactLaw::WallCoefficients {
   Vec2 p1_build, p2_build;
 };
 
-// Marks shared vertices: the first wall (in order) to use a point owns it.
+// Marks shared vertices: the first wall (in order) to use a point owns it (and so do the other
+// segments of its surface there, Wall::surface).
 void assign_vertex_ownership(std::vector<Wall>& walls, double tolerance);
 
 }  // namespace ts::dem

@@ -12,6 +12,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 namespace ts::dem {
 
@@ -114,6 +115,21 @@ void World::setup() {
                                                  std::fabs(w.p2.x), std::fabs(w.p2.y)});
   assign_vertex_ownership(walls, 1e-9 * extent);
   any_surface_ = std::any_of(walls.begin(), walls.end(), [](const Wall& w) { return w.surface > 0; });
+  // A surface's segments share their contact coefficients: its one contact moves between them, and
+  // a stiffness that changed at a switch would create or destroy the contact's stored energy.
+  for (std::size_t a = 0; a < walls.size(); ++a) {
+    if (walls[a].surface == 0) continue;
+    for (std::size_t b = 0; b < a; ++b) {
+      if (walls[b].surface != walls[a].surface) continue;
+      const ContactLaw::WallCoefficients& A = walls[a];
+      const ContactLaw::WallCoefficients& B = walls[b];
+      if (std::memcmp(&A, &B, sizeof A) != 0)
+        throw std::invalid_argument("wall " + std::to_string(walls[a].id) + ": a segment of surface " + std::to_string(walls[a].surface) +
+                                    " with contact coefficients other than wall " + std::to_string(walls[b].id) +
+                                    "'s (the segments of a surface share kn, ks, friction, damping and rolling)");
+      break;
+    }
+  }
   for (Wall& w : walls) {
     w.p1_build = w.p1;
     w.p2_build = w.p2;

@@ -123,8 +123,11 @@ void World::pair_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
 }
 
 // The closest segment of each surface that disc i touches (Wall::surface), marked in wwin_; when
-// it is not the segment that held the surface's contact history (the one in touch before, or the
-// one a rebuild carried it to), the history moves to it. Serial per disc: its row is in one thread.
+// it is not the segment that held the surface's contact history, the history moves to it. The
+// holder: the segment in touch at the last pass (wactive_ is still the last pass's: this runs
+// before the row's entries are evaluated), else, after a rebuild reset wactive_, the one whose
+// shear spring a rebuild carried (slot 0, used by every contact law; other slots may hold values
+// of a sub-model a reconfigure switched off). Serial per disc: its row is in one thread.
 void World::surface_winners(std::size_t i) {
   const std::int32_t r0 = wall_pairs_.row_start[i], r1 = wall_pairs_.row_start[i + 1];
   const double xi = discs.x[i], yi = discs.y[i], r2 = discs.radius[i] * discs.radius[i];
@@ -138,7 +141,7 @@ void World::surface_winners(std::size_t i) {
     for (std::int32_t f = r0; f < e && first; ++f)
       first = walls[static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(f)])].surface != W.surface;
     if (!first) continue;
-    std::int32_t best = -1, holder = -1;
+    std::int32_t best = -1, holder = -1, carried = -1;
     double best_d2 = r2;
     for (std::int32_t f = e; f < r1; ++f) {
       const std::size_t fu = static_cast<std::size_t>(f);
@@ -151,9 +154,10 @@ void World::surface_winners(std::size_t i) {
         best_d2 = d2;
         best = f;
       }
-      for (int q = 0; q < ContactLaw::kHistory && holder < 0; ++q)
-        if (wall_hist_[static_cast<std::size_t>(q)][fu] != 0.0) holder = f;
+      if (holder < 0 && wactive_[fu]) holder = f;
+      if (ContactLaw::kHistory > 0 && carried < 0 && wall_hist_[0][fu] != 0.0) carried = f;
     }
+    if (holder < 0) holder = carried;
     if (best < 0) continue;
     wwin_[static_cast<std::size_t>(best)] = 1;
     if (holder >= 0 && holder != best) {

@@ -140,6 +140,14 @@ TEST_CASE("the solver's domain: read, checked, and a disc outside it refused", "
   CHECK_THAT(error_of(with("[-1.0, 1.0, 0.2, 2.0]")), Catch::Contains("disc 7 at (0.000000, 0.100000) m: outside the domain"));
 }
 
+TEST_CASE("a wall's surface id: read, and out of range refused", "[dem][scene][walls]") {
+  dem::Scene s = dem::load_scene(write_scene("surface.toml", replace(kValid, "ks = 3.0e7\nfriction = 0.8", "ks = 3.0e7\nfriction = 0.8\nsurface = 3")));
+  REQUIRE(s.world.walls.size() == 1);
+  CHECK(s.world.walls[0].surface == 3);
+  CHECK_THAT(error_of(replace(kValid, "ks = 3.0e7\nfriction = 0.8", "ks = 3.0e7\nfriction = 0.8\nsurface = -1")),
+             Catch::Contains("wall[0].surface = -1: must be an integer in [0, 1000000]"));
+}
+
 TEST_CASE("lattice generator matches LAMMPS hex lattice", "[dem][scene]") {
   // lattice hex a, region 0..nx x 0..ny unit cells: 2 nx ny discs, cell a x sqrt(3) a.
   const std::string text = R"(

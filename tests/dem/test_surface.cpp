@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <sstream>
 
 #include "dem/world.hpp"
 #include "helpers.hpp"
@@ -59,7 +60,8 @@ TEST_CASE("a disc pressed across a shallow V: one contact with the surface conse
   // it back). Away from the vertex the balance carries leapfrog's O((omega dt)^2) oscillation
   // (omega = sqrt(kn / m) = 3.4e3 rad/s, dt = 1e-6 s: ~1e-5 of the contact's energy). At the
   // vertex the closest segment changes and the force turns by the V's 2.3 deg within a step: at
-  // most F 2 theta v dt = 1e4 x 0.04 x 3.5 x 1e-6 = 1.4e-3 J, 2.8e-4 of the contact's energy.
+  // most F 2 theta v dt = 1e4 x 0.04 x 3.9 x 1e-6 = 1.6e-3 J (v at the vertex from the load's work
+  // over the 0.6 mm drop), 3.1e-4 of the contact's energy; measured 9.4e-5.
   int crossed_smooth = 0, crossed_segments = 0;
   dem::World smooth = disc_across_a_v(1, 0.0, 1.0);
   const double jump_smooth = worst_step_jump(smooth, 60000, crossed_smooth);
@@ -69,10 +71,10 @@ TEST_CASE("a disc pressed across a shallow V: one contact with the surface conse
        << "; vertex crossings " << crossed_smooth << ", " << crossed_segments);
   REQUIRE(crossed_smooth >= 2);
   REQUIRE(crossed_segments >= 1);
-  CHECK(jump_smooth < 3e-4);
+  CHECK(jump_smooth < 3.2e-4);
   // The per-wall rule: near the vertex the second face's contact starts with about the first's
   // overlap, 1 mm against the V's depth: the force doubles in a step and energy of order the
-  // contact's own appears (measured ~0.3 of it here).
+  // contact's own appears (measured 0.99 of it here).
   CHECK(jump_segments > 1e-2);
   const dem::EnergyLedger e = smooth.energy();
   CHECK(std::fabs(e.balance()) < 1e-3 * e.scale());
@@ -106,4 +108,75 @@ TEST_CASE("a surface's contact history moves to the closest segment: the frictio
   INFO("crossings " << crossings << ", smallest |fs| / (mu fn) while sliding " << worst);
   REQUIRE(crossings >= 1);
   CHECK(worst > 0.95);
+  // The shear spring's stored energy, (mu fn)^2 / 2 ks = 0.45 J, moved with the contact: had it
+  // been dropped at the vertex, the ledger would be short by that much.
+  const dem::EnergyLedger e = w.energy();
+  INFO("balance " << e.balance() << " of scale " << e.scale());
+  CHECK(std::fabs(e.balance()) < 0.05);
+}
+
+namespace {
+// A ridge: two segments of one surface rising 1 mm to a vertex at x = 0, and (optionally) a wall
+// of no surface hanging down from the vertex, listed between the two segments: the first wall at
+// the vertex owns it, and so does the surface's other segment.
+dem::World disc_over_a_ridge(bool post, int threads) {
+  dem::World w;
+  const auto mat = add_material(w, 2700, 1e7, 1e7, 0.3);
+  add_disc(w, -0.02, 0.01 + 0.0006 - 0.001, 0.01, mat);
+  add_wall(w, {-0.05, 0.0}, {0.0, 0.001}, 1e7, 1e7, 0.3);
+  if (post) add_wall(w, {0.0, 0.001}, {0.0, -0.05}, 1e7, 1e7, 0.3);
+  add_wall(w, {0.0, 0.001}, {0.05, 0.0}, 1e7, 1e7, 0.3);
+  w.walls.front().surface = w.walls.back().surface = 1;
+  dem::BodyLoad down;
+  down.disc_tag = 0;
+  down.fy = -kPush;
+  w.loads.push_back(down);
+  dem::VelocityDrive slide;  // rolls across: x driven, the spin free
+  slide.disc_tag = 0;
+  slide.dofs = dem::VelocityDrive::X;
+  slide.vx = 0.5;
+  w.drives.push_back(slide);
+  w.settings.dt = 1e-6;
+  w.settings.threads = threads;
+  w.initialize();
+  return w;
+}
+}  // namespace
+
+TEST_CASE("over a convex vertex of a surface a disc has one contact, never none; threads and restarts change nothing",
+          "[dem][walls][checkpoint]") {
+  for (bool post : {false, true}) {
+    dem::World w = disc_over_a_ridge(post, 1);
+    int worst_low = 1, worst_high = 1;
+    for (int s = 0; s < 80000; ++s) {  // x from -0.02 to +0.02 m, over the vertex
+      w.step();
+      const int n = static_cast<int>(w.active_wall_contacts());
+      worst_low = std::min(worst_low, n);
+      worst_high = std::max(worst_high, n);
+    }
+    INFO((post ? "with" : "without") << " a wall of no surface at the vertex");
+    CHECK(w.discs.x[0] > 0.015);
+    CHECK(worst_low == 1);   // pressed by 10 kN/m, it is always in touch
+    CHECK(worst_high == 1);  // and with one segment only
+  }
+  // Bit for bit on two threads (rows of wall entries are cut whole) and across a checkpoint.
+  dem::World one = disc_over_a_ridge(true, 1), two = disc_over_a_ridge(true, 2);
+  one.run(40000);
+  two.run(40000);
+  std::stringstream ck;
+  two.save(ck);
+  dem::World resumed = disc_over_a_ridge(true, 2);
+  resumed.load(ck);
+  one.run(40000);
+  resumed.run(40000);
+  CHECK(one.discs.x[0] == resumed.discs.x[0]);
+  CHECK(one.discs.y[0] == resumed.discs.y[0]);
+  CHECK(one.discs.omega[0] == resumed.discs.omega[0]);
+  CHECK(one.energy().friction == resumed.energy().friction);
+}
+
+TEST_CASE("a surface whose segments differ in their contact coefficients is refused", "[dem][walls]") {
+  dem::World w = disc_across_a_v(1, 0.0, 0.0);
+  w.walls[1].kn = 2e7;
+  CHECK_THROWS_WITH(w.reconfigure(), Catch::Contains("wall 2: a segment of surface 1 with contact coefficients other than wall 1's"));
 }
