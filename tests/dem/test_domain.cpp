@@ -264,10 +264,11 @@ TEST_CASE("domain set-ups that cannot work are refused", "[dem][domain]") {
   CHECK_THROWS(nan.initialize());
 }
 
-TEST_CASE("a disc sliding on a wall past the domain waits until it leaves the wall, then is retired", "[dem][domain]") {
-  // A frictionless base wall from x = 0 to 1 m; the domain ends at x = 0.5. The disc slides at
-  // 1 m/s: outside the domain from t = 0.05 s, it touches the wall until it tips off its end
-  // (t ~ 0.56 s), and is retired only then: a wall force is not taken away from a disc.
+namespace {
+// A frictionless base wall from x = 0 to 1 m; the domain ends at x = 0.5. The disc slides at
+// 1 m/s: outside the domain from t = 0.05 s, it touches the wall until it tips off its end
+// (t ~ 0.56 s).
+dem::World disc_sliding_past_the_domain() {
   dem::World w;
   const auto mat = add_material(w, 2700, 1e7, 1e7, 0.0);
   add_disc(w, 0.45, 0.01, 0.01, mat, 1.0, 0.0);
@@ -276,6 +277,13 @@ TEST_CASE("a disc sliding on a wall past the domain waits until it leaves the wa
   w.settings.dt = 1e-5;
   w.settings.domain = {-0.1, 0.5, -0.5, 1.0};
   w.initialize();
+  return w;
+}
+}  // namespace
+
+TEST_CASE("a disc sliding on a wall past the domain waits until it leaves the wall, then is retired", "[dem][domain]") {
+  // Retired only once off the wall: a wall force is not taken away from a disc.
+  dem::World w = disc_sliding_past_the_domain();
   w.run(30000);  // t = 0.3 s: at x = 0.75 m, on the wall
   CHECK(w.discs.x[0] == Approx(0.75).epsilon(1e-6));
   CHECK(w.discs.fixed[0] == 0);
@@ -312,14 +320,7 @@ TEST_CASE("a periodic dimension is not bounded by the domain; clump members and 
   c.settings.domain = {-1.0, 1.0, -1.0, 1.0};
   CHECK_NOTHROW(c.initialize());
   // A reconfigure while a leaving disc waits (outside, still touching a wall) is not refused.
-  dem::World s;
-  const auto ms = add_material(s, 2700, 1e7, 1e7, 0.0);
-  add_disc(s, 0.45, 0.01, 0.01, ms, 1.0, 0.0);
-  add_wall(s, {0.0, 0.0}, {1.0, 0.0}, 1e7, 1e7, 0.0);
-  s.settings.gravity = {0.0, -kG};
-  s.settings.dt = 1e-5;
-  s.settings.domain = {-0.1, 0.5, -0.5, 1.0};
-  s.initialize();
+  dem::World s = disc_sliding_past_the_domain();
   s.run(20000);
   REQUIRE(s.discs.x[0] > 0.5);
   CHECK_NOTHROW(s.reconfigure());
