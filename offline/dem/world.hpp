@@ -261,6 +261,11 @@ class World {
   bool needs_rebuild() const;
   void rebuild();
   void retire_lost();  // at a rebuild: free discs outside settings.domain (world_domain.cpp)
+  // Stored energy at the last force pass (J/m) of pair entry p of disc i (0 when apart), of wall
+  // entry q of disc i (0 when not in touch) and of bond b (its springs; World::energy, retire_lost).
+  double pair_energy(std::size_t i, std::size_t p) const;
+  double wall_energy(std::size_t i, std::size_t q) const;
+  double bond_energy(std::size_t b) const;
   // Outside settings.domain in a non-periodic dimension (a periodic one wraps, it is not bounded).
   bool outside_domain(double x, double y) const {
     const Domain& d = settings.domain;

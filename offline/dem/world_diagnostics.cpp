@@ -80,28 +80,31 @@ EnergyLedger World::energy() const {
   }
   // Stored contact energy: each sub-model's, at the overlap and history of the last force pass.
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
-      const std::size_t pu = static_cast<std::size_t>(p);
-      if (pair_ov_[pu] < 0.0) continue;
-      const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      e.strain += ContactLaw::stored_energy(pair_params(i, j), pair_ov_[pu], series(discs.radius[i], discs.radius[j]),
-                                            history_at(pair_hist_, pu).data());
-    }
-    for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
-      const std::size_t qu = static_cast<std::size_t>(q);
-      if (!wactive_[qu]) continue;
-      e.strain += ContactLaw::stored_energy(wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i), wov_[qu],
-                                            discs.radius[i], history_at(wall_hist_, qu).data());
-    }
+    for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) e.strain += pair_energy(i, static_cast<std::size_t>(p));
+    for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) e.strain += wall_energy(i, static_cast<std::size_t>(q));
   }
-  for (std::size_t b = 0; b < std::min(bonds.size(), setup_bonds_); ++b) {
-    if (bonds.state[b]) continue;
-    const double A = bonds.area[b], I = bonds.inertia[b];
-    e.bond_strain += bonds.fn[b] * bonds.fn[b] / (2.0 * bonds.kn[b] * A) +
-                     (bonds.ks[b] > 0.0 ? bonds.fs[b] * bonds.fs[b] / (2.0 * bonds.ks[b] * A) : 0.0) +
-                     bonds.moment[b] * bonds.moment[b] / (2.0 * bonds.kn[b] * I);
-  }
+  for (std::size_t b = 0; b < std::min(bonds.size(), setup_bonds_); ++b)
+    if (!bonds.state[b]) e.bond_strain += bond_energy(b);
   return e;
+}
+
+double World::pair_energy(std::size_t i, std::size_t p) const {
+  if (pair_ov_[p] < 0.0) return 0.0;
+  const std::size_t j = static_cast<std::size_t>(pairs_.j[p]);
+  return ContactLaw::stored_energy(pair_params(i, j), pair_ov_[p], series(discs.radius[i], discs.radius[j]), history_at(pair_hist_, p).data());
+}
+
+double World::wall_energy(std::size_t i, std::size_t q) const {
+  if (!wactive_[q]) return 0.0;
+  return ContactLaw::stored_energy(wall_params(static_cast<std::size_t>(wall_pairs_.wall[q]), i), wov_[q], discs.radius[i],
+                                   history_at(wall_hist_, q).data());
+}
+
+double World::bond_energy(std::size_t b) const {
+  const double A = bonds.area[b], I = bonds.inertia[b];
+  return bonds.fn[b] * bonds.fn[b] / (2.0 * bonds.kn[b] * A) +
+         (bonds.ks[b] > 0.0 ? bonds.fs[b] * bonds.fs[b] / (2.0 * bonds.ks[b] * A) : 0.0) +
+         bonds.moment[b] * bonds.moment[b] / (2.0 * bonds.kn[b] * I);
 }
 
 std::vector<ContactView> World::contacts() const {

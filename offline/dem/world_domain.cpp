@@ -77,19 +77,15 @@ void World::retire_lost() {
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
       const std::size_t pu = static_cast<std::size_t>(p);
       const std::size_t j = static_cast<std::size_t>(pairs_.j[pu]);
-      if (!leaving[i] || pair_ov_[pu] < 0.0) continue;  // a contact of a retiring disc is with another (above)
-      const double e = ContactLaw::stored_energy(pair_params(i, j), pair_ov_[pu], series(discs.radius[i], discs.radius[j]),
-                                                 history_at(pair_hist_, pu).data());
+      if (!leaving[i]) continue;  // a contact of a retiring disc is with another (above)
+      const double e = pair_energy(i, pu);
       stored += e;
       share[i] += 0.5 * e;  // half each: the record does not depend on the discs' order
       share[j] += 0.5 * e;
     }
     if (!leaving[i]) continue;
     for (std::int32_t q = wall_pairs_.row_start[i]; q < wall_pairs_.row_start[i + 1]; ++q) {
-      const std::size_t qu = static_cast<std::size_t>(q);
-      if (!wactive_[qu]) continue;
-      const double e = ContactLaw::stored_energy(wall_params(static_cast<std::size_t>(wall_pairs_.wall[qu]), i), wov_[qu],
-                                                 discs.radius[i], history_at(wall_hist_, qu).data());
+      const double e = wall_energy(i, static_cast<std::size_t>(q));
       stored += e;
       share[i] += e;
     }
@@ -99,10 +95,7 @@ void World::retire_lost() {
     if (bonds.state[b]) continue;
     const std::size_t ia = static_cast<std::size_t>(index_of_tag_[static_cast<std::size_t>(bonds.tag_a[b])]);
     if (!leaving[ia]) continue;  // and so is ib (above)
-    const double A = bonds.area[b], I = bonds.inertia[b];
-    const double e = bonds.fn[b] * bonds.fn[b] / (2.0 * bonds.kn[b] * A) +
-                     (bonds.ks[b] > 0.0 ? bonds.fs[b] * bonds.fs[b] / (2.0 * bonds.ks[b] * A) : 0.0) +
-                     bonds.moment[b] * bonds.moment[b] / (2.0 * bonds.kn[b] * I);
+    const double e = bond_energy(b);
     stored += e;
     share[ia] += e;
     ++bonds_of[ia];
