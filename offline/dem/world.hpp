@@ -275,6 +275,7 @@ class World {
   void compute_forces();  // force pass between steps: springs take no increment
   // clock: thread 0's, to time the phases (null: not timed).
   void force_part(std::size_t t, std::size_t T, ProfileClock* clock = nullptr);
+  void gather_forces(std::size_t begin, std::size_t end);  // the discs' totals from the kernels' outputs
   void finish_forces();
   void integrate_part(std::size_t t, std::size_t T);
   bool finish_integrate();
@@ -358,6 +359,9 @@ class World {
   std::vector<double> bfx_, bfy_, bma_, bmb_;
   std::vector<std::int32_t> bond_row_, bond_entry_;
   std::vector<std::uint8_t> bond_flag_;  // broken in this pass
+  // The bond kernel's byte arrays widened to int32 (as dof_code_): state at the pass's start, and
+  // the mode (1 tension, 2 shear) of a bond breaking in the pass, 0 otherwise.
+  std::vector<std::int32_t> bond_state32_, bond_break32_;
   std::vector<double> bond_tan_phi_;
 
   std::vector<ContactParams> pair_table_, wall_table_;
@@ -365,6 +369,9 @@ class World {
   std::vector<std::int32_t> index_of_tag_;
   int threads_ = 1;
   std::vector<ThreadAcc> acc_;
+  // fixed | prescribed << 8 per disc, widened at each step for the integration loop: GCC 12 does
+  // not vectorize a loop that mixes byte loads with doubles ("no vectype"), it does with int32.
+  std::vector<std::int32_t> dof_code_;
   double shift_x_[9] = {}, shift_y_[9] = {};
 
   // Time over which the force pass integrates the springs' increments (v dt): the step's dt in

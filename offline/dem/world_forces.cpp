@@ -293,6 +293,8 @@ void World::index_bonds() {
   bma_.resize(nb);
   bmb_.resize(nb);
   bond_flag_.resize(nb);
+  bond_state32_.resize(nb);
+  bond_break32_.resize(nb);
   bond_tan_phi_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     bond_tan_phi_[b] = bonds.friction_deg[b] > 0.0 ? std::tan(bonds.friction_deg[b] * M_PI / 180.0)
@@ -301,8 +303,9 @@ void World::index_bonds() {
 }
 
 // Parallel bonds (bonds.hpp): incremental forces, edge stresses, breakage.
-// Written without branches (alive and breaking are masks) so the loop vectorizes; the few
-// bonds that break are collected in a second, scalar pass over a flag array.
+// Written without branches (alive and breaking are masks) and without byte loads or stores
+// (GCC 12 does not vectorize a loop mixing them with doubles) so the loop vectorizes; the few
+// bonds that break are marked and collected in a second, scalar pass.
 template <bool Energy>
 void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double dt = increment_dt_;
@@ -327,6 +330,8 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   double* __restrict bm = bonds.moment.data();
   std::uint8_t* __restrict state = bonds.state.data();
   std::uint8_t* __restrict flag = bond_flag_.data();
+  std::int32_t* __restrict state32 = bond_state32_.data();
+  std::int32_t* __restrict mode32 = bond_break32_.data();
   double* __restrict ofx = bfx_.data();
   double* __restrict ofy = bfy_.data();
   double* __restrict oma = bma_.data();
@@ -336,9 +341,10 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
   const double inv_lx = px ? 1.0 / lx : 0.0, inv_ly = py ? 1.0 / ly : 0.0;
   double released = 0.0;
   std::int64_t breaks = 0;
+  for (std::size_t b = begin; b < end; ++b) state32[b] = state[b];
 #pragma omp simd reduction(+ : released, breaks)
   for (std::size_t b = begin; b < end; ++b) {
-    const bool alive = state[b] == 0;
+    const bool alive = state32[b] == 0;
     const std::size_t ia = static_cast<std::size_t>(ia_of[b]);
     const std::size_t ib = static_cast<std::size_t>(ib_of[b]);
     double dx = x[ib] - x[ia], dy = y[ib] - y[ia];
@@ -364,10 +370,9 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     // |Fs| >= max(0, tau_c A - Fn tan(phi)) (tan(phi) = 0: constant shear strength).
     const bool tension = fn + std::fabs(m) * radius[b] * A / I >= sigma_c[b] * A;
     const bool shear = std::fabs(fs) >= std::max(0.0, tau_c[b] * A - fn * tan_phi[b]);
-    const bool breaking = alive && (tension || shear);
-    const bool carries = alive && !breaking;
-    state[b] = breaking ? static_cast<std::uint8_t>(tension ? 1 : 2) : state[b];
-    flag[b] = breaking ? 1 : 0;
+    const bool breaking = alive & (tension | shear);  // & and |, not && and ||: no branches, so it vectorizes
+    const bool carries = alive & !breaking;
+    mode32[b] = breaking ? (tension ? 1 : 2) : 0;
     breaks += breaking ? 1 : 0;
     if constexpr (Energy) {
       const double stored = fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) +
@@ -380,9 +385,12 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     omb[b] = carries ? -ab * fs + m : 0.0;
     oma[b] = carries ? -aa * fs - m : 0.0;
   }
+  for (std::size_t b = begin; b < end; ++b) flag[b] = mode32[b] != 0 ? 1 : 0;
   if (breaks > 0) {
     for (std::size_t b = begin; b < end; ++b) {
-      if (flag[b]) acc.broken.push_back(static_cast<std::int32_t>(b));
+      if (!flag[b]) continue;
+      state[b] = static_cast<std::uint8_t>(mode32[b]);
+      acc.broken.push_back(static_cast<std::int32_t>(b));
     }
   }
   acc.bond_break += released;
@@ -410,20 +418,7 @@ void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
   const Kernel wall_kernel = wall_kernels[((any_surface_ ? 2 : 0) + energy) * kOpt + optional_];
   const std::size_t n = discs.size();
   const std::size_t np = pairs_.size(), nw = wall_pairs_.size();
-  double* __restrict fx = discs.fx.data();
-  double* __restrict fy = discs.fy.data();
-  double* __restrict mz = discs.moment.data();
-  const std::int32_t* __restrict row = pairs_.row_start.data();
-  const std::int32_t* __restrict rev = rev_start_.data();
-  const std::int32_t* __restrict rev_pair = rev_pair_.data();
   const std::int32_t* __restrict wrow = wall_pairs_.row_start.data();
-  const double* __restrict ofx = out_fx_.data();
-  const double* __restrict ofy = out_fy_.data();
-  const double* __restrict omi = out_mi_.data();
-  const double* __restrict omj = out_mj_.data();
-  const double* __restrict wfx = wfx_.data();
-  const double* __restrict wfy = wfy_.data();
-  const double* __restrict wmd = wmd_.data();
   ThreadAcc& acc = acc_[t];
   acc.friction = acc.viscous = acc.max_overlap = acc.rolling = 0.0;
   acc.contacts = acc.wall_contacts = 0;
@@ -446,7 +441,30 @@ void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
   }
   if (clock) clock->lap(profile.bonds);
 #pragma omp barrier
-  for (std::size_t k = n * t / T; k < n * (t + 1) / T; ++k) {
+  gather_forces(n * t / T, n * (t + 1) / T);
+  if (clock) clock->lap(profile.reduce);
+}
+
+// The discs' totals, summed in the same order whatever the thread count: each disc's pairs as
+// first disc (-F), as second (+F), its walls, its bonds. (Tried: one flat, branch-free list of
+// every disc's terms summed in four interleaved chains. On the TPSA model, 15 cycles, this pass
+// took 1.1 s against 1.4 s on one thread, but 1.3 s against 1.0 s on two.)
+void World::gather_forces(std::size_t begin, std::size_t end) {
+  double* __restrict fx = discs.fx.data();
+  double* __restrict fy = discs.fy.data();
+  double* __restrict mz = discs.moment.data();
+  const std::int32_t* __restrict row = pairs_.row_start.data();
+  const std::int32_t* __restrict rev = rev_start_.data();
+  const std::int32_t* __restrict rev_pair = rev_pair_.data();
+  const std::int32_t* __restrict wrow = wall_pairs_.row_start.data();
+  const double* __restrict ofx = out_fx_.data();
+  const double* __restrict ofy = out_fy_.data();
+  const double* __restrict omi = out_mi_.data();
+  const double* __restrict omj = out_mj_.data();
+  const double* __restrict wfx = wfx_.data();
+  const double* __restrict wfy = wfy_.data();
+  const double* __restrict wmd = wmd_.data();
+  for (std::size_t k = begin; k < end; ++k) {
     double sx = 0.0, sy = 0.0, sm = 0.0;
     for (std::int32_t p = row[k]; p < row[k + 1]; ++p) {  // k is the first disc: -F
       sx -= ofx[p];
@@ -481,7 +499,6 @@ void World::force_part(std::size_t t, std::size_t T, ProfileClock* clock) {
     fy[k] = sy;
     mz[k] = sm;
   }
-  if (clock) clock->lap(profile.reduce);
 }
 
 void World::compute_forces() {

@@ -37,8 +37,9 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   const double* __restrict mass = discs.mass.data();
   const double* __restrict inv_m = discs.inv_mass.data();
   const double* __restrict inv_i = discs.inv_inertia.data();
-  const std::uint8_t* __restrict fixed = discs.fixed.data();
-  const std::uint8_t* __restrict presc_dof = discs.prescribed.data();
+  const std::uint8_t* __restrict fixed8 = discs.fixed.data();
+  const std::uint8_t* __restrict presc8 = discs.prescribed.data();
+  std::int32_t* __restrict code = dof_code_.data();
   const double* __restrict xb = discs.x_build.data();
   const double* __restrict yb = discs.y_build.data();
   const double* __restrict ex = discs.ext_fx.data();
@@ -46,6 +47,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   const double* __restrict em = discs.ext_m.data();
   double local = 0.0, gravity = 0.0, boundary = 0.0, max_d2 = 0.0;
   std::int64_t bad = 0;
+  for (std::size_t i = begin; i < end; ++i) code[i] = std::int32_t{fixed8[i]} | (std::int32_t{presc8[i]} << 8);
   // Branch-free so it vectorizes: a prescribed degree of freedom (a fixed disc's, or one a
   // velocity drive sets) has zero acceleration and its reaction does boundary work. Clump
   // members (fixed = 2) neither accelerate nor move here: integrate_clumps moves them with their
@@ -53,10 +55,10 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   // step's start (the positions the forces were computed at).
 #pragma omp simd reduction(+ : local, gravity, boundary, bad) reduction(max : max_d2)
   for (std::size_t i = begin; i < end; ++i) {
-    const double is_free = fixed[i] == 0 ? 1.0 : 0.0;
-    const double is_fixed = fixed[i] == 1 ? 1.0 : 0.0;
-    const double moves = (fixed[i] == 2 || fixed[i] == kLostDisc) ? 0.0 : 1.0;  // a lost disc stays, even if driven
-    const std::uint8_t pm = presc_dof[i];
+    const std::int32_t fi = code[i] & 0xff, pm = code[i] >> 8;
+    const double is_free = fi == 0 ? 1.0 : 0.0;
+    const double is_fixed = fi == 1 ? 1.0 : 0.0;
+    const double moves = (fi == 2 || fi == kLostDisc) ? 0.0 : 1.0;  // a lost disc stays, even if driven
     const double free_x = is_free * ((pm & 1) ? 0.0 : 1.0);
     const double free_y = is_free * ((pm & 2) ? 0.0 : 1.0);
     const double free_w = is_free * ((pm & 4) ? 0.0 : 1.0);
