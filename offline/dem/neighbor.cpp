@@ -226,11 +226,13 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       }
       if (static_cast<int>(b) != a && !cell.px && !cell.py) {
         // A larger level's discs within reach of this one: the cells of that level that the
-        // square of half-side r_i + r_max(L) + skin around it overlaps (2 or 3 across, of cells
-        // 2 r_max(L) + skin or coarser, where the 3 x 3 stencil always took 3), each row of them
-        // one run of items. The CSR below sorts the finds: the same lists. TPSA model: this scan
-        // 0.89 s against 1.24 s over 30 cycles.
-        const double reach = ri + L.rmax + skin;
+        // square of half-side r_i + r_max(L) + skin around it overlaps (at most 3 across, of
+        // cells 2 r_max(L) + skin or coarser; the 3 x 3 stencil took 3 but at the grid's edges),
+        // each row of them one run of items. The CSR below sorts the finds: the same lists. TPSA
+        // model: this scan 0.89 s against 1.24 s over 30 cycles. The reach is widened by 1e-12 of
+        // itself so that rounding cannot drop a pair at exactly the cut-off (the stencil had a
+        // cell's margin); the distance test below decides.
+        const double reach = (ri + L.rmax + skin) * (1.0 + 1e-12);
         auto at = [](double v, double o, double c, int nc) {
           return static_cast<int>(std::clamp(std::floor((v - o) / c), 0.0, static_cast<double>(nc - 1)));
         };

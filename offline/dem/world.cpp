@@ -180,7 +180,7 @@ void World::step() {
   for (const FixPtr& f : fixes_) f->before_step(*this);
   clock.lap(profile.fixes);
   bool finite = true;
-  if (dof_code_.size() != discs.size()) dof_code_.resize(discs.size());  // only when discs were added
+  if (dof_code_.size() != discs.size()) dof_code_.resize(discs.size());  // only when the disc count changed
 #pragma omp parallel num_threads(threads_)
   {
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
