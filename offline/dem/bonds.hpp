@@ -19,6 +19,13 @@ namespace ts::dem {
 // stiffness given per bond (N/m, the other reading of the seed paper's value) is k / A in N/m^3.
 inline double bond_area(double lambda, double ra, double rb) { return 2.0 * lambda * std::min(ra, rb); }
 
+// Energy stored in a bond's springs (J/m): Fn^2 / 2 kn A + Fs^2 / 2 ks A + M^2 / 2 kn I, from the
+// springs' stiffnesses knA = kn A, ksA = ks A (0: no shear spring) and knI = kn I. One formula for
+// the bond kernel's released energy and the ledger's bond_strain (World::bond_energy).
+inline double bond_stored_energy(double fn, double fs, double m, double knA, double ksA, double knI) {
+  return fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) + m * m / (2.0 * knI);
+}
+
 // Lost: retired with a disc that left the world's domain (World::retire_lost); not a break.
 enum class BondBreak : std::uint8_t { Intact = 0, Tension = 1, Shear = 2, Lost = 3 };
 

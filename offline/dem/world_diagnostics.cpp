@@ -102,9 +102,7 @@ double World::wall_energy(std::size_t i, std::size_t q) const {
 
 double World::bond_energy(std::size_t b) const {
   const double A = bonds.area[b], I = bonds.inertia[b];
-  return bonds.fn[b] * bonds.fn[b] / (2.0 * bonds.kn[b] * A) +
-         (bonds.ks[b] > 0.0 ? bonds.fs[b] * bonds.fs[b] / (2.0 * bonds.ks[b] * A) : 0.0) +
-         bonds.moment[b] * bonds.moment[b] / (2.0 * bonds.kn[b] * I);
+  return bond_stored_energy(bonds.fn[b], bonds.fs[b], bonds.moment[b], bonds.kn[b] * A, bonds.ks[b] * A, bonds.kn[b] * I);
 }
 
 std::vector<ContactView> World::contacts() const {

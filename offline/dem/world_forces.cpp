@@ -375,8 +375,7 @@ void World::bond_forces(std::size_t begin, std::size_t end, ThreadAcc& acc) {
     mode32[b] = breaking ? (tension ? 1 : 2) : 0;
     breaks += breaking ? 1 : 0;
     if constexpr (Energy) {
-      const double stored = fn * fn / (2.0 * knA) + (ksA > 0.0 ? fs * fs / (2.0 * ksA) : 0.0) +
-                            m * m / (2.0 * knI);
+      const double stored = bond_stored_energy(fn, fs, m, knA, ksA, knI);
       released += breaking ? stored : 0.0;
     }
     // Force on B: -Fn n + Fs s (tension pulls B back towards A).
