@@ -25,7 +25,9 @@ if(GIT_FOUND)
 endif()
 
 option(TRACKSETTLE_RUNTIME_ONLY "Build only msgs/ and runtime/ (embedded daemon)" OFF)
-option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native)" ON)
+option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native; results then differ between CPU models)" OFF)
+set(TRACKSETTLE_ARCH "auto" CACHE STRING
+  "Instruction set of the offline code: auto (x86-64-v3 where this CPU runs it, else the compiler's default), none, or a -march value")
 option(TRACKSETTLE_MPI "Build campaigns with MPI when libopenmpi-dev is installed (optional)" ON)
 option(TRACKSETTLE_WERROR "Treat warnings in project code as errors" ON)
 
@@ -42,8 +44,35 @@ target_compile_options(ts_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -
 # blends (FP exceptions are never enabled). Neither changes IEEE results.
 add_library(ts_native INTERFACE)
 target_compile_options(ts_native INTERFACE -fno-math-errno -fno-trapping-math)
-if(TRACKSETTLE_NATIVE AND NOT TRACKSETTLE_RUNTIME_ONLY)
-  target_compile_options(ts_native INTERFACE -march=native)
+# One fixed instruction set, not -march=native: a simulation's trajectory is chaotic, so the last
+# bit of a sum decides which contacts form, and -march=native picks a different vector width,
+# tuning and FMA use on each CPU model. With it, the same sample seed reached its unit weight on
+# one machine and missed it by 7 % on another, and a run resumed on another node was not bit for
+# bit. x86-64-v3 (AVX2, FMA: every x86-64 server CPU since 2015) gives the same results on every
+# such machine and keeps the hot loops' vector code (docs/tpsa.md, Speed).
+if(NOT TRACKSETTLE_RUNTIME_ONLY)
+  if(TRACKSETTLE_NATIVE)
+    set(_ts_march native)
+  elseif(TRACKSETTLE_ARCH STREQUAL "auto")
+    set(_ts_march "")
+    if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT CMAKE_CROSSCOMPILING)
+      try_run(_ts_v3_run _ts_v3_compiled ${CMAKE_BINARY_DIR}/arch_check ${PROJECT_SOURCE_DIR}/tools/cmake/x86_64_v3_check.cpp
+              COMPILE_DEFINITIONS -march=x86-64-v3)
+      if(_ts_v3_compiled AND _ts_v3_run EQUAL 0)
+        set(_ts_march x86-64-v3)
+      endif()
+    endif()
+  elseif(TRACKSETTLE_ARCH STREQUAL "none")
+    set(_ts_march "")
+  else()
+    set(_ts_march ${TRACKSETTLE_ARCH})
+  endif()
+  if(_ts_march)
+    target_compile_options(ts_native INTERFACE -march=${_ts_march})
+    message(STATUS "tracksettle: offline code built for -march=${_ts_march}")
+  else()
+    message(STATUS "tracksettle: offline code built for the compiler's default instruction set (slower)")
+  endif()
 endif()
 
 find_package(tomlplusplus REQUIRED)

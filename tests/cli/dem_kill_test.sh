@@ -11,7 +11,7 @@ rm -rf "$out"; mkdir -p "$out"
 sed -e 's/^steps = 6000$/steps = 400000/' -e 's/^output_every = 500$/output_every = 400/' \
     -e 's/^vtk_every = 1500$/vtk_every = 6000/' "$scenes/resume.toml" > "$out/long.toml"
 grep -q '^steps = 400000$' "$out/long.toml" || { echo "FAIL the scene template changed"; exit 1; }
-OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500 > /dev/null
+timed env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500
 fail=0
 # Disc 12 leaves the domain about half way (step ~203,000): the kills and resumes cross its retirement.
 grep -q '"lost_discs": \[{"id": 12, "step": 2' "$out/full/run.json" || { echo "FAIL disc 12 was not retired mid-run (run.json lost_discs)"; fail=1; }
@@ -19,7 +19,7 @@ round_check() {  # no torn rows: every CSV line has the header's number of field
   local torn; torn=$(torn_rows "$out"/killed)
   if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi
 }
-ERR_DIR=$out kill_rounds 319 round_check env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet \
+ERR_DIR=$out kill_rounds "$(kill_window 319)" round_check env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet \
   --resume --checkpoint-every 1500
 OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/killed" --quiet --resume --checkpoint-every 1500 > /dev/null
 for f in discs.csv walls.csv energy.csv bonds.csv bond_breaks.csv servo.csv clumps.csv monitor.csv contacts.csv vtk/discs.pvd; do

@@ -30,13 +30,13 @@ time = 4.0
 gravity = [0.0, -9.81]
 output_every = 200
 TOML
-"$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500 > /dev/null
+timed "$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500
 fail=0
 round_check() {
   local torn; torn=$(torn_rows killed)
   if [ -n "$torn" ]; then echo "FAIL round $1: torn rows in $torn"; fail=1; fi
 }
-kill_rounds 419 round_check "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500
+kill_rounds "$(kill_window 419)" round_check "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500
 "$exe" fem --case case.toml --out killed --quiet --no-vtk --resume --checkpoint-every 500 > /dev/null
 for f in nodes.csv elements.csv load_displacement.csv; do
   cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }

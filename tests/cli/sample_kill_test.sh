@@ -11,12 +11,12 @@ rm -rf "$out"; mkdir -p "$out"
 cfg="$dir/sample_small.toml"
 export OMP_NUM_THREADS=1
 args=(sample --config "$cfg" --quiet --no-vtk --keep --checkpoint-every 1500)
-"$exe" "${args[@]}" --out "$out/full" > /dev/null
+timed "$exe" "${args[@]}" --out "$out/full"
 fail=0
 round_check() {
   if grep -q "error" "$out/err_$1.txt"; then echo "FAIL round $1: $(cat "$out/err_$1.txt")"; fail=1; fi
 }
-ERR_DIR=$out kill_rounds 419 round_check "$exe" "${args[@]}" --out "$out/killed" --resume
+ERR_DIR=$out kill_rounds "$(kill_window 419)" round_check "$exe" "${args[@]}" --out "$out/killed" --resume
 # The sample's files are written once, at the end (a kill while writing them is repaired by the
 # next resume, which rewrites them from the finished checkpoint): checked after the last run.
 "$exe" "${args[@]}" --out "$out/killed" --resume > /dev/null

@@ -21,7 +21,7 @@ kill_rounds() {
   local max_ms=$1 check=$2 round pid ms
   shift 2
   seed=${KILL_SEED:-$RANDOM}
-  echo "kill seed $seed"
+  echo "kill seed $seed, each kill within 20..$max_ms ms"
   RANDOM=$seed
   kills=0
   for round in $(seq 1 8); do
@@ -33,4 +33,22 @@ kill_rounds() {
     set +e; wait "$pid" 2> /dev/null; set -e
     "$check" "$round"
   done
+}
+
+# timed CMD...: runs CMD (stdout dropped) and sets `full_ms` to its wall time in milliseconds.
+timed() {
+  local t0; t0=$(date +%s%N)
+  "$@" > /dev/null
+  full_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+}
+
+# kill_window MAX_MS: the longest random delay for kill_rounds, a quarter of the uninterrupted
+# run's wall time `full_ms` (from timed), at most MAX_MS and at least 40 ms. The first three
+# rounds then cover at most three quarters of the work, so at least three runs are alive to be
+# killed however fast the machine is (a fixed delay let a faster machine finish in two rounds).
+kill_window() {
+  local w=$(( full_ms / 4 ))
+  [ "$w" -le "$1" ] || w=$1
+  [ "$w" -ge 40 ] || w=40
+  echo "$w"
 }

@@ -14,7 +14,7 @@ export OMP_NUM_THREADS=1
 sed -e 's/^cycles = 8$/cycles = 60/' -e 's/^snapshots = .*/snapshots = [30, 60]/' -e 's/^hysteresis = .*/hysteresis = [1, 30, 60]/' \
   "$examples/reduced_track.toml" > track.toml
 grep -q '^cycles = 60$' track.toml || { echo "FAIL the reduced model's template changed"; exit 1; }
-"$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null
+timed "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1
 fail=0
 round_check() {
   local torn; torn=$(torn_rows killed)
@@ -23,9 +23,10 @@ round_check() {
     echo "FAIL round $1: the database does not open"; fail=1
   fi
 }
-# Up to 1 s: the 60-cycle run takes ~4 s alone, so it is still alive to be killed in most rounds
-# (with up to 2 s it often finished by the fourth, and a seed could leave fewer than 3 kills).
-kill_rounds 1000 round_check "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1
+# Each kill within a quarter of the uninterrupted run's time (at most 1 s; the 60-cycle run took
+# ~4 s alone), so it is still alive to be killed in at least three rounds (with up to 2 s it often
+# finished by the fourth, and a seed could leave fewer than 3 kills).
+kill_rounds "$(kill_window 1000)" round_check "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1
 "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1 > /dev/null
 for f in cycles.csv hysteresis.csv; do
   cmp -s "full/$f" "killed/$f" || { echo "FAIL $f differs after $kills kills and resumes (seed $seed)"; fail=1; }
