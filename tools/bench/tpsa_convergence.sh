@@ -2,7 +2,8 @@
 # Convergence of the coupled TPSA model's numerics: settlement and breakage at cycle N with the
 # default steps per cycle, with twice as many, and without mass scaling (at the steps per cycle
 # that makes scaling unnecessary), each as an ensemble. Usage:
-#   [ENSEMBLE=n | SKINS="0.0003 0.0006 ..."] [JOBS=2] tools/bench/tpsa_convergence.sh [TRACK.toml] [N]
+#   [ENSEMBLE=n | SKINS="0.0003 0.0006 ..."] [JOBS=2] [SETTINGS="default double unscaled"]
+#   tools/bench/tpsa_convergence.sh [TRACK.toml] [N]
 # Default: the reduced model of the sim test (small sample prepared here), N = 20, ENSEMBLE=1.
 # For the reference (docs/tpsa.md):
 #   ENSEMBLE=12 tools/bench/tpsa_convergence.sh offline/examples/tpsa_track_elastic.toml 100
@@ -15,13 +16,21 @@
 # runs go JOBS at a time, one thread each, into one results database; rerun to resume.
 # Printed: each setting's mean and standard deviation (with, averaged from cycle 2 on, the peak
 # contact force and the plate's push at peak and trough: where an inertial bias shows), and against
-# the unscaled ensemble the difference of the means with its standard error sqrt(s1^2/n1 + s2^2/n2). A run starts afresh
-# (OUT is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments.
+# each finer ensemble (doubled steps, unscaled) the difference of the means with its standard
+# error: unpaired, sqrt(s1^2/n1 + s2^2/n2), and paired by skin (every setting runs the same skins:
+# the mean of the per-skin differences and its standard error s_d/sqrt(n)). SETTINGS: the
+# settings to run (a subset of "default double unscaled"; the unscaled is the costliest, ~5x the
+# default's time). A run starts afresh (OUT is emptied) unless RESUME=1, which goes on with the
+# campaigns of the same arguments.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 exe=${TS_EXE:-$root/build/offline/cli/tracksettle-offline}
 cycles=${2:-20}
 jobs=${JOBS:-2}
+settings=${SETTINGS:-default double unscaled}
+for c in $settings; do
+  case $c in default | double | unscaled) ;; *) echo "SETTINGS: \"$c\": expected default, double or unscaled" >&2; exit 2 ;; esac
+done
 ensemble=${ENSEMBLE:-1}
 out=${OUT:-$root/out/bench/tpsa_convergence}
 # Emptied for a fresh start only when it is this bench's own directory (or empty).
@@ -86,7 +95,7 @@ fi
 ms=1; [ -f "$out/probe_default/run.json" ] && ms=$(sed -n 's/.*"mass_scale": \([0-9.e+-]*\).*/\1/p' "$out/probe_default/run.json")
 need=$(awk -v s="$spc" -v m="$ms" 'BEGIN { printf "%d", s * sqrt(m) * 1.1 + 1 }')
 variant unscaled "$need" false
-if ! probe "$out/track_unscaled.toml" "$largest" "$out/probe_unscaled"; then
+if [[ " $settings " == *" unscaled "* ]] && ! probe "$out/track_unscaled.toml" "$largest" "$out/probe_unscaled"; then
   need=$(sed -n 's/.*raise it to at least \([0-9]*\).*/\1/p' "$out/probe_unscaled.txt" | head -1)
   [ -n "$need" ] || { echo "unscaled probe failed: $(tail -2 "$out/probe_unscaled.txt")" >&2; exit 1; }
   need=$(awk -v n="$need" 'BEGIN { printf "%d", n / 0.8 + 1 }')
@@ -94,7 +103,7 @@ if ! probe "$out/track_unscaled.toml" "$largest" "$out/probe_unscaled"; then
 fi
 values=$(printf '%s\n' $skins | paste -sd, -)
 db=$out/convergence.sqlite
-for c in default double unscaled; do
+for c in $settings; do
   cat > "$out/plan_$c.toml" <<EOF
 name = "conv_$c"
 track = "track_$c.toml"
@@ -128,7 +137,8 @@ column -s, -t "$out/convergence.csv"
 # ensemble, and is named here.
 sqlite3 "$db" "SELECT r.run_id || ': ' || r.status || coalesce(' (' || nullif(r.error, '') || ')', '') FROM runs r
   WHERE r.campaign IN ('conv_default', 'conv_double', 'conv_unscaled') AND r.status != 'finished'" | sed 's/^/not in the ensemble: /' >&2
-awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6; pf[$1] += $9; px[$1] += $10; pn[$1] += $11 }
+awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] += $6 * $6; pf[$1] += $9; px[$1] += $10; pn[$1] += $11
+    run[$1, $2] = $5; brk[$1, $2] = $6; skin[$2] = 1 }
   END {
     k = split("default double unscaled", order, " ")
     for (i = 1; i <= k; ++i) { c = order[i]; if (!(c in n)) continue
@@ -136,11 +146,22 @@ awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] +=
       mb[c] = b[c] / n[c]; vb[c] = n[c] > 1 ? (bq[c] - n[c] * mb[c] * mb[c]) / (n[c] - 1) : 0; if (vb[c] < 0) vb[c] = 0
       printf "%s: %d run(s), settlement %.3f +- %.3f mm (s.d.), broken bonds %.2f +- %.2f %%; from cycle 2 on, peak contact force %.0f N/m, plate push %.1f / %.1f kPa\n",
         c, n[c], m[c], sqrt(v[c]), 100 * mb[c], 100 * sqrt(vb[c]), pf[c] / n[c], px[c] / n[c], pn[c] / n[c] }
-    if ("unscaled" in n) for (i = 1; i <= 2; ++i) { c = order[i]; if (!(c in n)) continue
-      se = sqrt(v[c] / n[c] + v["unscaled"] / n["unscaled"]); seb = sqrt(vb[c] / n[c] + vb["unscaled"] / n["unscaled"])
-      printf "%s vs unscaled: settlement %+.1f %%", c, 100 * (m[c] - m["unscaled"]) / m["unscaled"]
-      if (n[c] > 1 && n["unscaled"] > 1) printf " +- %.1f %% (standard error)", 100 * se / m["unscaled"]
-      printf ", breakage %+.1f %%", (mb["unscaled"] > 0 ? 100 * (mb[c] - mb["unscaled"]) / mb["unscaled"] : 0)
-      if (n[c] > 1 && n["unscaled"] > 1 && mb["unscaled"] > 0) printf " +- %.1f %%", 100 * seb / mb["unscaled"]
+    # Each coarser setting against each finer one: default vs double, default and double vs unscaled.
+    split("default:double default:unscaled double:unscaled", pairs, " ")
+    for (i = 1; i <= 3; ++i) { split(pairs[i], pq, ":"); c = pq[1]; f = pq[2]; if (!(c in n) || !(f in n)) continue
+      se = sqrt(v[c] / n[c] + v[f] / n[f]); seb = sqrt(vb[c] / n[c] + vb[f] / n[f])
+      printf "%s vs %s: settlement %+.1f %%", c, f, 100 * (m[c] - m[f]) / m[f]
+      if (n[c] > 1 && n[f] > 1) printf " +- %.1f %% (standard error)", 100 * se / m[f]
+      printf ", breakage %+.1f %%", (mb[f] > 0 ? 100 * (mb[c] - mb[f]) / mb[f] : 0)
+      if (n[c] > 1 && n[f] > 1 && mb[f] > 0) printf " +- %.1f %%", 100 * seb / mb[f]
+      # Paired by skin: the runs of both settings at one skin start from the same state.
+      np = 0; sd = 0; sdq = 0; sbd = 0; sbdq = 0
+      for (k in skin) if (((c, k) in run) && ((f, k) in run)) {
+        d = run[c, k] - run[f, k]; e = brk[c, k] - brk[f, k]; np++; sd += d; sdq += d * d; sbd += e; sbdq += e * e }
+      if (np > 1) {
+        md = sd / np; vd = (sdq - np * md * md) / (np - 1); if (vd < 0) vd = 0
+        mbd = sbd / np; vbd = (sbdq - np * mbd * mbd) / (np - 1); if (vbd < 0) vbd = 0
+        printf "; paired by skin (%d pairs): settlement %+.1f +- %.1f %%", np, 100 * md / m[f], 100 * sqrt(vd / np) / m[f]
+        if (mb[f] > 0) printf ", breakage %+.1f +- %.1f %%", 100 * mbd / mb[f], 100 * sqrt(vbd / np) / mb[f] }
       printf "\n" } }' "$out/convergence.csv"
 echo "(goal: the default within 5 % of the finer settings; runs in $out/convergence.csv, $db)"
