@@ -77,7 +77,10 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
             $<TARGET_FILE:tracksettle-runtime> $<TARGET_FILE:tracksettle-traffic> ${CMAKE_CURRENT_BINARY_DIR}/sim_cli_out)
   add_test(NAME sim:kill
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_kill_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/sim_kill_out)
-  set_tests_properties(sim:cli sim:kill PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # Discs that leave the box (the model's domain retires them): counted, booked, resumed across.
+  add_test(NAME sim:lost
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_lost_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/sim_lost_out)
+  set_tests_properties(sim:cli sim:kill sim:lost PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
   # The demo's reduced variant, end to end (no deps or build step: ctest runs on a built tree).
   add_test(NAME demo:quick COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh --quick ${CMAKE_CURRENT_BINARY_DIR}/demo_quick)
   set_tests_properties(demo:quick PROPERTIES TIMEOUT 600

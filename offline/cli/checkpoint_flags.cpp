@@ -11,12 +11,12 @@ volatile int g_stop = 0;
 extern "C" void on_stop_signal(int) { g_stop = 1; }
 }  // namespace
 
-void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit) {
+void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit, const char* stop_unit) {
   sub->add_flag("--resume", c.resume, "Continue from DIR/checkpoint.bin (written for the same input file)");
   sub->add_option("--checkpoint-every", c.every,
                   std::string("Checkpoint every N ") + unit + " (default: with each ParaView frame)")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--stop-after", c.stop_after, std::string("Stop after N ") + unit + " of this run, checkpointed")
+  sub->add_option("--stop-after", c.stop_after, std::string("Stop after N ") + (stop_unit ? stop_unit : unit) + " of this run, checkpointed")
       ->check(CLI::NonNegativeNumber);
 }
 

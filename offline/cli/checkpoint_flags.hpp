@@ -11,8 +11,9 @@
 
 namespace ts::cli {
 
-// `unit` names the steps in the help ("steps", "loading steps").
-void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit);
+// `unit` names the steps in the help ("steps", "loading steps"); `stop_unit`, where given, what
+// --stop-after counts (the sim counts cycles but stops after a number of steps).
+void add_checkpoint_flags(CLI::App* sub, io::CheckpointOptions& c, const char* unit, const char* stop_unit = nullptr);
 // Before the run: the input's fingerprint, and the signal handlers that ask for a stop.
 // The fingerprint covers every input file (the scene or case and the history files it reads)
 // and the build.

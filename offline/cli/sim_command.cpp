@@ -30,7 +30,7 @@ Runner add_sim_command(CLI::App& app) {
   sub->add_flag("--dedicated")->description(
       "This run has the machine to itself: threads wait by spinning longer (GOMP_SPINCOUNT 10000; "
                 "1.75x faster on 2 threads here, 3x slower if another run shares the cores)");
-  add_checkpoint_flags(sub, o->checkpoint, "cycles");
+  add_checkpoint_flags(sub, o->checkpoint, "cycles", "cycles' worth of steps (steps_per_cycle each, settling included)");
   sub->footer(
       "Exit codes: 0 done; 2 a bad config or option (the message names the key); 3 the model became unstable; "
       "5 the ballast or the subgrade failed (the run is stored with status \"failed\"); 130 stopped by a signal "

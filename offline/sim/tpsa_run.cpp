@@ -228,7 +228,6 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
   };
   run::Runner runner(ro);
   const bool resumed = runner.restore();
-  if (resumed) log("resuming in stage " + runner.stage_name() + " at cycle " + std::to_string(acc.cycle));
   if (!resumed || !db.find_run(sum.run_id)) db.put_run(rec);
   else db.set_status(sum.run_id, "running", acc.cycle, 0.0);
 
@@ -564,6 +563,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     };
     runner.add(std::move(s));
   }
+  // (Named here: the checkpoint holds the stage's index, and the stages are listed only now.)
+  if (resumed) log("resuming in stage " + runner.stage_name() + " at cycle " + std::to_string(acc.cycle));
   run::Result rr;
   try {
     rr = runner.run();

@@ -21,7 +21,8 @@
 # the mean of the per-skin differences and its standard error s_d/sqrt(n)). SETTINGS: the
 # settings to run (a subset of "default double unscaled"; the unscaled is the costliest, ~5x the
 # default's time). A run starts afresh (OUT is emptied) unless RESUME=1, which goes on with the
-# campaigns of the same arguments.
+# campaigns of the same arguments. REPORT=1 runs nothing: it prints the report of the runs
+# finished so far in OUT (while the campaigns run, or after they were stopped).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 exe=${TS_EXE:-$root/build/offline/cli/tracksettle-offline}
@@ -34,13 +35,19 @@ done
 ensemble=${ENSEMBLE:-1}
 out=${OUT:-$root/out/bench/tpsa_convergence}
 # Emptied for a fresh start only when it is this bench's own directory (or empty).
-if [ "${RESUME:-0}" != 1 ] && [ -d "$out" ] && [ -n "$(ls -A "$out")" ]; then
+report_only=${REPORT:-0}
+if [ "$report_only" = 1 ] && [ ! -f "$out/convergence.sqlite" ]; then
+  echo "REPORT=1: $out/convergence.sqlite: no runs to report" >&2; exit 2
+fi
+if [ "${RESUME:-0}" != 1 ] && [ "$report_only" != 1 ] && [ -d "$out" ] && [ -n "$(ls -A "$out")" ]; then
   [ -f "$out/convergence.sqlite" ] || [ -f "$out/base.toml" ] || [ -f "$out/track_default.toml" ] ||
     { echo "OUT=$out: not empty and not a tpsa_convergence directory; give another" >&2; exit 2; }
   rm -rf "$out"
 fi
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
+db=$out/convergence.sqlite
+if [ "$report_only" != 1 ]; then
 if [ -n "${1:-}" ]; then
   src=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 else
@@ -102,7 +109,6 @@ if [[ " $settings " == *" unscaled "* ]] && ! probe "$out/track_unscaled.toml" "
   variant unscaled "$need" false
 fi
 values=$(printf '%s\n' $skins | paste -sd, -)
-db=$out/convergence.sqlite
 for c in $settings; do
   cat > "$out/plan_$c.toml" <<EOF
 name = "conv_$c"
@@ -119,6 +125,7 @@ EOF
   "$exe" campaign --plan "$out/plan_$c.toml" --db "$db" --jobs "$jobs" --quiet > "$out/campaign_$c.txt" 2>&1 ||
     echo "conv_$c: $(tail -3 "$out/campaign_$c.txt")" >&2
 done
+fi
 # One row per run at cycle N, then per setting mean and s.d., and each against the unscaled.
 sqlite3 -csv -header "$db" "
   SELECT substr(r.campaign, 6) AS setting, json_extract(t.params_json, '\$.\"numerics.skin\"') AS skin_m,
