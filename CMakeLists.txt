@@ -25,9 +25,15 @@ if(GIT_FOUND)
 endif()
 
 option(TRACKSETTLE_RUNTIME_ONLY "Build only msgs/ and runtime/ (embedded daemon)" OFF)
-option(TRACKSETTLE_NATIVE "Tune the offline code for this CPU (-march=native; results then differ between CPU models)" OFF)
 set(TRACKSETTLE_ARCH "auto" CACHE STRING
-  "Instruction set of the offline code: auto (x86-64-v3 where this CPU runs it, else the compiler's default), none, or a -march value")
+  "Instruction set of the offline code: auto (x86-64-v3 where this CPU runs it, else the compiler's default), native, none, or a -march value")
+# TRACKSETTLE_NATIVE (ON by default until 2026-12-22) is replaced by TRACKSETTLE_ARCH=native: a
+# build directory configured before keeps its cached ON, which would silently keep -march=native.
+if(DEFINED CACHE{TRACKSETTLE_NATIVE})
+  message(WARNING "TRACKSETTLE_NATIVE=${TRACKSETTLE_NATIVE} is no longer read and is dropped from the cache: "
+                  "use -DTRACKSETTLE_ARCH=native for -march=native (results then differ between CPU models)")
+  unset(TRACKSETTLE_NATIVE CACHE)
+endif()
 option(TRACKSETTLE_MPI "Build campaigns with MPI when libopenmpi-dev is installed (optional)" ON)
 option(TRACKSETTLE_WERROR "Treat warnings in project code as errors" ON)
 
@@ -47,19 +53,27 @@ target_compile_options(ts_native INTERFACE -fno-math-errno -fno-trapping-math)
 # One fixed instruction set, not -march=native: a simulation's trajectory is chaotic, so the last
 # bit of a sum decides which contacts form, and -march=native picks a different vector width,
 # tuning and FMA use on each CPU model. With it, the same sample seed reached its unit weight on
-# one machine and missed it by 7 % on another, and a run resumed on another node was not bit for
-# bit. x86-64-v3 (AVX2, FMA: every x86-64 server CPU since 2015) gives the same results on every
-# such machine and keeps the hot loops' vector code (docs/tpsa.md, Speed).
+# one machine and missed it by 7 % on another (6 tests failed), and a checkpoint resumed on
+# another CPU model would not go on bit for bit. x86-64-v3 (AVX2, FMA: Intel since Haswell, AMD
+# since Excavator and Zen) gives the same results on every such machine with the same compiler
+# and libraries (Debian 12's) and keeps the hot loops' vector code, ~5 % slower than -march=native
+# on an AVX-512 CPU (docs/tpsa.md, Speed).
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
-  if(TRACKSETTLE_NATIVE)
-    set(_ts_march native)
-  elseif(TRACKSETTLE_ARCH STREQUAL "auto")
+  if(TRACKSETTLE_ARCH STREQUAL "auto")
     set(_ts_march "")
     if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT CMAKE_CROSSCOMPILING)
+      # (__builtin_cpu_supports("x86-64-v3"): GCC 12, Debian 12's compiler; clang from 18.)
       try_run(_ts_v3_run _ts_v3_compiled ${CMAKE_BINARY_DIR}/arch_check ${PROJECT_SOURCE_DIR}/tools/cmake/x86_64_v3_check.cpp
               COMPILE_DEFINITIONS -march=x86-64-v3)
       if(_ts_v3_compiled AND _ts_v3_run EQUAL 0)
         set(_ts_march x86-64-v3)
+      elseif(NOT _ts_v3_compiled)
+        message(WARNING "tracksettle: the x86-64-v3 check did not compile with ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}: "
+                        "the offline code is built for the compiler's default instruction set (slower, and its trajectories "
+                        "differ from an x86-64-v3 build's); set -DTRACKSETTLE_ARCH=x86-64-v3 if this CPU has AVX2 and FMA")
+      else()
+        message(WARNING "tracksettle: this CPU does not run x86-64-v3 code (AVX2, FMA): the offline code is built for the "
+                        "compiler's default instruction set (slower, and its trajectories differ from an x86-64-v3 build's)")
       endif()
     endif()
   elseif(TRACKSETTLE_ARCH STREQUAL "none")

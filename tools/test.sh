@@ -12,9 +12,10 @@
 #                                     run under qemu-user (qemu-aarch64 -L; no binfmt needed);
 #                                     skipped (exit 77, saying why) where arm64 packages cannot
 #                                     be had.
-# The sanitizer build uses the compiler's default instruction set (TRACKSETTLE_ARCH=none): GCC 12
-# with -march=native reported a false uninitialised value inside Eigen's AVX-512 code under the
-# sanitizers, which -Werror would turn into a failed build. For the same reason it drops
+# The sanitizer build uses the Release build's instruction set (x86-64-v3; TRACKSETTLE_ARCH=auto),
+# so that its trajectories, and so the tests' samples, are the Release build's. (It used none:
+# GCC 12 with -march=native reported a false uninitialised value inside Eigen's AVX-512 code under
+# the sanitizers; x86-64-v3 has no AVX-512, and -Wmaybe-uninitialized is dropped here anyway.) For the same reason it drops
 # -Wmaybe-uninitialized (GCC 12 under -fsanitize also reports one inside libstdc++'s
 # std::regex, used by Catch2); the Release build keeps that warning as an error. UBSan's vptr
 # check is off: it misfires on LCM 1.3.1's C++ subscription wrapper (lcm-cpp-impl.hpp,
@@ -48,7 +49,7 @@ if [ $sanitize = 0 ]; then
 fi
 build=${TRACKSETTLE_SANITIZE_DIR:-$root/build-sanitize}
 san="-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer"
-TRACKSETTLE_BUILD_DIR=$build "$root/tools/build.sh" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRACKSETTLE_ARCH=none \
+TRACKSETTLE_BUILD_DIR=$build "$root/tools/build.sh" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS=$san -Wno-maybe-uninitialized" "-DCMAKE_EXE_LINKER_FLAGS=$san" "-DCMAKE_SHARED_LINKER_FLAGS=$san" "$@"
 # Every report is fatal and names its stack; leaks are reported too.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}

@@ -42,12 +42,14 @@ timed() {
   full_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
 }
 
-# kill_window MAX_MS: the longest random delay for kill_rounds, a quarter of the uninterrupted
+# kill_window MAX_MS: the longest random delay for kill_rounds, an eighth of the uninterrupted
 # run's wall time `full_ms` (from timed), at most MAX_MS and at least 40 ms. The first three
-# rounds then cover at most three quarters of the work, so at least three runs are alive to be
-# killed however fast the machine is (a fixed delay let a faster machine finish in two rounds).
+# rounds then cover at most three eighths of the work (a resumed run also loses what it did after
+# its last checkpoint, and starts up again), so at least three runs are alive to be killed unless
+# the rounds run more than 2.6 times faster than the timed run did (a fixed delay let a faster
+# machine finish in two rounds). Below full_ms = 320 ms the 40 ms floor decides.
 kill_window() {
-  local w=$(( full_ms / 4 ))
+  local w=$(( full_ms / 8 ))
   [ "$w" -le "$1" ] || w=$1
   [ "$w" -ge 40 ] || w=40
   echo "$w"

@@ -23,7 +23,7 @@ round_check() {
     echo "FAIL round $1: the database does not open"; fail=1
   fi
 }
-# Each kill within a quarter of the uninterrupted run's time (at most 1 s; the 60-cycle run took
+# Each kill within an eighth of the uninterrupted run's time (at most 1 s; the 60-cycle run took
 # ~4 s alone), so it is still alive to be killed in at least three rounds (with up to 2 s it often
 # finished by the fourth, and a seed could leave fewer than 3 kills).
 kill_rounds "$(kill_window 1000)" round_check "$exe" sim --config track.toml --out killed --quiet --resume --checkpoint-every 1

@@ -56,7 +56,8 @@ shear_strength = 5780000
 radius_multiplier = 0.5
 grain = 999
 TOML
-"$exe" sim --config track.toml --out a --quiet > /dev/null 2> a.err || { cat a.err; fail "sim exit $?"; }
+"$exe" sim --config track.toml --out a --quiet > /dev/null 2> a.err; rc=$?
+[ $rc = 0 ] || { cat a.err; fail "sim exit $rc"; }
 [ "$(sqlite3 a/results.sqlite "SELECT status FROM runs")" = finished ] || fail "run not finished"
 [ "$(grep -c 'was retired' a.err)" = 3 ] || { cat a.err; fail "expected 3 warnings of a retired disc"; }
 lost=$(grep -o '"lost_discs": \[.*\]' a/run.json)
@@ -66,6 +67,8 @@ cyc() { entries | grep "\"id\": $1," | sed 's/.*"cycle": \([0-9]*\).*/\1/'; }
 bonds() { entries | grep "\"id\": $1," | sed 's/.*"bonds": \([0-9]*\).*/\1/'; }
 c0=$(cyc 1000); c1=$(cyc 1001); c2=$(cyc 1002)
 [ -n "$c0" ] && [ -n "$c1" ] && [ -n "$c2" ] || fail "run.json lost_discs lacks one of 1000-1002: $lost"
+# The free disc is lost while settling (cycle 0: the first part of the split run below holds it).
+[ "$c0" = 0 ] || fail "the free disc was lost in cycle $c0, not while settling"
 # The pair must be lost while cycling, after cycle 2 (so that the split run below crosses it); a change
 # that moves it earlier makes this test weaker, and says so.
 [ "$c1" -ge 3 ] && [ "$c2" -ge 3 ] || fail "the bonded pair was lost in cycles $c1/$c2, before cycle 3: the test no longer crosses the resume at cycle 2"
@@ -80,7 +83,9 @@ sum=$(echo "$lost" | grep -o '"energy_j": [0-9.e+-]*' | awk '{ s += $2 } END { p
 awk -F, -v s="$sum" 'NR == 1 { for (k = 1; k <= NF; ++k) if ($k == "dem_lost") c = k; next } { v = $c }
   END { d = v - s; if (d < 0) d = -d; if (!c || !(s > 0) || d > 1e-8 * s) { print "dem_lost " v ", listed " s; exit 1 } }' a/energy.csv \
   || fail "energy.csv dem_lost is not the listed discs' energy"
-# The coupled ledger closes to 1e-3 of the input work with the losses booked (sim_cli_test.sh).
+# The coupled ledger closes to 1e-3 of the input work with the losses booked (sim_cli_test.sh). It
+# is kept from the start of cycling, so it checks the pair's loss; the free disc's, while settling,
+# is checked by its energy in dem_lost above.
 awk -F, 'NR > 2 { r = $15; if (r < 0) r = -r; if (r > 1e-3 || $13 <= 0) { print "cycle " $1 ": residual " $15 ", input " $13; exit 1 } }' a/cycles.csv \
   || fail "the coupled energy ledger does not close to 1e-3 with lost discs"
 # The bond retired with the pair is not a break; broken bonds never fall.

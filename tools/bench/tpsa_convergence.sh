@@ -36,8 +36,12 @@ ensemble=${ENSEMBLE:-1}
 out=${OUT:-$root/out/bench/tpsa_convergence}
 # Emptied for a fresh start only when it is this bench's own directory (or empty).
 report_only=${REPORT:-0}
-if [ "$report_only" = 1 ] && [ ! -f "$out/convergence.sqlite" ]; then
-  echo "REPORT=1: $out/convergence.sqlite: no runs to report" >&2; exit 2
+if [ "$report_only" = 1 ]; then
+  [ -f "$out/convergence.sqlite" ] || { echo "REPORT=1: $out/convergence.sqlite: no runs to report" >&2; exit 2; }
+  # The cycle the campaigns ran to, from their plans (not the command line's N, which may be left out).
+  planned=$(sed -n 's/^cycles = \([0-9]*\)$/\1/p' "$out"/plan_*.toml 2> /dev/null | sort -u)
+  [ "$(echo "$planned" | wc -w)" = 1 ] || { echo "REPORT=1: $out/plan_*.toml: expected one cycle count, found \"$planned\"" >&2; exit 2; }
+  cycles=$planned
 fi
 if [ "${RESUME:-0}" != 1 ] && [ "$report_only" != 1 ] && [ -d "$out" ] && [ -n "$(ls -A "$out")" ]; then
   [ -f "$out/convergence.sqlite" ] || [ -f "$out/base.toml" ] || [ -f "$out/track_default.toml" ] ||
@@ -156,6 +160,7 @@ awk -F, 'NR > 1 { n[$1]++; s[$1] += $5; q[$1] += $5 * $5; b[$1] += $6; bq[$1] +=
     # Each coarser setting against each finer one: default vs double, default and double vs unscaled.
     split("default:double default:unscaled double:unscaled", pairs, " ")
     for (i = 1; i <= 3; ++i) { split(pairs[i], pq, ":"); c = pq[1]; f = pq[2]; if (!(c in n) || !(f in n)) continue
+      if (!(m[f] > 0)) { printf "%s vs %s: the finer mean settlement is %g: no relative difference\n", c, f, m[f]; continue }
       se = sqrt(v[c] / n[c] + v[f] / n[f]); seb = sqrt(vb[c] / n[c] + vb[f] / n[f])
       printf "%s vs %s: settlement %+.1f %%", c, f, 100 * (m[c] - m[f]) / m[f]
       if (n[c] > 1 && n[f] > 1) printf " +- %.1f %% (standard error)", 100 * se / m[f]
