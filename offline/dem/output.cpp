@@ -20,8 +20,8 @@ const char* mode_name(BondBreak m) {
 
 OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool servos,
                            std::vector<MeasureRegion> measures, std::int64_t resume_step,
-                           double resume_time, std::size_t events_written, bool clumps)
-    : dir_(dir), vtk_(vtk), measures_(std::move(measures)), events_written_(events_written) {
+                           double resume_time, std::size_t events_written, bool clumps, bool csv)
+    : dir_(dir), vtk_(vtk), bonds_out_(bonds), measures_(std::move(measures)), events_written_(events_written) {
   std::filesystem::create_directories(dir);
   const bool resume = resume_step >= 0;
   resume_ = resume;
@@ -32,9 +32,10 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
     io::CsvWriter::truncate_after(path, static_cast<double>(resume_step));
     return io::CsvWriter(path, header, io::CsvWriter::Append{});
   };
-  discs_ = open("discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
-  walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
-  energy_ = open("energy.csv",
+  if (!csv) servos = bonds = clumps = false, measures_.clear();
+  if (csv) discs_ = open("discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
+  if (csv) walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
+  if (csv) energy_ = open("energy.csv",
                  "step,time_s,kinetic,strain,friction,viscous,local_damping,"
                  "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change,lost");
   if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
@@ -49,7 +50,7 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
     discs_pvd_ = io::PvdSeries(dir + "/vtk/discs.pvd");
     contacts_pvd_ = io::PvdSeries(dir + "/vtk/contacts.pvd");
     walls_pvd_ = io::PvdSeries(dir + "/vtk/walls.pvd");
-    if (bonds) {
+    if (bonds_out_) {
       bonds_pvd_ = io::PvdSeries(dir + "/vtk/bonds.pvd");
       breaks_pvd_ = io::PvdSeries(dir + "/vtk/bond_breaks.pvd");
     }
@@ -60,6 +61,7 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
 }
 
 void OutputWriter::write_step(const World& w) {
+  if (!discs_.is_open()) return;
   const std::int64_t step = w.step_index();
   const double t = w.time();
   const Discs& d = w.discs;
@@ -191,7 +193,7 @@ void OutputWriter::write_vtk(const World& w) {
     io::write_vtp(dir_ + "/vtk/walls_" + stem + ".vtp", pd);
     walls_pvd_.add(w.time(), "walls_" + stem + ".vtp");
   }
-  if (bonds_.is_open()) write_bonds_vtk(w, stem);
+  if (bonds_out_) write_bonds_vtk(w, stem);
 }
 
 void OutputWriter::write_bonds_vtk(const World& w, const std::string& stem) {
@@ -287,7 +289,7 @@ void OutputWriter::flush() {
   if (breaks_.is_open()) breaks_.flush();
   if (bonds_.is_open()) bonds_.flush();
   if (clumps_.is_open()) clumps_.flush();
-  discs_.flush();
+  discs_.flush();  // (a writer that is not open does nothing)
   walls_.flush();
   energy_.flush();
 }

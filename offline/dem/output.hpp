@@ -31,10 +31,11 @@ class OutputWriter {
   // resume_step >= 0: a resumed run; the rows after that step are dropped and the files
   // appended to, the ParaView series keep their frames up to resume_time, and the bond-break
   // events already in the world are taken as written.
+  // csv = false: ParaView frames only (the coupled model writes its own CSVs); no CSV is created.
   OutputWriter(const std::string& dir, bool vtk, bool bonds = false, bool servos = false,
                std::vector<MeasureRegion> measures = {}, std::int64_t resume_step = -1,
-               double resume_time = 0.0, std::size_t events_written = 0, bool clumps = false);
-  void write_step(const World& w);          // discs, walls, energy rows
+               double resume_time = 0.0, std::size_t events_written = 0, bool clumps = false, bool csv = true);
+  void write_step(const World& w);          // discs, walls, energy rows (none without CSVs)
   void write_vtk(const World& w);           // one ParaView frame
   void write_contacts(const World& w);      // contacts.csv
   void set_monitors(std::vector<Monitor> monitors);  // before the first step
@@ -47,6 +48,7 @@ class OutputWriter {
  private:
   std::string dir_;
   bool vtk_;
+  bool bonds_out_;  // the world has bonds: bond CSVs and frames
   io::CsvWriter discs_, walls_, energy_, bonds_, breaks_, servo_, stress_, clumps_, monitor_;
   std::vector<Monitor> monitors_;
   bool resume_ = false;

@@ -284,7 +284,9 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
            << m.coupled_energy().balance << e.mass_change << e.lost;
     energy.end_row();
   };
-  dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time());
+  // ParaView frames of the DEM only: this run's CSVs are its own (cycles, energy, hysteresis).
+  dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time(), 0,
+                         false, false);
   io::PvdSeries fe_pvd(o.out_dir + "/fem/fem.pvd");
   if (c.vtk) {
     fs::create_directories(o.out_dir + "/fem");
