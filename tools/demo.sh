@@ -115,9 +115,12 @@ echo "-- plan schedule --crews 1 --per-week 2"
 "$b/tools/tracksettle-plan" --config "$out/runtime.toml" schedule --crews 1 --per-week 2 | sed -n 1,12p
 "$b/tools/tracksettle-report" --config "$out/runtime.toml" --out "$out/report.html" > /dev/null
 echo
-echo "demo: what these numbers are. The laws come from a reduced coupled model (15 grains in a 300 x"
-echo "demo: 100 mm box, $cycles cycles, a loose sample): they show the chain sim -> fit --db -> runtime"
-echo "demo: -> planner working end to end, in millimetres; they are not a field forecast."
+# The sample's own figures (sample.json), not a description that can go stale.
+grains=$(sed -n 's/^ *"grains": \([0-9]*\).*/\1/p' "$out/sample/sample.json")
+width_mm=$(sed -n 's/^ *"width_m": \([0-9.e+-]*\).*/\1/p' "$out/sample/sample.json" | awk '{ printf "%.0f", 1000 * $1 }')
+echo "demo: what these numbers are. The laws come from a reduced coupled model ($grains grains in a"
+echo "demo: $width_mm x 100 mm box on a 50 mm subgrade, $cycles cycles): they show the chain sim -> fit --db ->"
+echo "demo: runtime -> planner working end to end, in millimetres; they are not a field forecast."
 echo
 echo "demo: done. Outputs in $out:"
 echo "  sample/        the prepared ballast sample (sample.toml, sample.json, layers.csv)"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tracksettle-offline sim, reduced: a 300 mm box of 15 bonded grains on a 50 mm Mohr-Coulomb
+# tracksettle-offline sim, reduced: a 400 mm box of 29 bonded grains (small_sample.toml) on a 50 mm Mohr-Coulomb
 # subgrade, a few 15 Hz cycles. Checks: outputs present and consistent (CSV = database), the plate
 # settles, bonds only ever break, a run stopped twice and resumed equals the uninterrupted one, a
 # 30 kPa confinement settles less than 10 kPa in the first cycle (the trend of Sun et al. 2016 in
