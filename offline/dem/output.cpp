@@ -32,19 +32,20 @@ OutputWriter::OutputWriter(const std::string& dir, bool vtk, bool bonds, bool se
     io::CsvWriter::truncate_after(path, static_cast<double>(resume_step));
     return io::CsvWriter(path, header, io::CsvWriter::Append{});
   };
-  if (!csv) servos = bonds = clumps = false, measures_.clear();
-  if (csv) discs_ = open("discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
-  if (csv) walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
-  if (csv) energy_ = open("energy.csv",
-                 "step,time_s,kinetic,strain,friction,viscous,local_damping,"
-                 "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change,lost");
-  if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
-  if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
-  if (bonds) {
-    bonds_ = open("bonds.csv", "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
-    breaks_ = open("bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau,fn,fs,moment,bending_share");
+  if (csv) {
+    discs_ = open("discs.csv", "step,time_s,id,x,y,vx,vy,omega,fx,fy,moment,theta");
+    walls_ = open("walls.csv", "step,time_s,id,fx,fy,moment,f1x,f1y,f2x,f2y,contacts,x1,y1,x2,y2");
+    energy_ = open("energy.csv",
+                   "step,time_s,kinetic,strain,friction,viscous,local_damping,"
+                   "gravity_work,boundary_work,balance,bond_strain,bond_break,rolling,mass_change,lost");
+    if (servos) servo_ = open("servo.csv", "step,time_s,wall,target_pa,measured_pa,velocity,displacement");
+    if (!measures_.empty()) stress_ = open("stress.csv", "step,time_s,region,sxx,syy,sxy,syx");
+    if (bonds) {
+      bonds_ = open("bonds.csv", "step,time_s,a,b,state,fn,fs,moment,sigma,tau,grain");
+      breaks_ = open("bond_breaks.csv", "step,time_s,a,b,mode,x,y,grain,sigma,tau,fn,fs,moment,bending_share");
+    }
+    if (clumps) clumps_ = open("clumps.csv", "step,time_s,id,members,mass,inertia,x,y,theta,vx,vy,omega");
   }
-  if (clumps) clumps_ = open("clumps.csv", "step,time_s,id,members,mass,inertia,x,y,theta,vx,vy,omega");
   if (vtk_) {
     std::filesystem::create_directories(dir + "/vtk");
     discs_pvd_ = io::PvdSeries(dir + "/vtk/discs.pvd");
@@ -289,7 +290,7 @@ void OutputWriter::flush() {
   if (breaks_.is_open()) breaks_.flush();
   if (bonds_.is_open()) bonds_.flush();
   if (clumps_.is_open()) clumps_.flush();
-  discs_.flush();  // (a writer that is not open does nothing)
+  discs_.flush();  // (a writer that is not open, csv = false, does nothing)
   walls_.flush();
   energy_.flush();
 }

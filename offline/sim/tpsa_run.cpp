@@ -285,8 +285,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
     energy.end_row();
   };
   // ParaView frames of the DEM only: this run's CSVs are its own (cycles, energy, hysteresis).
-  dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time(), 0,
-                         false, false);
+  dem::OutputWriter snap(o.out_dir + "/dem", c.vtk, w.bonds.size() > 0, false, {}, resumed ? w.step_index() : -1, w.time(),
+                         /*events_written=*/0, /*clumps=*/false, /*csv=*/false);
   io::PvdSeries fe_pvd(o.out_dir + "/fem/fem.pvd");
   if (c.vtk) {
     fs::create_directories(o.out_dir + "/fem");

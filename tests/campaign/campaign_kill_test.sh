@@ -44,7 +44,7 @@ checkpoint_every = 3
 key = "load.stress_max"
 values = [300e3, 420e3]
 TOML
-"$exe" campaign --plan plan.toml --db ref.sqlite --out ref --jobs 2 --quiet > ref.txt 2>&1 || { cat ref.txt; fail "reference campaign exit $?"; }
+timed "$exe" campaign --plan plan.toml --db ref.sqlite --out ref --jobs 2 --quiet > ref.txt 2>&1 || { rc=$?; cat ref.txt; fail "reference campaign exit $rc"; }
 "$here/db_contents.sh" ref.sqlite > ref_contents.txt
 [ "$(sqlite3 ref.sqlite "SELECT count(*) FROM runs WHERE status = 'finished'")" = 4 ] || fail "reference: 4 finished runs"
 
@@ -161,7 +161,7 @@ round_check() {
     echo "FAIL round $1: the database does not open"; fail=1
   fi
 }
-kill_rounds 2500 round_check "$exe" campaign --plan plan.toml --db c.sqlite --out c --jobs 2 --quiet
+kill_rounds "$(kill_window 2500)" round_check "$exe" campaign --plan plan.toml --db c.sqlite --out c --jobs 2 --quiet
 "$exe" campaign --plan plan.toml --db c.sqlite --out c --jobs 2 --quiet > c.txt 2> c.err || { cat c.err; fail "the last rerun: exit $?"; }
 "$here/db_contents.sh" c.sqlite | diff - ref_contents.txt > c.diff \
   || { head -5 c.diff; fail "a campaign killed $kills times and rerun ends with other results (seed $seed)"; }

@@ -11,7 +11,7 @@ rm -rf "$out"; mkdir -p "$out"
 sed -e 's/^steps = 6000$/steps = 400000/' -e 's/^output_every = 500$/output_every = 400/' \
     -e 's/^vtk_every = 1500$/vtk_every = 6000/' "$scenes/resume.toml" > "$out/long.toml"
 grep -q '^steps = 400000$' "$out/long.toml" || { echo "FAIL the scene template changed"; exit 1; }
-timed env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500
+timed env OMP_NUM_THREADS=1 "$exe" dem --scene "$out/long.toml" --out "$out/full" --quiet --checkpoint-every 1500 > /dev/null
 fail=0
 # Disc 12 leaves the domain about half way (step ~203,000): the kills and resumes cross its retirement.
 grep -q '"lost_discs": \[{"id": 12, "step": 2' "$out/full/run.json" || { echo "FAIL disc 12 was not retired mid-run (run.json lost_discs)"; fail=1; }

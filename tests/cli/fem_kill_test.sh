@@ -30,7 +30,7 @@ time = 4.0
 gravity = [0.0, -9.81]
 output_every = 200
 TOML
-timed "$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500
+timed "$exe" fem --case case.toml --out full --quiet --no-vtk --checkpoint-every 500 > /dev/null
 fail=0
 round_check() {
   local torn; torn=$(torn_rows killed)

@@ -11,7 +11,7 @@ rm -rf "$out"; mkdir -p "$out"
 cfg="$dir/sample_small.toml"
 export OMP_NUM_THREADS=1
 args=(sample --config "$cfg" --quiet --no-vtk --keep --checkpoint-every 1500)
-timed "$exe" "${args[@]}" --out "$out/full"
+timed "$exe" "${args[@]}" --out "$out/full" > /dev/null
 fail=0
 round_check() {
   if grep -q "error" "$out/err_$1.txt"; then echo "FAIL round $1: $(cat "$out/err_$1.txt")"; fail=1; fi

@@ -35,11 +35,13 @@ kill_rounds() {
   done
 }
 
-# timed CMD...: runs CMD (stdout dropped) and sets `full_ms` to its wall time in milliseconds.
+# timed CMD...: runs CMD, sets `full_ms` to its wall time in milliseconds and returns CMD's
+# exit status (redirect the call as CMD's own).
 timed() {
-  local t0; t0=$(date +%s%N)
-  "$@" > /dev/null
+  local t0 rc=0; t0=$(date +%s%N)
+  "$@" || rc=$?
   full_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+  return $rc
 }
 
 # kill_window MAX_MS: the longest random delay for kill_rounds, an eighth of the uninterrupted

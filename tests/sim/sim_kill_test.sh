@@ -14,7 +14,7 @@ export OMP_NUM_THREADS=1
 sed -e 's/^cycles = 8$/cycles = 60/' -e 's/^snapshots = .*/snapshots = [30, 60]/' -e 's/^hysteresis = .*/hysteresis = [1, 30, 60]/' \
   "$examples/reduced_track.toml" > track.toml
 grep -q '^cycles = 60$' track.toml || { echo "FAIL the reduced model's template changed"; exit 1; }
-timed "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1
+timed "$exe" sim --config track.toml --out full --quiet --checkpoint-every 1 > /dev/null
 fail=0
 round_check() {
   local torn; torn=$(torn_rows killed)
