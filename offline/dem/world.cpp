@@ -181,10 +181,7 @@ void World::step() {
   clock.lap(profile.fixes);
   bool finite = true;
   if (dof_code_.size() != discs.size()) dof_code_.resize(discs.size());  // only when the disc count changed
-#pragma omp parallel num_threads(threads_)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t T = static_cast<std::size_t>(omp_get_num_threads());
+  auto part = [&](std::size_t t, std::size_t T) {
     integrate_part(t, T);
 #pragma omp barrier
 #pragma omp single
@@ -195,6 +192,15 @@ void World::step() {
       clock.lap(profile.rebuild);
     }
     if (finite) force_part(t, T, t == 0 ? &clock : nullptr);
+  };
+  // One thread: no parallel region. libgomp's barriers wake their team with a futex call even
+  // when the team is one thread (about 9 a step with the FE's); orphaned, the barrier and single
+  // above are no-ops. The arithmetic is the same either way.
+  if (threads_ == 1) {
+    part(0, 1);
+  } else {
+#pragma omp parallel num_threads(threads_)
+    part(static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads()));
   }
   if (!finite) report_blow_up();
   finish_forces();

@@ -502,9 +502,12 @@ void World::gather_forces(std::size_t begin, std::size_t end) {
 
 void World::compute_forces() {
   increment_dt_ = 0.0;
+  if (threads_ == 1) {
+    force_part(0, 1);  // no parallel region (World::step)
+  } else {
 #pragma omp parallel num_threads(threads_)
-  force_part(static_cast<std::size_t>(omp_get_thread_num()),
-             static_cast<std::size_t>(omp_get_num_threads()));
+    force_part(static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads()));
+  }
   finish_forces();
 }
 

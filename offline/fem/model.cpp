@@ -245,56 +245,65 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
   std::fill(fx_.begin(), fx_.end(), 0.0);
   std::fill(fy_.begin(), fy_.end(), 0.0);
   const bool parallel = geom_.size() >= 512 && omp_get_max_threads() > 1;
-#pragma omp parallel if (parallel)
+  // By colour groups (each element's nodes written by one thread of a group), so every node sums
+  // in the same order on any thread count. Serial: no parallel region (libgomp's barriers make a
+  // futex call per group even in a team of one).
+  if (!parallel) {
+    for (const std::vector<std::uint32_t>& group : colours_)
+      for (std::uint32_t e : group) element_internal(e, dux, duy, update);
+    return;
+  }
+#pragma omp parallel
   for (const std::vector<std::uint32_t>& group : colours_) {
 #pragma omp for schedule(static)
-  for (std::size_t gi = 0; gi < group.size(); ++gi) {
-    const std::size_t e = group[gi];
-    const auto& nd = mesh_.elements[e];
-    const ElemGeom& g = geom_[e];
-    const auto& bbx = g.bbx;
-    const auto& bby = g.bby;
-    double ux[4], uy[4];
-    if (update) {
-      for (int a = 0; a < 4; ++a) {
-        ux[a] = dux[nd[a]];
-        uy[a] = duy[nd[a]];
-      }
-    }
-    double evbar = 0.0;
-    if (update)
-      for (int a = 0; a < 4; ++a) evbar += bbx[a] * ux[a] + bby[a] * uy[a];
-    double f[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (int q = 0; q < 4; ++q) {
-      StressPoint& p = gp_[4 * e + static_cast<std::size_t>(q)];
-      if (update) {
-        double ex = 0, ey = 0, gxy = 0;
-        for (int a = 0; a < 4; ++a) {
-          ex += g.bx[q][a] * ux[a];
-          ey += g.by[q][a] * uy[a];
-          gxy += g.by[q][a] * ux[a] + g.bx[q][a] * uy[a];
-        }
-        const double corr = 0.5 * (evbar - (ex + ey));  // mean dilatation over the element
-        const std::array<double, 4> ep0 = p.ep;
-        if (update_stress(k_, p, ex + corr, ey + corr, gxy)) {
-          // Plastic work of the return: sigma_new : d(eps_p) (ep holds the xy tensor component).
-          plastic_work_[e] += g.w[q] * (p.s[0] * (p.ep[0] - ep0[0]) + p.s[1] * (p.ep[1] - ep0[1]) +
-                                        2.0 * p.s[2] * (p.ep[2] - ep0[2]) + p.s[3] * (p.ep[3] - ep0[3]));
-        }
-      }
-      const double sxx = p.s[0], syy = p.s[1], sxy = p.s[2], w = g.w[q];
-      for (int a = 0; a < 4; ++a) {
-        const double dx = g.bx[q][a] - bbx[a], dy = g.by[q][a] - bby[a];
-        f[2 * a] -= w * (g.bx[q][a] * sxx + g.by[q][a] * sxy - 0.5 * dx * (sxx + syy));
-        f[2 * a + 1] -= w * (g.by[q][a] * syy + g.bx[q][a] * sxy - 0.5 * dy * (sxx + syy));
-      }
-    }
+  for (std::size_t gi = 0; gi < group.size(); ++gi) element_internal(group[gi], dux, duy, update);
+  }  // the implicit barrier of each group's loop separates the groups
+}
+
+void Model::element_internal(std::size_t e, const std::vector<double>& dux, const std::vector<double>& duy, bool update) {
+  const auto& nd = mesh_.elements[e];
+  const ElemGeom& g = geom_[e];
+  const auto& bbx = g.bbx;
+  const auto& bby = g.bby;
+  double ux[4], uy[4];
+  if (update) {
     for (int a = 0; a < 4; ++a) {
-      fx_[nd[a]] += f[2 * a];
-      fy_[nd[a]] += f[2 * a + 1];
+      ux[a] = dux[nd[a]];
+      uy[a] = duy[nd[a]];
     }
   }
-  }  // the implicit barrier of each group's loop separates the groups
+  double evbar = 0.0;
+  if (update)
+    for (int a = 0; a < 4; ++a) evbar += bbx[a] * ux[a] + bby[a] * uy[a];
+  double f[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  for (int q = 0; q < 4; ++q) {
+    StressPoint& p = gp_[4 * e + static_cast<std::size_t>(q)];
+    if (update) {
+      double ex = 0, ey = 0, gxy = 0;
+      for (int a = 0; a < 4; ++a) {
+        ex += g.bx[q][a] * ux[a];
+        ey += g.by[q][a] * uy[a];
+        gxy += g.by[q][a] * ux[a] + g.bx[q][a] * uy[a];
+      }
+      const double corr = 0.5 * (evbar - (ex + ey));  // mean dilatation over the element
+      const std::array<double, 4> ep0 = p.ep;
+      if (update_stress(k_, p, ex + corr, ey + corr, gxy)) {
+        // Plastic work of the return: sigma_new : d(eps_p) (ep holds the xy tensor component).
+        plastic_work_[e] += g.w[q] * (p.s[0] * (p.ep[0] - ep0[0]) + p.s[1] * (p.ep[1] - ep0[1]) +
+                                      2.0 * p.s[2] * (p.ep[2] - ep0[2]) + p.s[3] * (p.ep[3] - ep0[3]));
+      }
+    }
+    const double sxx = p.s[0], syy = p.s[1], sxy = p.s[2], w = g.w[q];
+    for (int a = 0; a < 4; ++a) {
+      const double dx = g.bx[q][a] - bbx[a], dy = g.by[q][a] - bby[a];
+      f[2 * a] -= w * (g.bx[q][a] * sxx + g.by[q][a] * sxy - 0.5 * dx * (sxx + syy));
+      f[2 * a + 1] -= w * (g.by[q][a] * syy + g.bx[q][a] * sxy - 0.5 * dy * (sxx + syy));
+    }
+  }
+  for (int a = 0; a < 4; ++a) {
+    fx_[nd[a]] += f[2 * a];
+    fy_[nd[a]] += f[2 * a + 1];
+  }
 }
 
 void Model::strain_from_displacement(const std::vector<double>& dux, const std::vector<double>& duy) {

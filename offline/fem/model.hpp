@@ -186,6 +186,7 @@ class Model {
   template <class Self, class IO>
   static void state_io(Self& m, IO& io);  // the checkpointed members, one list for save and load
   void compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update);
+  void element_internal(std::size_t e, const std::vector<double>& dux, const std::vector<double>& duy, bool update);
   void apply_edges(bool static_stage);
   Mesh mesh_;
   Material mat_;
