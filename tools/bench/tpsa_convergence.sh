@@ -2,7 +2,7 @@
 # Convergence of the coupled TPSA model's numerics: settlement and breakage at cycle N with the
 # default steps per cycle, with twice as many, and without mass scaling (at the steps per cycle
 # that makes scaling unnecessary), each as an ensemble. Usage:
-#   [ENSEMBLE=n | SKINS="0.0003 0.0006 ..."] [JOBS=2] [SETTINGS="default double unscaled"]
+#   [ENSEMBLE=n | SKINS="0.0003 0.0006 ..."] [JITTER=f] [JOBS=2] [SETTINGS="default double unscaled"]
 #   tools/bench/tpsa_convergence.sh [TRACK.toml] [N]
 # Default: the reduced model of the sim test (small sample prepared here), N = 20, ENSEMBLE=1.
 # For the reference (docs/tpsa.md):
@@ -20,8 +20,12 @@
 # error: unpaired, sqrt(s1^2/n1 + s2^2/n2), and paired by skin (every setting runs the same skins:
 # the mean of the per-skin differences and its standard error s_d/sqrt(n)). SETTINGS: the
 # settings to run (a subset of "default double unscaled"; the unscaled is the costliest, ~5x the
-# default's time). A run starts afresh (OUT is emptied) unless RESUME=1, which goes on with the
-# campaigns of the same arguments. REPORT=1 runs nothing: it prints the report of the runs
+# default's time). JITTER=f (for example 0.02): each run's steps per cycle drawn, with its skin,
+# from a Latin hypercube between the setting's and f above it. Without mass scaling the skin alone
+# changes only the summation order and the rebuild times, and over a few cycles runs of one dt
+# then stay alike: on the reduced model at N = 5, 24 skins at one dt gave a standard error of
+# 1 %, while dt 1-4 % apart moved the mean by 15-25 % (docs/tpsa.md). A run starts afresh (OUT
+# is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments. REPORT=1 runs nothing: it prints the report of the runs
 # finished so far in OUT (while the campaigns run, or after they were stopped).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -33,6 +37,9 @@ for c in $settings; do
   case $c in default | double | unscaled) ;; *) echo "SETTINGS: \"$c\": expected default, double or unscaled" >&2; exit 2 ;; esac
 done
 ensemble=${ENSEMBLE:-1}
+jitter=${JITTER:-0}
+awk -v j="$jitter" 'BEGIN { exit !(j + 0 == j && j >= 0 && j <= 0.2) }' || { echo "JITTER=$jitter: expected a fraction in [0, 0.2] (0.02: steps per cycle up to 2 % above the setting's)" >&2; exit 2; }
+[ "$jitter" = 0 ] || [ "$ensemble" -gt 1 ] || { echo "JITTER needs ENSEMBLE > 1" >&2; exit 2; }
 out=${OUT:-$root/out/bench/tpsa_convergence}
 # Emptied for a fresh start only when it is this bench's own directory (or empty).
 report_only=${REPORT:-0}
@@ -114,16 +121,37 @@ if [[ " $settings " == *" unscaled "* ]] && ! probe "$out/track_unscaled.toml" "
 fi
 values=$(printf '%s\n' $skins | paste -sd, -)
 for c in $settings; do
+  if [ "$jitter" != 0 ]; then
+    # Jittered: a Latin hypercube of ENSEMBLE points over the skins' range and steps per cycle
+    # from the setting's own to JITTER above it (the same seed, so every setting has the same
+    # skins and the same relative jitter: pairs by skin still pair).
+    base=$(sed -n 's/^steps_per_cycle = \([0-9]*\)$/\1/p' "$out/track_$c.toml" | head -1)
+    hi=$(awk -v b="$base" -v j="$jitter" 'BEGIN { d = int(b * j + 0.5); if (d < 1) d = 1; printf "%d", b + d }')
+    smin=$(printf '%s\n' $skins | sort -g | head -1); smax=$(printf '%s\n' $skins | sort -g | tail -1)
+    design="design = \"lhs\"
+points = $ensemble
+seed = 1
+[[vary]]
+key = \"numerics.skin\"
+min = $smin
+max = $smax
+[[vary]]
+key = \"numerics.steps_per_cycle\"
+min = $base
+max = $hi"
+  else
+    design="design = \"grid\"
+[[vary]]
+key = \"numerics.skin\"
+values = [$values]"
+  fi
   cat > "$out/plan_$c.toml" <<EOF
 name = "conv_$c"
 track = "track_$c.toml"
 cycles = $cycles
-design = "grid"
 threads = 1
 checkpoint_every = $(( cycles > 50 ? 50 : cycles ))
-[[vary]]
-key = "numerics.skin"
-values = [$values]
+$design
 EOF
   echo "$c: $(printf '%s\n' $skins | wc -l) run(s) of $cycles cycles, $jobs at a time" >&2
   "$exe" campaign --plan "$out/plan_$c.toml" --db "$db" --jobs "$jobs" --quiet > "$out/campaign_$c.txt" 2>&1 ||
