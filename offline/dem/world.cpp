@@ -172,8 +172,9 @@ void World::setup() {
   setup_bonds_ = bonds.size();
 }
 
-// One parallel region per step: integrate, (serially) book-keep and rebuild if needed, then the
-// force pass. Exceptions may not cross the region, so a blow-up is flagged and raised after it.
+// One parallel region per step (none on one thread): integrate, (serially) book-keep and rebuild
+// if needed, then the force pass. Exceptions may not cross the region, so a blow-up is flagged
+// and raised after it.
 void World::step() {
   const bool prof = settings.profile;
   ProfileClock clock(prof);
@@ -194,8 +195,8 @@ void World::step() {
     if (finite) force_part(t, T, t == 0 ? &clock : nullptr);
   };
   // One thread: no parallel region. libgomp's barriers wake their team with a futex call even
-  // when the team is one thread (about 9 a step with the FE's); orphaned, the barrier and single
-  // above are no-ops. The arithmetic is the same either way.
+  // when the team is one thread (about 9 a step with the FE's); orphaned, the barrier above is a
+  // no-op and the single runs its block on the one thread. The arithmetic is the same either way.
   if (threads_ == 1) {
     part(0, 1);
   } else {

@@ -12,7 +12,8 @@
 # the rebuild times and so every grain collapse's timing; one run's settlement at N = 20 moves by
 # about 25 % (s.d.) with it on the reference model, more than the settings differ (docs/tpsa.md).
 # ENSEMBLE=n runs each setting once per skin, n skins from 0.67 to 2.2 times the automatic one
-# (SKINS: the skins themselves, m). Each setting is a `campaign` (grid over numerics.skin), so the
+# (SKINS: the skins themselves, m). Each setting is a `campaign` (a grid over numerics.skin, or with
+# JITTER a hypercube over the skin and the steps per cycle), so the
 # runs go JOBS at a time, one thread each, into one results database; rerun to resume.
 # Printed: each setting's mean and standard deviation (with, averaged from cycle 2 on, the peak
 # contact force and the plate's push at peak and trough: where an inertial bias shows), and against
@@ -20,13 +21,15 @@
 # error: unpaired, sqrt(s1^2/n1 + s2^2/n2), and paired by skin (every setting runs the same skins:
 # the mean of the per-skin differences and its standard error s_d/sqrt(n)). SETTINGS: the
 # settings to run (a subset of "default double unscaled"; the unscaled is the costliest, ~5x the
-# default's time). JITTER=f (for example 0.02): each run's steps per cycle drawn, with its skin,
-# from a Latin hypercube between the setting's and f above it. Without mass scaling the skin alone
+# default's time). JITTER=f (for example 0.02): each run's skin and steps per cycle drawn from a
+# Latin hypercube, the steps over f of the setting's, centred on it (the unscaled setting's from
+# it upwards: it is at its stable limit over 0.8). Without mass scaling the skin alone
 # changes only the summation order and the rebuild times, and over a few cycles runs of one dt
 # then stay alike: on the reduced model at N = 5, 24 skins at one dt gave a standard error of
-# 1 %, while dt 1-4 % apart moved the mean by 15-25 % (docs/tpsa.md). A run starts afresh (OUT
-# is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments. REPORT=1 runs nothing: it prints the report of the runs
-# finished so far in OUT (while the campaigns run, or after they were stopped).
+# 1 %, while dt 1-4 % apart moved the mean by up to 28 % (docs/tpsa.md). A run starts afresh (OUT
+# is emptied) unless RESUME=1, which goes on with the campaigns of the same arguments. REPORT=1
+# runs nothing: it prints the report of the runs finished so far in OUT (while the campaigns run,
+# or after they were stopped).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 exe=${TS_EXE:-$root/build/offline/cli/tracksettle-offline}
@@ -38,8 +41,12 @@ for c in $settings; do
 done
 ensemble=${ENSEMBLE:-1}
 jitter=${JITTER:-0}
-awk -v j="$jitter" 'BEGIN { exit !(j + 0 == j && j >= 0 && j <= 0.2) }' || { echo "JITTER=$jitter: expected a fraction in [0, 0.2] (0.02: steps per cycle up to 2 % above the setting's)" >&2; exit 2; }
-[ "$jitter" = 0 ] || [ "$ensemble" -gt 1 ] || { echo "JITTER needs ENSEMBLE > 1" >&2; exit 2; }
+awk -v j="$jitter" 'BEGIN { exit !(j + 0 == j && j >= 0 && j <= 0.2) }' || { echo "JITTER=$jitter: expected a fraction in [0, 0.2] (0.02: steps per cycle spread over 2 % about the setting's)" >&2; exit 2; }
+jitter=$(awk -v j="$jitter" 'BEGIN { printf "%g", j + 0 }')  # 0.0, 0e0: off
+if [ "$jitter" != 0 ]; then
+  [ -z "${SKINS:-}" ] || { echo "JITTER draws the skins from the range the probe gives; it cannot be combined with SKINS" >&2; exit 2; }
+  [ "$ensemble" -gt 1 ] || { echo "JITTER needs ENSEMBLE > 1" >&2; exit 2; }
+fi
 out=${OUT:-$root/out/bench/tpsa_convergence}
 # Emptied for a fresh start only when it is this bench's own directory (or empty).
 report_only=${REPORT:-0}
@@ -123,10 +130,13 @@ values=$(printf '%s\n' $skins | paste -sd, -)
 for c in $settings; do
   if [ "$jitter" != 0 ]; then
     # Jittered: a Latin hypercube of ENSEMBLE points over the skins' range and steps per cycle
-    # from the setting's own to JITTER above it (the same seed, so every setting has the same
-    # skins and the same relative jitter: pairs by skin still pair).
+    # spread over JITTER of the setting's, centred on it, but for the unscaled setting upwards
+    # from it (its steps are the stable limit over 0.8); the same seed, so every setting has the
+    # same skins and the same relative jitter: pairs by skin still pair.
     base=$(sed -n 's/^steps_per_cycle = \([0-9]*\)$/\1/p' "$out/track_$c.toml" | head -1)
-    hi=$(awk -v b="$base" -v j="$jitter" 'BEGIN { d = int(b * j + 0.5); if (d < 1) d = 1; printf "%d", b + d }')
+    lo_share=0.5; [ "$c" = unscaled ] && lo_share=0
+    lo=$(awk -v b="$base" -v j="$jitter" -v l="$lo_share" 'BEGIN { printf "%d", b - int(b * j * l + 0.5) }')
+    hi=$(awk -v b="$base" -v j="$jitter" -v l="$lo_share" 'BEGIN { d = int(b * j * (1 - l) + 0.5); if (d < 1) d = 1; printf "%d", b + d }')
     smin=$(printf '%s\n' $skins | sort -g | head -1); smax=$(printf '%s\n' $skins | sort -g | tail -1)
     design="design = \"lhs\"
 points = $ensemble
@@ -137,7 +147,7 @@ min = $smin
 max = $smax
 [[vary]]
 key = \"numerics.steps_per_cycle\"
-min = $base
+min = $lo
 max = $hi"
   else
     design="design = \"grid\"
