@@ -244,7 +244,8 @@ void Model::set_initial_stress(const std::array<double, 4>& s) {
 void Model::compute_internal(const std::vector<double>& dux, const std::vector<double>& duy, bool update) {
   std::fill(fx_.begin(), fx_.end(), 0.0);
   std::fill(fy_.begin(), fy_.end(), 0.0);
-  const bool parallel = geom_.size() >= 512 && omp_get_max_threads() > 1;
+  const int team = threads_ > 0 ? threads_ : omp_get_max_threads();
+  const bool parallel = geom_.size() >= 512 && team > 1;
   // By colour groups (each element's nodes written by one thread of a group), so every node sums
   // in the same order on any thread count. Serial: no parallel region (libgomp's barriers make a
   // futex call per group even in a team of one).
@@ -253,7 +254,7 @@ void Model::compute_internal(const std::vector<double>& dux, const std::vector<d
       for (std::uint32_t e : group) element_internal(e, dux, duy, update);
     return;
   }
-#pragma omp parallel
+#pragma omp parallel num_threads(team)
   for (const std::vector<std::uint32_t>& group : colours_) {
 #pragma omp for schedule(static)
   for (std::size_t gi = 0; gi < group.size(); ++gi) element_internal(group[gi], dux, duy, update);

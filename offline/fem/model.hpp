@@ -91,6 +91,9 @@ class Model {
   void set_edges(EdgeBc left, EdgeBc right, EdgeBc bottom, EdgeBc top = EdgeBc::Free);
   void add_load(const Load& l);
   void set_gravity(double gx, double gy) { gravity_ = {gx, gy}; }
+  // OpenMP threads for the internal forces of a mesh of 512 elements or more (smaller meshes sum
+  // serially); 0: OpenMP's default. The sums are the same bit for bit on any count.
+  void set_threads(int threads) { threads_ = threads > 0 ? threads : 0; }
 
   // Stable time step: safety x min over elements of (area / longest diagonal) / V_p, and over
   // nodes with extra stiffness k of 2 sqrt(m / (k_elements + k)) x safety.
@@ -220,6 +223,7 @@ class Model {
   double static_ratio_ = 0.0;
   double time_ = 0.0;
   std::int64_t steps_ = 0;
+  int threads_ = 0;  // set_threads
   std::vector<double> dux_, duy_;
   EnergyLedger ledger_;             // accumulated terms (kinetic, strain: evaluated in energy())
   std::vector<double> plastic_work_;  // per element, accumulated (no race in the colour loop)

@@ -157,6 +157,7 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   } catch (const std::invalid_argument& e) {
     throw io::InputError(c.sample + ": " + e.what());
   }
+  fe_->set_threads(w.threads());  // the run's thread count, as the DEM resolved it
   if (!c.mass_scaling && dt_ > w.dt_estimate())
     fail("numerics.steps_per_cycle = " + std::to_string(c.steps_per_cycle),
          "dt = " + io::format_number(dt_) + " s exceeds the DEM stable step " + io::format_number(w.dt_estimate()) +
