@@ -5,8 +5,8 @@
 // blow-up report), world_parameters.cpp (contact parameter tables, stable-step estimate),
 // checkpoint.cpp (save/load).
 #include "dem/world.hpp"
+#include "dem/world_detail.hpp"
 
-#include <omp.h>
 
 #include <algorithm>
 #include <climits>
@@ -194,15 +194,7 @@ void World::step() {
     }
     if (finite) force_part(t, T, t == 0 ? &clock : nullptr);
   };
-  // One thread: no parallel region. libgomp's barriers wake their team with a futex call even
-  // when the team is one thread (about 9 a step with the FE's); orphaned, the barrier above is a
-  // no-op and the single runs its block on the one thread. The arithmetic is the same either way.
-  if (threads_ == 1) {
-    part(0, 1);
-  } else {
-#pragma omp parallel num_threads(threads_)
-    part(static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads()));
-  }
+  detail::in_team(threads_, part);
   if (!finite) report_blow_up();
   finish_forces();
   clock.lap(profile.finish);

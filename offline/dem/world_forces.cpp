@@ -1,7 +1,6 @@
 // World: the force pass. Pair, wall and bond kernels each compute a contact's force once into
 // per-contact slots; the gather sums them per disc in a fixed order (deterministic for any
 // thread count); the serial finish books energies, wall resultants and bond-break events.
-#include <omp.h>
 
 #include <algorithm>
 #include <array>
@@ -11,6 +10,7 @@
 
 #include "dem/contact_law.hpp"
 #include "dem/world.hpp"
+#include "dem/world_detail.hpp"
 
 namespace ts::dem {
 namespace {
@@ -502,12 +502,7 @@ void World::gather_forces(std::size_t begin, std::size_t end) {
 
 void World::compute_forces() {
   increment_dt_ = 0.0;
-  if (threads_ == 1) {
-    force_part(0, 1);  // no parallel region (World::step)
-  } else {
-#pragma omp parallel num_threads(threads_)
-    force_part(static_cast<std::size_t>(omp_get_thread_num()), static_cast<std::size_t>(omp_get_num_threads()));
-  }
+  detail::in_team(threads_, [this](std::size_t t, std::size_t T) { force_part(t, T); });
   finish_forces();
 }
 
