@@ -81,6 +81,10 @@ if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_test(NAME sim:lost
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim/sim_lost_test.sh $<TARGET_FILE:tracksettle-offline> ${CMAKE_CURRENT_BINARY_DIR}/sim_lost_out)
   set_tests_properties(sim:cli sim:kill sim:lost PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # The convergence bench's refusals of bad settings (no run: it stops before any work).
+  add_test(NAME bench:convergence_args
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench/tpsa_convergence_args_test.sh ${CMAKE_CURRENT_BINARY_DIR}/bench_args_out)
+  set_tests_properties(bench:convergence_args PROPERTIES TIMEOUT 60)
   # The demo's reduced variant, end to end (no deps or build step: ctest runs on a built tree).
   add_test(NAME demo:quick COMMAND ${PROJECT_SOURCE_DIR}/tools/demo.sh --quick ${CMAKE_CURRENT_BINARY_DIR}/demo_quick)
   set_tests_properties(demo:quick PROPERTIES TIMEOUT 600

@@ -7,12 +7,9 @@
 # bad configs exit 2 naming the key, and the chain sim -> fit --db -> tracksettle-runtime works
 # with no lab data.
 set -uo pipefail
+source "$(dirname "$0")/reduced_sample.sh"
 exe=$1; runtime=$2; traffic=$3; dir=$4
-examples=$(cd "$(dirname "$0")/../../offline/examples" && pwd)
-rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
-fail() { echo "FAIL: $*"; exit 1; }
-export OMP_NUM_THREADS=1
-"$exe" sample --config "$examples/small_sample.toml" --out sample --quiet --no-vtk > /dev/null || fail "sample exit $?"
+reduced_sample "$exe" "$dir"
 cp "$examples/reduced_track.toml" track.toml
 "$exe" sim --config track.toml --out a --quiet > a.txt || fail "sim exit $?"
 for f in cycles.csv hysteresis.csv energy.csv run.json results.sqlite settlement.svg settlement_log.svg breakage.svg hysteresis.svg \

@@ -5,11 +5,9 @@
 # each kill no CSV holds a torn row and the database opens.
 set -euo pipefail
 source "$(dirname "$0")/../cli/torn_rows.sh"
+source "$(dirname "$0")/reduced_sample.sh"
 exe=$1; out=$2
-examples=$(cd "$(dirname "$0")/../../offline/examples" && pwd)
-rm -rf "$out"; mkdir -p "$out"; cd "$out"
-export OMP_NUM_THREADS=1
-"$exe" sample --config "$examples/small_sample.toml" --out sample --quiet --no-vtk > /dev/null
+reduced_sample "$exe" "$out"
 # The reduced model, run long enough (60 cycles, a few seconds) to be killed many times.
 sed -e 's/^cycles = 8$/cycles = 60/' -e 's/^snapshots = .*/snapshots = [30, 60]/' -e 's/^hysteresis = .*/hysteresis = [1, 30, 60]/' \
   "$examples/reduced_track.toml" > track.toml

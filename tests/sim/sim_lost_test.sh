@@ -9,43 +9,20 @@
 # as a break (cycles.csv broken_bonds = run.json's breaks); and a run stopped before the pair's
 # loss and resumed twice crosses it bit for bit.
 set -uo pipefail
+source "$(dirname "$0")/reduced_sample.sh"
 exe=$1; dir=$2
-examples=$(cd "$(dirname "$0")/../../offline/examples" && pwd)
-rm -rf "$dir"; mkdir -p "$dir"; cd "$dir"
-fail() { echo "FAIL: $*"; exit 1; }
-export OMP_NUM_THREADS=1
-"$exe" sample --config "$examples/small_sample.toml" --out sample --quiet --no-vtk > /dev/null || fail "sample exit $?"
+reduced_sample "$exe" "$dir"
 cp "$examples/reduced_track.toml" track.toml
 # The box spans x = 0..0.4 m; the domain 0.5 box widths beyond it on each side and down to two
 # of the largest radii below the FE base (tpsa_model.cpp). The discs start at mid-height outside
 # the walls, moving up at 2 and 3 m/s (below the domain's top), and fall outside the FE zone.
+# disc ID X VY [GRAIN]: a 10 mm, 0.5 kg disc at mid-height (y = 0.05 m).
+disc() {
+  printf '[[disc]]\nid = %s\nx = %s\ny = 0.05\nr = 0.01\nmaterial = "ballast"\nmass = 0.5\nvy = %s\n' "$1" "$2" "$3"
+  [ -z "${4:-}" ] || printf 'grain = %s\n' "$4"
+}
+{ disc 1000 -0.1 2.0; disc 1001 0.5 3.0 999; disc 1002 0.52 3.0 999; } >> sample/sample.toml
 cat >> sample/sample.toml <<'TOML'
-[[disc]]
-id = 1000
-x = -0.1
-y = 0.05
-r = 0.01
-material = "ballast"
-mass = 0.5
-vy = 2.0
-[[disc]]
-id = 1001
-x = 0.5
-y = 0.05
-r = 0.01
-material = "ballast"
-mass = 0.5
-vy = 3.0
-grain = 999
-[[disc]]
-id = 1002
-x = 0.52
-y = 0.05
-r = 0.01
-material = "ballast"
-mass = 0.5
-vy = 3.0
-grain = 999
 [[bond]]
 a = 1001
 b = 1002
