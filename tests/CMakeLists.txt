@@ -1,6 +1,6 @@
 if(NOT TRACKSETTLE_RUNTIME_ONLY)
   add_executable(test_dem main.cpp dem/test_contact.cpp dem/test_neighbor.cpp
-    dem/test_energy.cpp dem/test_threads.cpp dem/test_scene.cpp dem/test_bonds.cpp dem/test_clumps.cpp dem/test_servo.cpp dem/test_rolling.cpp dem/test_law.cpp dem/test_domain.cpp dem/test_surface.cpp)
+    dem/test_energy.cpp dem/test_threads.cpp dem/test_scene.cpp dem/test_bonds.cpp dem/test_clumps.cpp dem/test_servo.cpp dem/test_rolling.cpp dem/test_law.cpp dem/test_domain.cpp dem/test_surface.cpp dem/test_adaptive_skin.cpp)
   target_link_libraries(test_dem PRIVATE ts_dem Catch2::Catch2 ts_warnings ts_native)
   # Tests run two at a time on a 2-core machine: OpenMP threads must not spin while waiting, or
 # two oversubscribed tests slow each other down many times over.

@@ -11,7 +11,7 @@ template <class Self, class IO>
 void World::state_io(Self& w, IO& io) {
   auto& d = w.discs;
   for (auto* v : {&d.x, &d.y, &d.vx, &d.vy, &d.omega, &d.theta, &d.fx, &d.fy, &d.moment, &d.radius, &d.mass, &d.inertia,
-                  &d.inv_mass, &d.inv_inertia, &d.x_build, &d.y_build, &d.ext_fx, &d.ext_fy, &d.ext_m})
+                  &d.inv_mass, &d.inv_inertia, &d.x_build, &d.y_build, &d.skin_extra, &d.ext_fx, &d.ext_fy, &d.ext_m})
     io.same(*v, "disc");
   io.same(d.material, "disc");
   io.same(d.fixed, "disc");
@@ -80,7 +80,8 @@ void World::load(std::istream& in) {
   if (!initialized_) throw std::runtime_error("checkpoint: load into an initialized world of the same scene");
   io::BinaryReader r{in};
   state_io(*this, r);
-  wwin_.assign(wall_pairs_.size(), 0);  // derived in each force pass (surface_winners), sized as the lists
+  wwin_.assign(wall_pairs_.size(), 0);
+  index_grown();  // derived in each force pass (surface_winners), sized as the lists
 }
 
 }  // namespace ts::dem

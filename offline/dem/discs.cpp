@@ -15,7 +15,7 @@ void apply(std::vector<T>& v, const std::vector<std::int32_t>& order, std::vecto
 void Discs::permute(const std::vector<std::int32_t>& order) {
   std::vector<double> d;
   for (auto* a : {&x, &y, &vx, &vy, &omega, &theta, &fx, &fy, &moment, &radius, &mass, &inertia,
-                  &inv_mass, &inv_inertia, &x_build, &y_build, &ext_fx, &ext_fy, &ext_m}) {
+                  &inv_mass, &inv_inertia, &x_build, &y_build, &skin_extra, &ext_fx, &ext_fy, &ext_m}) {
     apply(*a, order, d);
   }
   std::vector<std::int32_t> i32;

@@ -31,6 +31,10 @@ struct Discs {
   std::vector<std::int64_t> grain;  // grain (cluster or clump) id for output; -1 = none
   // Reference positions at the last neighbour-list build (displacement criterion).
   std::vector<double> x_build, y_build;
+  // The disc's own reach beyond the skin (m) at the last build (SolverSettings::adaptive_skin):
+  // its pairs are listed to a gap of skin + its extra + the partner's, and it may move its
+  // extra further before a rebuild. 0 for most discs.
+  std::vector<double> skin_extra;
   // External loads (N, N m) applied every step on top of contacts and gravity (loading plates,
   // force histories, tip loads); ignored on fixed discs.
   std::vector<double> ext_fx, ext_fy, ext_m;
@@ -63,6 +67,7 @@ struct Discs {
     clump.push_back(-1);
     x_build.push_back(px);
     y_build.push_back(py);
+    skin_extra.push_back(0.0);
     ext_fx.push_back(0.0);
     ext_fy.push_back(0.0);
     ext_m.push_back(0.0);

@@ -33,6 +33,9 @@ double segment_distance2(double px, double py, const Wall& w) {
   return qx * qx + qy * qy;
 }
 
+// The radius a disc is searched with: its own plus its extra reach.
+inline double reach_radius(const Discs& d, std::size_t i) { return d.radius[i] + d.skin_extra[i]; }
+
 }  // namespace
 
 void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) {
@@ -40,8 +43,8 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   double rmin = 1e300, rmax = 0.0;
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (std::size_t i = 0; i < n; ++i) {
-    rmin = std::min(rmin, d.radius[i]);
-    rmax = std::max(rmax, d.radius[i]);
+    rmin = std::min(rmin, reach_radius(d, i));
+    rmax = std::max(rmax, reach_radius(d, i));
     if (d.fixed[i] == kLostDisc) continue;  // retired where it left: no contacts, not in the grid's extent
     xmin = std::min(xmin, d.x[i]);
     xmax = std::max(xmax, d.x[i]);
@@ -59,10 +62,10 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
   for (std::size_t i = 0; i < n; ++i) {
     int l = n_levels == 1 ? 0
                           : std::min(n_levels - 1,
-                                     static_cast<int>(std::floor(std::log2(d.radius[i] / rmin))));
+                                     static_cast<int>(std::floor(std::log2(reach_radius(d, i) / rmin))));
     level_of_[i] = l;
     levels_[static_cast<std::size_t>(l)].rmax =
-        std::max(levels_[static_cast<std::size_t>(l)].rmax, d.radius[i]);
+        std::max(levels_[static_cast<std::size_t>(l)].rmax, reach_radius(d, i));
   }
   // Count members per level to cap grid sizes.
   std::vector<std::size_t> members(static_cast<std::size_t>(n_levels), 0);
@@ -126,6 +129,7 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
     L.x.resize(m);
     L.y.resize(m);
     L.r.resize(m);
+    L.extra.resize(m);
     L.fixed1.resize(m);
     L.clump.resize(m);
     // A half stencil needs each neighbour cell distinct from the cell itself and from the
@@ -149,7 +153,8 @@ void NeighborSearch::bin(const Discs& d, const PeriodicCell& cell, double skin) 
     L.items[q] = static_cast<std::int32_t>(i);
     L.x[q] = d.x[i];
     L.y[q] = d.y[i];
-    L.r[q] = d.radius[i];
+    L.r[q] = reach_radius(d, i);
+    L.extra[q] = d.skin_extra[i];
     L.fixed1[q] = d.fixed[i] == 1 ? 1 : 0;
     L.clump[q] = d.clump[i];
     slot_of_[i] = static_cast<std::int32_t>(q);
@@ -167,7 +172,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   // One candidate range [q0, q1) of level L against disc i: every pair within the skin.
   auto scan = [&](std::vector<std::uint64_t>& found, std::vector<std::uint8_t>& found_image, std::size_t i, const Level& L,
                   std::int32_t q0, std::int32_t q1, bool fixed_i, std::int32_t clump_i, double xi, double yi,
-                  double ri) __attribute__((always_inline)) {
+                  double ri, double ei) __attribute__((always_inline)) {
     for (std::int32_t q = q0; q < q1; ++q) {
       const std::size_t qu = static_cast<std::size_t>(q);
       if (fixed_i && L.fixed1[qu]) continue;
@@ -182,7 +187,10 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       const std::size_t j = static_cast<std::size_t>(L.items[qu]);
       const std::uint64_t lo = std::min(i, j), hi = std::max(i, j);
       found.push_back(lo << 32 | hi);
-      found_image.push_back(i < j ? image_code(kx, ky) : image_code(-kx, -ky));
+      // Bit 7: listed only for the extra reach (its gap is beyond the skin).
+      const double ej = L.extra[qu], base = cut - ei - ej;
+      const std::uint8_t beyond = (ei > 0.0 || ej > 0.0) && dx * dx + dy * dy >= base * base ? 0x80 : 0;
+      found_image.push_back(static_cast<std::uint8_t>((i < j ? image_code(kx, ky) : image_code(-kx, -ky)) | beyond));
     }
   };
   // The forward half of the 3 x 3 stencil: with the cell itself (the items after the disc), every
@@ -202,7 +210,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
     bi.clear();
   for (std::size_t i = blk * n / blocks; i < (blk + 1) * n / blocks; ++i) {
     const int a = level_of_[i];
-    const double xi = d.x[i], yi = d.y[i], ri = d.radius[i];
+    const double xi = d.x[i], yi = d.y[i], ri = reach_radius(d, i), ei = d.skin_extra[i];
     if (d.fixed[i] == kLostDisc) continue;
     const bool fixed_i = d.fixed[i] == 1;
     const std::int32_t clump_i = d.clump[i];
@@ -212,7 +220,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
       if (static_cast<int>(b) == a && L.half) {
         const int c = cell_of_[i];
         const int cx = c % L.nx, cy = c / L.nx;
-        scan(bf, bi, i, L, slot_of_[i] + 1, L.cell_start[static_cast<std::size_t>(c) + 1], fixed_i, clump_i, xi, yi, ri);
+        scan(bf, bi, i, L, slot_of_[i] + 1, L.cell_start[static_cast<std::size_t>(c) + 1], fixed_i, clump_i, xi, yi, ri, ei);
         for (const auto& off : kForward) {
           int qx = cx + off[0], qy = cy + off[1];
           if (cell.px) qx = (qx + L.nx) % L.nx;
@@ -220,7 +228,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
           if (cell.py) qy = (qy + L.ny) % L.ny;
           else if (qy < 0 || qy >= L.ny) continue;
           const std::size_t cc = static_cast<std::size_t>(qx + L.nx * qy);
-          scan(bf, bi, i, L, L.cell_start[cc], L.cell_start[cc + 1], fixed_i, clump_i, xi, yi, ri);
+          scan(bf, bi, i, L, L.cell_start[cc], L.cell_start[cc + 1], fixed_i, clump_i, xi, yi, ri, ei);
         }
         continue;
       }
@@ -240,7 +248,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
         const int y0 = at(yi - reach, L.oy, L.cy, L.ny), y1 = at(yi + reach, L.oy, L.cy, L.ny);
         for (int qy = y0; qy <= y1; ++qy) {
           const std::size_t c0 = static_cast<std::size_t>(x0 + L.nx * qy), c1 = static_cast<std::size_t>(x1 + L.nx * qy);
-          scan(bf, bi, i, L, L.cell_start[c0], L.cell_start[c1 + 1], fixed_i, clump_i, xi, yi, ri);
+          scan(bf, bi, i, L, L.cell_start[c0], L.cell_start[c1 + 1], fixed_i, clump_i, xi, yi, ri, ei);
         }
         continue;
       }
@@ -259,11 +267,11 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
             // pairs with a later disc only.
             for (std::int32_t q = q0; q < q1; ++q) {
               if (static_cast<std::size_t>(L.items[static_cast<std::size_t>(q)]) > i)
-                scan(bf, bi, i, L, q, q + 1, fixed_i, clump_i, xi, yi, ri);
+                scan(bf, bi, i, L, q, q + 1, fixed_i, clump_i, xi, yi, ri, ei);
             }
             continue;
           }
-          scan(bf, bi, i, L, q0, q1, fixed_i, clump_i, xi, yi, ri);
+          scan(bf, bi, i, L, q0, q1, fixed_i, clump_i, xi, yi, ri, ei);
         }
       }
     }
@@ -290,6 +298,7 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
     }
   pairs.j.resize(total);
   pairs.image.resize(total);
+  pairs.beyond.resize(total);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t b0 = static_cast<std::size_t>(pairs.row_start[i]), b1 = static_cast<std::size_t>(pairs.row_start[i + 1]);
     // Insertion sort by the higher index (keys are unique; rows hold a few pairs).
@@ -306,7 +315,8 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
     }
     for (std::size_t k = b0; k < b1; ++k) {
       pairs.j[k] = static_cast<std::int32_t>(found_[k] & 0xffffffffu);
-      pairs.image[k] = found_image_[k];
+      pairs.image[k] = found_image_[k] & 0x7f;
+      pairs.beyond[k] = found_image_[k] >> 7;
     }
   }
 
@@ -316,10 +326,11 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   // grown by the largest reach (r_max + skin), overlaps; a disc tests the walls of its cell.
   wall_pairs.row_start.assign(n + 1, 0);
   wall_pairs.wall.clear();
+  wall_pairs.beyond.clear();
   wall_box_.resize(walls.size());
   double reach = skin, xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (std::size_t i = 0; i < n; ++i) {
-    reach = std::max(reach, d.radius[i] + skin);
+    reach = std::max(reach, reach_radius(d, i) + skin);
     if (d.fixed[i] == kLostDisc) continue;
     xmin = std::min(xmin, d.x[i]);
     xmax = std::max(xmax, d.x[i]);
@@ -359,14 +370,16 @@ void NeighborSearch::build(const Discs& d, const std::vector<Wall>& walls,
   // Within a cell the walls are in index order: each disc's candidates come out in index order.
   for (std::size_t i = 0; i < n; ++i) {
     if (d.fixed[i] != 1 && d.fixed[i] != kLostDisc) {
-      const double cut = d.radius[i] + skin, xi = d.x[i], yi = d.y[i];
+      const double cut = reach_radius(d, i) + skin, base = d.radius[i] + skin, xi = d.x[i], yi = d.y[i];
       const std::size_t c = static_cast<std::size_t>(gcell(xi, xmin, hx, gx) + gx * gcell(yi, ymin, hy, gy));
       for (std::int32_t k = wall_cell_start_[c]; k < wall_cell_start_[c + 1]; ++k) {
         const std::size_t w = static_cast<std::size_t>(wall_cells_[static_cast<std::size_t>(k)]);
         const WallBox& B = wall_box_[w];
         if (xi < B.xlo - cut || xi > B.xhi + cut || yi < B.ylo - cut || yi > B.yhi + cut) continue;
-        if (segment_distance2(xi, yi, walls[w]) < cut * cut) {
+        const double d2 = segment_distance2(xi, yi, walls[w]);
+        if (d2 < cut * cut) {
           wall_pairs.wall.push_back(static_cast<std::int32_t>(w));
+          wall_pairs.beyond.push_back(d2 >= base * base ? 1 : 0);
         }
       }
     }

@@ -25,6 +25,9 @@ struct PairTopology {
   std::vector<std::int32_t> row_start;
   std::vector<std::int32_t> j;
   std::vector<std::uint8_t> image;
+  // 1 where the pair is listed only for a disc's extra reach (Discs::skin_extra): its gap is
+  // beyond the skin. Set by each build (empty after a checkpoint load until the next one).
+  std::vector<std::uint8_t> beyond;
   std::size_t size() const { return j.size(); }
 };
 
@@ -32,12 +35,15 @@ struct PairTopology {
 struct WallTopology {
   std::vector<std::int32_t> row_start;
   std::vector<std::int32_t> wall;
+  std::vector<std::uint8_t> beyond;  // as PairTopology::beyond
   std::size_t size() const { return wall.size(); }
 };
 
 class NeighborSearch {
  public:
-  // Lists every pair whose gap is below `skin` (and every disc-wall pair likewise).
+  // Lists every pair whose gap is below `skin` (and every disc-wall pair likewise), the gap of
+  // a pair grown by both discs' Discs::skin_extra (a wall pair's by the disc's): a disc's
+  // extra reach acts as a larger radius in the search.
   // Fixed-fixed pairs are skipped (neither moves in response), and so are pairs inside one
   // rigid clump.
   void build(const Discs& discs, const std::vector<Wall>& walls, const PeriodicCell& cell,
@@ -54,7 +60,8 @@ class NeighborSearch {
     std::vector<std::int32_t> items;       // disc indices sorted by cell
     // The items' positions, radii, "fixed" flags and clumps, in the items' order: the search
     // scans a cell's candidates contiguously instead of gathering them from the disc arrays.
-    std::vector<double> x, y, r;
+    std::vector<double> x, y, r;  // r: the search radius, radius + skin_extra
+    std::vector<double> extra;      // skin_extra
     std::vector<std::uint8_t> fixed1;      // fixed == 1 (fixed-fixed pairs are skipped)
     std::vector<std::int32_t> clump;
     bool half = false;  // a half stencil serves this level's own pairs (no wrap onto itself)

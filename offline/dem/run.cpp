@@ -28,7 +28,7 @@ namespace {
 // break causes, driven degrees of freedom, clump loads and rolling-resistance history; layout 4
 // the stage runner's position before the world; layout 5 the ledger's mass_change term;
 // layout 6 its lost term and the discs the domain retired; 7 the walls' surface ids.
-constexpr char kMagic[9] = "TSDEMCK7";
+constexpr char kMagic[9] = "TSDEMCK8";
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& options) {

@@ -55,6 +55,8 @@ void read_solver(const Table& t, Scene& s) {
   }
   st.skin = t.number_or("skin", 0.0);
   if (st.skin < 0.0) t.fail("skin", "must be >= 0 (0 = automatic)");
+  st.adaptive_skin = t.number_or("adaptive_skin", 0.0);
+  if (!(st.adaptive_skin >= 0.0 && st.adaptive_skin <= 1000.0)) t.fail("adaptive_skin", "must be in [0, 1000] skins (0 = off)");
   if (t.has("domain")) {
     // Where free discs may be: one leaving it is retired (dem::Domain).
     const std::vector<double> d = t.numbers("domain");

@@ -182,6 +182,7 @@ void World::step() {
   clock.lap(profile.fixes);
   bool finite = true;
   if (dof_code_.size() != discs.size()) dof_code_.resize(discs.size());  // only when the disc count changed
+  if (plain_.size() != discs.size()) index_grown();
   auto part = [&](std::size_t t, std::size_t T) {
     integrate_part(t, T);
 #pragma omp barrier

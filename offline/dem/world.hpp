@@ -4,7 +4,8 @@
 //   1. integrate  v^{n+1/2} = v^{n-1/2} + dt (F^n + F_damp^n)/m,  x^{n+1} = x^n + dt v^{n+1/2}
 //      (the very first step is a half kick from the given v^0, so trajectories under constant
 //      force are exact);
-//   2. rebuild the Verlet list when 2 max|x - x_build| (+ wall motion) exceeds the skin;
+//   2. rebuild the Verlet list when 2 max(|x - x_build| - skin_extra) (+ wall motion) exceeds
+//      the skin (skin_extra: a disc's own extra reach, SolverSettings::adaptive_skin);
 //   3. contact forces F^{n+1} from positions x^{n+1} and velocities v^{n+1/2}.
 // So between steps positions and forces are synchronous; velocities are half a step behind and
 // sync_velocity() gives the synchronous value.
@@ -71,6 +72,15 @@ struct SolverSettings {
   double local_damping = 0.0;  // PFC local non-viscous damping coefficient alpha
   StiffnessMode stiffness_mode = StiffnessMode::Contact;
   double skin = 0.0;           // m; 0 = automatic (0.25 x the smallest radius)
+  // Per-disc extra reach (Discs::skin_extra), up to this many skins (0 = off): at each rebuild a
+  // disc gets the reach its displacement over the last interval asks for the time in which the
+  // bulk (the 90th percentile of the discs' displacements) moves half the skin, times 1.5, so a
+  // few fast discs (fragments rattling in a pore) no longer set the rebuild rate for all. Each
+  // pair is listed to a gap of skin + both extras, and a disc may move half the skin plus its
+  // extra: no contact is missed. Mass scaling counts only the pairs within the skin (the
+  // inertia does not depend on it). In a periodic cell no searched radius exceeds what the
+  // cell's minimum image allows.
+  double adaptive_skin = 0.0;
   // Density scaling for quasi-static runs only: inertial masses are raised so that the
   // automatic step equals mass_scaling_dt. It changes the dynamics (natural frequencies drop),
   // so never use it for wave, impact or cyclic-inertia studies. Gravity keeps the true mass.
@@ -395,7 +405,15 @@ class World {
   std::size_t setup_discs_ = 0, setup_clumps_ = 0, setup_bonds_ = 0;  // body counts at the last set-up
   std::size_t contacts_ = 0, wall_contacts_ = 0;
   double wall_power_ = 0.0;  // power delivered by walls to discs at the current step
+  // max_disp_: the largest displacement since the build beyond a disc's skin_extra.
   double max_disp_ = 0.0, max_wall_disp_ = 0.0;
+  // Discs with skin_extra > 0 (their displacement is checked in finish_integrate), and per disc
+  // 1.0, or 0.0 for those (the integration loop's maximum leaves them out).
+  std::vector<std::int32_t> grown_;
+  std::vector<double> plain_;
+  std::vector<double> scratch_disp_;
+  void grow_skins();   // sets Discs::skin_extra before a build (SolverSettings::adaptive_skin)
+  void index_grown();  // grown_ and plain_ from Discs::skin_extra
   std::vector<double> scratch_kt_, scratch_kr_;
   EnergyLedger ledger_;      // accumulated terms
 };

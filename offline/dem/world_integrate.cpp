@@ -42,6 +42,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
   std::int32_t* __restrict code = dof_code_.data();
   const double* __restrict xb = discs.x_build.data();
   const double* __restrict yb = discs.y_build.data();
+  const double* __restrict plain = plain_.data();
   const double* __restrict ex = discs.ext_fx.data();
   const double* __restrict ey = discs.ext_fy.data();
   const double* __restrict em = discs.ext_m.data();
@@ -101,7 +102,7 @@ void World::integrate_range(std::size_t begin, std::size_t end, ThreadAcc& acc) 
     th[i] += moves * dt * nw;
     const double ddx = nx - xb[i], ddy = ny - yb[i];
     const double d2 = ddx * ddx + ddy * ddy;
-    max_d2 = std::max(max_d2, d2);
+    max_d2 = std::max(max_d2, d2 * plain[i]);  // a disc with an extra reach: finish_integrate
     bad += (d2 < 1e300 && std::fabs(nvx + nvy + nw) < 1e300) ? 0 : 1;
   }
   acc.local += local;
@@ -164,6 +165,11 @@ bool World::finish_integrate() {
     ledger_.boundary_work += boundary + wall_work;
   }
   max_disp_ = std::sqrt(max_d2);
+  for (const std::int32_t g : grown_) {
+    const std::size_t k = static_cast<std::size_t>(g);
+    const double dx = discs.x[k] - discs.x_build[k], dy = discs.y[k] - discs.y_build[k];
+    max_disp_ = std::max(max_disp_, std::sqrt(dx * dx + dy * dy) - discs.skin_extra[k]);
+  }
   max_wall_disp_ = std::max(max_wall_disp_, std::sqrt(wall_disp2));
   first_kick_ = false;
   ++step_;

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "dem/world.hpp"
@@ -122,6 +123,8 @@ void World::rebuild() {
   ++rebuilds_;
   index_bonds();
 
+  if (initialized_ && settings.adaptive_skin > 0.0) grow_skins();
+  else std::fill(discs.skin_extra.begin(), discs.skin_extra.end(), 0.0);
   search_.build(discs, walls, cell, skin_, pairs_, wall_pairs_);
 
   const std::size_t np = pairs_.size();
@@ -207,6 +210,7 @@ void World::rebuild() {
   for (std::size_t k = 0; k < walls.size(); ++k) built_wall_ids_[k] = walls[k].id;
   max_disp_ = 0.0;
   max_wall_disp_ = 0.0;
+  index_grown();
   // Automatic: one thread for a small world (a step of a few hundred discs costs less than
   // waking a second thread every step), the OpenMP default from kAutoThreadsMinDiscs on.
   set_threads(settings.threads > 0 ? settings.threads : (n < kAutoThreadsMinDiscs ? 1 : omp_get_max_threads()));
@@ -215,6 +219,51 @@ void World::rebuild() {
   if (initialized_ &&
       (settings.dt <= 0.0 || (settings.mass_scaling && settings.mass_scaling_dt > 0.0 && !settings.mass_scaling_fixed)))
     estimate_dt(false);
+}
+
+void World::grow_skins() {
+  const std::size_t n = discs.size();
+  const double half = 0.5 * skin_;
+  scratch_disp_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (discs.fixed[i] == 0) scratch_disp_.push_back(std::hypot(discs.x[i] - discs.x_build[i], discs.y[i] - discs.y_build[i]));
+  double bulk = 0.0;
+  if (!scratch_disp_.empty()) {
+    const auto k = scratch_disp_.begin() + static_cast<std::ptrdiff_t>(scratch_disp_.size() * 9 / 10);
+    std::nth_element(scratch_disp_.begin(), k, scratch_disp_.end());
+    bulk = *k;
+  }
+  // The bulk's pace, at least a tenth of the half skin (a bulk at rest does not give every disc
+  // that moved at all the largest reach).
+  bulk = std::max(bulk, 0.1 * half);
+  const double cap = settings.adaptive_skin * skin_;
+  // In a periodic cell the search's minimum image needs each length above 2 (2 r + skin) for the
+  // searched radius r too (initialize checked it for the true radii).
+  double limit = 1e300;
+  if (cell.px) limit = std::min(limit, 0.25 * cell.lx() - 0.5 * skin_);
+  if (cell.py) limit = std::min(limit, 0.25 * cell.ly() - 0.5 * skin_);
+  for (std::size_t i = 0; i < n; ++i) {
+    double extra = 0.0;
+    if (discs.fixed[i] == 0) {
+      const double d = std::hypot(discs.x[i] - discs.x_build[i], discs.y[i] - discs.y_build[i]);
+      // The reach it would need over the interval in which the bulk moves half the skin; only a
+      // disc that would need at least twice the others' gets one (each costs a check per step).
+      const double want = 1.5 * d * half / bulk;
+      if (want >= 2.0 * half) extra = std::clamp(want - half, 0.0, std::max(0.0, std::min(cap, (1.0 - 1e-9) * limit - discs.radius[i])));
+    }
+    discs.skin_extra[i] = extra;
+  }
+}
+
+void World::index_grown() {
+  const std::size_t n = discs.size();
+  plain_.assign(n, 1.0);
+  grown_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (discs.skin_extra[i] > 0.0) {
+      plain_[i] = 0.0;
+      grown_.push_back(static_cast<std::int32_t>(i));
+    }
 }
 
 void World::set_threads(int threads) {

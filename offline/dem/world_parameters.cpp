@@ -47,13 +47,18 @@ void World::estimate_dt(bool first) {
     scratch_kr_[i] += s.rotational;
   };
   for (std::size_t i = 0; i < n; ++i) {
+    // Pairs listed only for a disc's extra reach (SolverSettings::adaptive_skin) do not count:
+    // the inertia is what the skin alone would give.
+    const bool all = pairs_.beyond.size() != pairs_.size();
     for (std::int32_t p = pairs_.row_start[i]; p < pairs_.row_start[i + 1]; ++p) {
+      if (!all && pairs_.beyond[static_cast<std::size_t>(p)]) continue;
       const std::size_t j = static_cast<std::size_t>(pairs_.j[static_cast<std::size_t>(p)]);
       const StepStiffness s = ContactLaw::step_stiffness(pair_params(i, j), series(discs.radius[i], discs.radius[j]));
       add(i, s);
       add(j, s);
     }
     for (std::int32_t e = wall_pairs_.row_start[i]; e < wall_pairs_.row_start[i + 1]; ++e) {
+      if (wall_pairs_.beyond.size() == wall_pairs_.size() && wall_pairs_.beyond[static_cast<std::size_t>(e)]) continue;
       const std::size_t w = static_cast<std::size_t>(wall_pairs_.wall[static_cast<std::size_t>(e)]);
       add(i, ContactLaw::step_stiffness(wall_params(w, i), discs.radius[i]));
     }

@@ -149,6 +149,7 @@ TpsaModel::TpsaModel(const TrackConfig& c, int threads) {
   w.settings.track_energy = true;
   w.settings.profile = true;  // run.json profile_s: where the step's time goes
   if (c.skin > 0.0) w.settings.skin = c.skin;
+  w.settings.adaptive_skin = c.adaptive_skin;
   if (threads > 0) w.settings.threads = threads;
   else if (c.threads > 0) w.settings.threads = c.threads;
   w.settings.local_damping = c.settle_damping;

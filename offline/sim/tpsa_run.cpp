@@ -27,8 +27,8 @@ namespace {
 // The checkpoint of a sim run: the runner's position, the world, the FE model, the interface's
 // audit sums, the cycling reference, the per-cycle accumulators and the failure, if any (layout 3:
 // the DEM ledger's mass_change term; 4: its lost term, the lost discs, the bonds lost at the
-// reference; 5: the walls' surface ids).
-constexpr char kMagic[9] = "TSSIMCK5";
+// reference; 5: the walls' surface ids; 6: the discs' extra reach, SolverSettings::adaptive_skin).
+constexpr char kMagic[9] = "TSSIMCK6";
 
 // What is accumulated within the cycle in progress (checkpointed with the model).
 struct CycleAccum {
@@ -41,7 +41,7 @@ std::string settings_json(const TrackConfig& c, const TpsaModel& m) {
   std::ostringstream j;
   j.precision(10);
   j << "{\"steps_per_cycle\": " << c.steps_per_cycle << ", \"dt_s\": " << m.dt() << ", \"mass_scaling\": "
-    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"skin_m\": " << m.world().skin() << ", \"local_damping\": " << c.local_damping
+    << (c.mass_scaling ? "true" : "false") << ", \"mass_scaling_fixed\": " << (c.mass_scaling_fixed ? "true" : "false") << ", \"dt_safety\": " << c.dt_safety << ", \"mass_scale\": " << m.mass_scale() << ", \"skin_m\": " << m.world().skin() << ", \"adaptive_skin\": " << c.adaptive_skin << ", \"local_damping\": " << c.local_damping
     << ", \"fe_damping\": " << c.fe_damping << ", \"fe_subcycles\": " << m.fe_subcycles() << ", \"settle_damping\": "
     << c.settle_damping << ", \"stress_max_pa\": " << c.stress_max << ", \"stress_min_pa\": " << c.stress_min
     << ", \"actuator\": \"" << c.actuator << "\", \"plate_mass_kg_per_m\": " << c.plate_mass << ", \"frequency_hz\": " << c.frequency << ", \"confinement_pa\": " << c.confinement << ", \"plate_width_m\": "
@@ -173,7 +173,8 @@ SimSummary run_sim(const TrackConfig& c_in, const SimOptions& o) {
       " FE elements (" + io::format_number(c.subgrade_depth) + " m deep), plate " + io::format_number(m.plate_width()) + " m");
   log("numerics: dt = " + io::format_number(m.dt()) + " s (" + std::to_string(c.steps_per_cycle) + " steps per cycle at " +
       io::format_number(c.frequency) + " Hz), DEM mass scale " + io::format_number(m.mass_scale()) + ", FE subcycles " +
-      std::to_string(m.fe_subcycles()) + ", local damping " + io::format_number(c.local_damping) + " (settling " +
+      std::to_string(m.fe_subcycles()) + ", skin " + io::format_number(w.skin()) + " m (adaptive to " +
+      io::format_number(c.adaptive_skin) + " skins), local damping " + io::format_number(c.local_damping) + " (settling " +
       io::format_number(c.settle_damping) + "), FE damping " + io::format_number(c.fe_damping) + ", " +
       std::to_string(w.threads()) + " thread(s)");
   const std::string haversine = "haversine " + io::format_number(c.stress_min / 1e3) + "-" + io::format_number(c.stress_max / 1e3) +

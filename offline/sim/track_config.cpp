@@ -108,6 +108,8 @@ TrackConfig load_track_config(const std::string& file) {
     c.servo_gain = t->number_or("servo_gain", c.servo_gain);
     c.skin = t->number_or("skin", c.skin);
     if (!(c.skin >= 0.0 && c.skin < 0.1)) t->fail("skin", "must be in [0, 0.1) m (0: automatic)");
+    c.adaptive_skin = t->number_or("adaptive_skin", c.adaptive_skin);
+    if (!(c.adaptive_skin >= 0.0 && c.adaptive_skin <= 1000.0)) t->fail("adaptive_skin", "must be in [0, 1000] skins (0: off)");
     c.threads = static_cast<int>(t->integer_or("threads", c.threads));
     if (c.steps_per_cycle < 20 || c.steps_per_cycle > 10000000) t->fail("steps_per_cycle", "must be in [20, 1e7]");
     for (const auto& [k, v] : {std::pair{"local_damping", c.local_damping}, std::pair{"fe_damping", c.fe_damping},

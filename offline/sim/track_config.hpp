@@ -68,6 +68,9 @@ struct TrackConfig {
   double settle_ratio = 1e-3;       // FE unbalanced-force ratio that ends it too
   std::int64_t settle_max_steps = 200000;
   double skin = 0.0;  // m, the DEM neighbour-list skin; 0: automatic (0.25 x the smallest radius)
+  // Skins a fast disc's own extra reach may reach (dem::SolverSettings::adaptive_skin; 0: off):
+  // the reference's 100 cycles 1.11x faster, 15,510 rebuilds down to 7,180 (docs/tpsa.md Speed).
+  double adaptive_skin = 16.0;
   double servo_gain = 1.0;  // the plate lags the haversine less (README: measured)
   int threads = 0;
 

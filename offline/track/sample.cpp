@@ -23,8 +23,8 @@ using dem::World;
 // Walls, in creation order: base 0, left 1, right 2, plate 3.
 constexpr std::size_t kLeft = 1, kRight = 2, kPlate = 3;
 // The preparation's checkpoint (stage runner position, PrepState, the layer reports so far, the
-// world's set-up at its last reconfigure, then World::save); 2: the DEM ledger's mass_change; 3: its lost term and lost discs; 4: the walls' surface ids.
-constexpr char kMagic[9] = "TSSMPCK4";
+// world's set-up at its last reconfigure, then World::save); 2: the DEM ledger's mass_change; 3: its lost term and lost discs; 4: the walls' surface ids; 5: the discs' extra reach.
+constexpr char kMagic[9] = "TSSMPCK5";
 
 void need(bool ok, const std::string& key, const std::string& what) {
   if (!ok) throw std::invalid_argument(key + ": " + what);

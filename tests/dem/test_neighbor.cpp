@@ -13,7 +13,7 @@ using namespace ts::dem;
 
 namespace {
 
-// Every pair within the skin, by the rules of neighbor.hpp (no two fixed discs, none inside one
+// Every pair within the skin (grown by the discs' skin_extra), by the rules of neighbor.hpp (no two fixed discs, none inside one
 // clump), with the image code that takes the second disc to the shortest image.
 std::map<std::pair<int, int>, int> brute_force_images(const Discs& d, const PeriodicCell& cell, double skin) {
   std::map<std::pair<int, int>, int> out;
@@ -26,7 +26,7 @@ std::map<std::pair<int, int>, int> brute_force_images(const Discs& d, const Peri
       cell.minimum_image(dx, dy, kx, ky);
       dx += kx * cell.lx();
       dy += ky * cell.ly();
-      const double cut = d.radius[i] + d.radius[j] + skin;
+      const double cut = d.radius[i] + d.radius[j] + skin + d.skin_extra[i] + d.skin_extra[j];  // extras: 0 but where a test sets them
       if (dx * dx + dy * dy < cut * cut) out[{static_cast<int>(i), static_cast<int>(j)}] = image_code(kx, ky);
     }
   }
@@ -166,6 +166,89 @@ TEST_CASE("neighbour list: images, fixed and clumped discs, and wall candidates 
         listed += want.size();
       }
       CHECK(listed > 50);
+    }
+  }
+}
+
+TEST_CASE("neighbour list: a disc's extra reach lists its pairs and walls that much further, flagged beyond the skin", "[dem][neighbor][adaptive]") {
+  // Discs::skin_extra (SolverSettings::adaptive_skin): a pair is listed to a gap of skin + both
+  // extras, a disc-wall pair to skin + the disc's; `beyond` marks the ones past the skin alone.
+  for (unsigned seed : {21u, 22u, 23u}) {
+    for (int periodic = 0; periodic < 2; ++periodic) {
+      Discs d = random_discs(1200, 1.0, 0.003, 6.0, seed);
+      std::mt19937 rng(seed);
+      const double skin = 0.004;
+      std::uniform_real_distribution<double> ext(0.0, 3.0 * skin);
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        if (rng() % 4 == 0) d.skin_extra[i] = ext(rng);
+        if (rng() % 11 == 0) d.fixed[i] = 1;
+      }
+      PeriodicCell cell;
+      if (periodic) {
+        cell.px = true;
+        cell.xhi = 1.0;
+      }
+      std::vector<Wall> walls;
+      std::uniform_real_distribution<double> u(-0.1, 1.1);
+      for (int w = 0; w < 80; ++w) {
+        Wall W;
+        W.id = w;
+        W.p1 = {u(rng), u(rng)};
+        W.p2 = {W.p1.x + 0.3 * (u(rng) - 0.5), W.p1.y + 0.3 * (u(rng) - 0.5)};
+        walls.push_back(W);
+      }
+      NeighborSearch search;
+      PairTopology pairs;
+      WallTopology wall_pairs;
+      search.build(d, walls, cell, skin, pairs, wall_pairs);
+      REQUIRE(pairs.beyond.size() == pairs.size());
+      REQUIRE(wall_pairs.beyond.size() == wall_pairs.size());
+      const auto expected = brute_force_images(d, cell, skin);
+      std::set<std::pair<int, int>> found;
+      std::size_t beyond = 0;
+      for (std::size_t i = 0; i < d.size(); ++i)
+        for (std::int32_t p = pairs.row_start[i]; p < pairs.row_start[i + 1]; ++p) {
+          const auto pu = static_cast<std::size_t>(p);
+          const int j = pairs.j[pu];
+          found.emplace(static_cast<int>(i), j);
+          const auto e = expected.find({static_cast<int>(i), j});
+          REQUIRE(e != expected.end());
+          CHECK(static_cast<int>(pairs.image[pu]) == e->second);
+          // Beyond the skin: the gap at the pair's image exceeds it.
+          double dx = d.x[static_cast<std::size_t>(j)] - d.x[i], dy = d.y[static_cast<std::size_t>(j)] - d.y[i];
+          int kx, ky;
+          cell.minimum_image(dx, dy, kx, ky);
+          dx += kx * cell.lx();
+          dy += ky * cell.ly();
+          const double base = d.radius[i] + d.radius[static_cast<std::size_t>(j)] + skin;
+          CHECK(pairs.beyond[pu] == (dx * dx + dy * dy >= base * base ? 1 : 0));
+          beyond += pairs.beyond[pu];
+        }
+      std::set<std::pair<int, int>> want;
+      for (const auto& [pair, image] : expected) want.insert(pair);
+      CHECK(found == want);
+      CHECK(beyond > 50);  // the extras listed pairs the skin alone would not
+      std::size_t wall_beyond = 0;
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        std::vector<std::int32_t> want_w;
+        std::vector<std::uint8_t> want_b;
+        for (std::size_t w = 0; w < walls.size() && d.fixed[i] != 1; ++w) {
+          const Wall& W = walls[w];
+          const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y;
+          const double t = std::clamp(((d.x[i] - W.p1.x) * ex + (d.y[i] - W.p1.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+          const double qx = W.p1.x + t * ex - d.x[i], qy = W.p1.y + t * ey - d.y[i];
+          const double cut = d.radius[i] + skin + d.skin_extra[i], base = d.radius[i] + skin;
+          if (qx * qx + qy * qy < cut * cut) {
+            want_w.push_back(static_cast<std::int32_t>(w));
+            want_b.push_back(qx * qx + qy * qy >= base * base ? 1 : 0);
+          }
+        }
+        const auto r0 = wall_pairs.row_start[i], r1 = wall_pairs.row_start[i + 1];
+        CHECK(std::vector<std::int32_t>(wall_pairs.wall.begin() + r0, wall_pairs.wall.begin() + r1) == want_w);
+        CHECK(std::vector<std::uint8_t>(wall_pairs.beyond.begin() + r0, wall_pairs.beyond.begin() + r1) == want_b);
+        for (auto b : want_b) wall_beyond += b;
+      }
+      CHECK(wall_beyond > 5);
     }
   }
 }

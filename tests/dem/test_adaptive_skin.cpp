@@ -1,0 +1,203 @@
+// SolverSettings::adaptive_skin: a disc that moved far over the last interval gets its own extra
+// reach (Discs::skin_extra), so a few fast discs no longer set the rebuild rate. Tested as an
+// adversary would use it: a settled packing in a box whose fragments are kicked at random to
+// several times the bulk's speed, with checkpoints and restarts at random steps, against
+//  - an O(N^2) search of the overlapping pairs and disc-wall contacts at every step (no contact
+//    may be missed: the rule that makes the list safe is the per-disc allowance);
+//  - the same world with a uniform skin: without mass scaling and reordering the listed pairs
+//    beyond a contact add zero forces, so the trajectories must be the same bit for bit, with
+//    fewer rebuilds;
+//  - with mass scaling, the inertial masses the skin alone gives (the extra pairs do not count).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include "dem/world.hpp"
+#include "helpers.hpp"
+
+using namespace ts;
+using namespace ts::test;
+
+namespace {
+
+constexpr double kBox = 0.2;
+
+dem::World packing(double adaptive, bool periodic) {
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.5, 0.3, 0.3);  // the bulk settles; a kicked fragment flies on
+  add_wall(w, {0.0, 0.0}, {kBox, 0.0}, 1e6, 1e6, 0.5);
+  if (!periodic) {
+    add_wall(w, {0.0, 0.3}, {0.0, 0.0}, 1e6, 1e6, 0.5);
+    add_wall(w, {kBox, 0.0}, {kBox, 0.3}, 1e6, 1e6, 0.5);
+  }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int a = 0; a < 12; ++a)
+    for (int b = 0; b < 16; ++b)
+      add_disc(w, 0.007 + 0.0117 * b, 0.008 + 0.0125 * a, 0.002 + 0.0035 * u(rng), mat, 0.02 * (u(rng) - 0.5), 0.0);
+  if (periodic) {
+    w.cell.px = true;
+    w.cell.xhi = kBox;
+  }
+  w.settings.gravity = {0.0, -9.81};
+  w.settings.local_damping = 0.0;
+  w.settings.threads = 1;
+  w.settings.reorder_every = 0;    // the same summation order with and without extras
+  w.settings.adaptive_skin = adaptive;
+  w.initialize();
+  return w;
+}
+
+// Kicks a few discs (chosen by the seed, the same in every world) to 0.5-2 m/s: fragments flung
+// through the packing, 20-80 times the bulk's speed.
+void kick(dem::World& w, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < 3; ++k) {
+    const int t = static_cast<int>(u(rng) * static_cast<double>(w.discs.size())) % static_cast<int>(w.discs.size());
+    const std::size_t i = w.index_of_tag(t);
+    const double speed = 0.5 + 1.5 * u(rng), angle = 2.0 * M_PI * u(rng);
+    w.discs.vx[i] = speed * std::cos(angle);
+    w.discs.vy[i] = speed * std::sin(angle);
+  }
+}
+
+using Pairs = std::set<std::pair<std::int64_t, std::int64_t>>;
+
+// Every overlapping disc pair and disc-wall contact by an O(N^2) search (ids; walls as -id).
+Pairs brute_force(const dem::World& w) {
+  Pairs out;
+  const dem::Discs& d = w.discs;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    for (std::size_t j = i + 1; j < d.size(); ++j) {
+      double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
+      if (w.cell.px) dx -= w.cell.lx() * std::round(dx / w.cell.lx());
+      const double r = d.radius[i] + d.radius[j];
+      if (dx * dx + dy * dy < r * r) out.insert({std::min(d.id[i], d.id[j]), std::max(d.id[i], d.id[j])});
+    }
+    for (const dem::Wall& W : w.walls) {
+      const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y;
+      double xi = d.x[i];
+      if (w.cell.px) xi -= w.cell.lx() * std::floor((xi - w.cell.xlo) / w.cell.lx());
+      const double t = std::clamp(((xi - W.p1.x) * ex + (d.y[i] - W.p1.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+      const double qx = W.p1.x + t * ex - xi, qy = W.p1.y + t * ey - d.y[i];
+      if (qx * qx + qy * qy < d.radius[i] * d.radius[i]) out.insert({d.id[i], -W.id});
+    }
+  }
+  return out;
+}
+
+Pairs listed_contacts(const dem::World& w) {
+  Pairs out;
+  for (const dem::ContactView& c : w.contacts()) {
+    if (c.wall) out.insert({c.i == 0 ? c.j : c.i, -c.j});
+    else out.insert({std::min(c.i, c.j), std::max(c.i, c.j)});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("adaptive skin: no contact is missed among fragments flung through a packing, across restarts", "[dem][neighbor][adaptive]") {
+  for (const bool periodic : {false, true}) {
+    dem::World w = packing(16.0, periodic);
+    std::mt19937 rng(11), restart(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    int grown_steps = 0, restarts = 0, checked = 0;
+    for (int s = 0; s < 4000; ++s) {
+      if (s % 150 == 0) kick(w, rng);
+      w.step();
+      const bool grown = std::any_of(w.discs.skin_extra.begin(), w.discs.skin_extra.end(), [](double e) { return e > 0.0; });
+      grown_steps += grown ? 1 : 0;
+      if (s % 4 == 0 || grown) {
+        const Pairs truth = brute_force(w), listed = listed_contacts(w);
+        INFO("periodic " << periodic << ", step " << s);
+        REQUIRE(listed == truth);
+        ++checked;
+      }
+      if (u(restart) > 0.995) {  // about 20 restarts: checkpoint, a fresh world of the scene, load
+        std::stringstream ck;
+        w.save(ck);
+        w = packing(16.0, periodic);
+        w.load(ck);
+        ++restarts;
+      }
+    }
+    CHECK(restarts > 5);
+    CHECK(checked > 1000);
+    // The extra reach was in use (otherwise this tested only the uniform skin).
+    CHECK(grown_steps > 500);
+  }
+}
+
+TEST_CASE("adaptive skin: the same trajectory as the uniform skin, bit for bit, with fewer rebuilds", "[dem][neighbor][adaptive]") {
+  dem::World a = packing(0.0, false), b = packing(16.0, false);
+  std::mt19937 ra(11), rb(11);
+  for (int s = 0; s < 6000; ++s) {
+    if (s % 150 == 0) {
+      kick(a, ra);
+      kick(b, rb);
+    }
+    a.step();
+    b.step();
+  }
+  REQUIRE(a.active_contacts() > 100);  // a packing, not a gas
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.discs.size(); ++i)
+    differ += (a.discs.x[i] != b.discs.x[i] || a.discs.y[i] != b.discs.y[i] || a.discs.vx[i] != b.discs.vx[i] ||
+               a.discs.omega[i] != b.discs.omega[i])
+                  ? 1
+                  : 0;
+  CHECK(differ == 0);
+  CHECK(a.energy().friction == b.energy().friction);
+  // The fragments no longer set the rate for everyone.
+  INFO("rebuilds: uniform " << a.rebuilds() << ", adaptive " << b.rebuilds());
+  CHECK(3 * b.rebuilds() < 2 * a.rebuilds());
+}
+
+TEST_CASE("adaptive skin: mass scaling counts only the pairs within the skin", "[dem][neighbor][adaptive]") {
+  // A hexagonal lattice of equal discs 0.2 mm apart (within the skin) at rest, every disc
+  // scaled, three of them kicked. Until their first rebuild the uniform and the adaptive world
+  // are the same (no disc has an extra yet), so they make it at the same step from the same
+  // positions; there the kicked discs get extras that list their second ring of neighbours too,
+  // 1 mm discs 0.2 mm apart, a skin of 0.5 mm,
+  // and the masses derived must still be the uniform skin's, exactly.
+  auto lattice = [](double adaptive) {
+    dem::World w;
+    auto mat = add_material(w, 2700, 1e6, 1e6, 0.5);
+    const double r = 0.001, a = 2.0 * r + 0.0002;
+    for (int row = 0; row < 12; ++row)
+      for (int col = 0; col < 12; ++col) add_disc(w, 0.01 + a * (col + 0.5 * (row % 2)), 0.01 + a * std::sqrt(0.75) * row, r, mat);
+    w.settings.threads = 1;
+    w.settings.skin = 0.0005;
+    w.settings.adaptive_skin = adaptive;
+    w.settings.min_coordination = 1;  // the listed pairs, not the floor, decide the masses
+    w.settings.mass_scaling = true;
+    w.settings.mass_scaling_dt = 3.0 * 0.8 * std::sqrt(2700 * M_PI * r * r / (6.0 * 1e6));
+    w.initialize();
+    for (int t : {40, 77, 100}) w.discs.vx[w.index_of_tag(t)] = 1.0;
+    return w;
+  };
+  dem::World a = lattice(0.0), b = lattice(16.0);
+  const std::int64_t r0 = a.rebuilds();
+  for (int s = 0; s < 200 && a.rebuilds() == r0; ++s) {
+    a.step();
+    b.step();
+  }
+  REQUIRE(a.rebuilds() == r0 + 1);
+  REQUIRE(b.rebuilds() == r0 + 1);
+  std::size_t grown = 0, scaled = 0;
+  for (std::size_t i = 0; i < a.discs.size(); ++i) {
+    // Reaching the second ring of neighbours: a gap of sqrt(3) 2.2 - 2 = 1.81 mm, less the skin.
+    grown += b.discs.skin_extra[i] > 0.00131 ? 1 : 0;
+    REQUIRE(a.discs.inv_mass[i] == b.discs.inv_mass[i]);
+    REQUIRE(a.discs.inv_inertia[i] == b.discs.inv_inertia[i]);
+    scaled += a.discs.inv_mass[i] < 1.0 / a.discs.mass[i] ? 1 : 0;
+  }
+  CHECK(grown >= 3);
+  CHECK(scaled == a.discs.size());
+}
