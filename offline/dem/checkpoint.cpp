@@ -80,8 +80,12 @@ void World::load(std::istream& in) {
   if (!initialized_) throw std::runtime_error("checkpoint: load into an initialized world of the same scene");
   io::BinaryReader r{in};
   state_io(*this, r);
+  // Derived in each force pass (surface_winners), sized as the lists.
   wwin_.assign(wall_pairs_.size(), 0);
-  index_grown();  // derived in each force pass (surface_winners), sized as the lists
+  // Not in the checkpoint: set again by the next build (PairTopology::beyond).
+  pairs_.beyond.clear();
+  wall_pairs_.beyond.clear();
+  index_grown();
 }
 
 }  // namespace ts::dem

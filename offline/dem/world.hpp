@@ -77,9 +77,10 @@ struct SolverSettings {
   // bulk (the 90th percentile of the discs' displacements) moves half the skin, times 1.5, so a
   // few fast discs (fragments rattling in a pore) no longer set the rebuild rate for all. Each
   // pair is listed to a gap of skin + both extras, and a disc may move half the skin plus its
-  // extra: no contact is missed. Mass scaling counts only the pairs within the skin (the
-  // inertia does not depend on it). In a periodic cell no searched radius exceeds what the
-  // cell's minimum image allows.
+  // extra: no contact is missed. Mass scaling counts only the pairs within the skin, but the
+  // masses are re-derived at rebuilds, so fewer rebuilds still change them (offline/dem/README.md).
+  // In a periodic cell no searched radius exceeds what the cell's minimum image allows, and a
+  // periodic cell with walls gets no extras.
   double adaptive_skin = 0.0;
   // Density scaling for quasi-static runs only: inertial masses are raised so that the
   // automatic step equals mass_scaling_dt. It changes the dynamics (natural frequencies drop),

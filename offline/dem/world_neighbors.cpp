@@ -224,9 +224,26 @@ void World::rebuild() {
 void World::grow_skins() {
   const std::size_t n = discs.size();
   const double half = 0.5 * skin_;
+  // A periodic cell with walls gets no extras: a disc-wall pair is measured at the disc's
+  // unwrapped position, and a disc that travels its extra past a wall's end across a face would
+  // meet the wall's image the search never listed.
+  if (cell.any() && !walls.empty()) {
+    std::fill(discs.skin_extra.begin(), discs.skin_extra.end(), 0.0);
+    return;
+  }
+  // The displacement since the last build at its minimum image: rebuild() has wrapped the
+  // positions already, and a disc that crossed a face is not a disc that moved a cell length.
+  auto moved = [this](std::size_t i) {
+    double dx = discs.x[i] - discs.x_build[i], dy = discs.y[i] - discs.y_build[i];
+    int kx = 0, ky = 0;
+    cell.minimum_image(dx, dy, kx, ky);
+    dx += kx * cell.lx();
+    dy += ky * cell.ly();
+    return std::hypot(dx, dy);
+  };
   scratch_disp_.clear();
   for (std::size_t i = 0; i < n; ++i)
-    if (discs.fixed[i] == 0) scratch_disp_.push_back(std::hypot(discs.x[i] - discs.x_build[i], discs.y[i] - discs.y_build[i]));
+    if (discs.fixed[i] == 0) scratch_disp_.push_back(moved(i));
   double bulk = 0.0;
   if (!scratch_disp_.empty()) {
     const auto k = scratch_disp_.begin() + static_cast<std::ptrdiff_t>(scratch_disp_.size() * 9 / 10);
@@ -245,10 +262,10 @@ void World::grow_skins() {
   for (std::size_t i = 0; i < n; ++i) {
     double extra = 0.0;
     if (discs.fixed[i] == 0) {
-      const double d = std::hypot(discs.x[i] - discs.x_build[i], discs.y[i] - discs.y_build[i]);
       // The reach it would need over the interval in which the bulk moves half the skin; only a
       // disc that would need at least twice the others' gets one (each costs a check per step).
-      const double want = 1.5 * d * half / bulk;
+      // `want` is the whole allowance; the extra is what it needs beyond the half skin.
+      const double want = 1.5 * moved(i) * half / bulk;
       if (want >= 2.0 * half) extra = std::clamp(want - half, 0.0, std::max(0.0, std::min(cap, (1.0 - 1e-9) * limit - discs.radius[i])));
     }
     discs.skin_extra[i] = extra;

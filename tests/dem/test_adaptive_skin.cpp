@@ -25,42 +25,66 @@ using namespace ts::test;
 
 namespace {
 
-constexpr double kBox = 0.2;
+constexpr double kBox = 0.2, kCellY = 0.155;
 
-dem::World packing(double adaptive, bool periodic) {
+// How a world of the test is made: a box (floor and side walls, gravity), a periodic cell in x
+// over a floor, or a periodic cell in x and y without walls or gravity (a dense gas).
+enum class Scene { box, periodic_floor, periodic_gas };
+
+struct Options {
+  double adaptive = 16.0;
+  Scene scene = Scene::box;
+  int threads = 1;
+  int reorder_every = 0;  // 0: the same summation order with and without extras
+  bool fix_bottom = false;  // the bottom row fixed (fixed discs get no extra)
+  double dt = 0.0;          // 0: automatic
+};
+
+dem::World packing(const Options& o) {
   dem::World w;
   auto mat = add_material(w, 2700, 1e6, 1e6, 0.5, 0.3, 0.3);  // the bulk settles; a kicked fragment flies on
-  add_wall(w, {0.0, 0.0}, {kBox, 0.0}, 1e6, 1e6, 0.5);
-  if (!periodic) {
+  if (o.scene != Scene::periodic_gas) add_wall(w, {0.0, 0.0}, {kBox, 0.0}, 1e6, 1e6, 0.5);
+  if (o.scene == Scene::box) {
     add_wall(w, {0.0, 0.3}, {0.0, 0.0}, 1e6, 1e6, 0.5);
     add_wall(w, {kBox, 0.0}, {kBox, 0.3}, 1e6, 1e6, 0.5);
   }
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double v = o.scene == Scene::periodic_gas ? 0.1 : 0.02;
   for (int a = 0; a < 12; ++a)
-    for (int b = 0; b < 16; ++b)
-      add_disc(w, 0.007 + 0.0117 * b, 0.008 + 0.0125 * a, 0.002 + 0.0035 * u(rng), mat, 0.02 * (u(rng) - 0.5), 0.0);
-  if (periodic) {
+    for (int b = 0; b < 16; ++b) {
+      const double vy = o.scene == Scene::periodic_gas ? v * (u(rng) - 0.5) : 0.0;
+      add_disc(w, 0.007 + 0.0117 * b, 0.008 + 0.0125 * a, 0.002 + 0.0035 * u(rng), mat, v * (u(rng) - 0.5), vy,
+               o.fix_bottom && a == 0);
+    }
+  if (o.scene != Scene::box) {
     w.cell.px = true;
     w.cell.xhi = kBox;
   }
-  w.settings.gravity = {0.0, -9.81};
+  if (o.scene == Scene::periodic_gas) {
+    w.cell.py = true;
+    w.cell.yhi = kCellY;
+  } else {
+    w.settings.gravity = {0.0, -9.81};
+  }
   w.settings.local_damping = 0.0;
-  w.settings.threads = 1;
-  w.settings.reorder_every = 0;    // the same summation order with and without extras
-  w.settings.adaptive_skin = adaptive;
+  w.settings.threads = o.threads;
+  w.settings.reorder_every = o.reorder_every;
+  w.settings.adaptive_skin = o.adaptive;
+  w.settings.dt = o.dt;
   w.initialize();
   return w;
 }
 
-// Kicks a few discs (chosen by the seed, the same in every world) to 0.5-2 m/s: fragments flung
-// through the packing, 20-80 times the bulk's speed.
+// Kicks a few free discs (chosen by the seed, the same in every world) to 0.5-2 m/s: fragments
+// flung through the packing, 20-80 times the bulk's speed.
 void kick(dem::World& w, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int k = 0; k < 3; ++k) {
     const int t = static_cast<int>(u(rng) * static_cast<double>(w.discs.size())) % static_cast<int>(w.discs.size());
     const std::size_t i = w.index_of_tag(t);
     const double speed = 0.5 + 1.5 * u(rng), angle = 2.0 * M_PI * u(rng);
+    if (w.discs.fixed[i] != 0) continue;
     w.discs.vx[i] = speed * std::cos(angle);
     w.discs.vy[i] = speed * std::sin(angle);
   }
@@ -76,6 +100,7 @@ Pairs brute_force(const dem::World& w) {
     for (std::size_t j = i + 1; j < d.size(); ++j) {
       double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
       if (w.cell.px) dx -= w.cell.lx() * std::round(dx / w.cell.lx());
+      if (w.cell.py) dy -= w.cell.ly() * std::round(dy / w.cell.ly());
       const double r = d.radius[i] + d.radius[j];
       if (dx * dx + dy * dy < r * r) out.insert({std::min(d.id[i], d.id[j]), std::max(d.id[i], d.id[j])});
     }
@@ -103,39 +128,97 @@ Pairs listed_contacts(const dem::World& w) {
 }  // namespace
 
 TEST_CASE("adaptive skin: no contact is missed among fragments flung through a packing, across restarts", "[dem][neighbor][adaptive]") {
-  for (const bool periodic : {false, true}) {
-    dem::World w = packing(16.0, periodic);
+  struct Case {
+    const char* name;
+    Options o;
+  };
+  const Case cases[] = {
+      {"box, bottom row fixed", {16.0, Scene::box, 1, 0, true}},
+      {"box, 2 threads, reordered every 3 rebuilds", {16.0, Scene::box, 2, 3, false}},
+      {"periodic gas (x and y, no walls), reordered every 5", {16.0, Scene::periodic_gas, 1, 5, false}},
+      {"periodic in x over a floor", {16.0, Scene::periodic_floor, 1, 0, false}},
+  };
+  for (const Case& c : cases) {
+    INFO(c.name);
+    dem::World w = packing(c.o);
     std::mt19937 rng(11), restart(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    int grown_steps = 0, restarts = 0, checked = 0;
+    int grown_steps = 0, grown_checks = 0, restarts = 0;
+    bool fixed_grown = false;
     for (int s = 0; s < 4000; ++s) {
       if (s % 150 == 0) kick(w, rng);
       w.step();
-      const bool grown = std::any_of(w.discs.skin_extra.begin(), w.discs.skin_extra.end(), [](double e) { return e > 0.0; });
+      bool grown = false;
+      for (std::size_t i = 0; i < w.discs.size(); ++i)
+        if (w.discs.skin_extra[i] > 0.0) {
+          grown = true;
+          fixed_grown = fixed_grown || w.discs.fixed[i] != 0;
+        }
       grown_steps += grown ? 1 : 0;
       if (s % 4 == 0 || grown) {
         const Pairs truth = brute_force(w), listed = listed_contacts(w);
-        INFO("periodic " << periodic << ", step " << s);
+        INFO("step " << s);
         REQUIRE(listed == truth);
-        ++checked;
+        grown_checks += grown ? 1 : 0;
       }
       if (u(restart) > 0.995) {  // about 20 restarts: checkpoint, a fresh world of the scene, load
         std::stringstream ck;
         w.save(ck);
-        w = packing(16.0, periodic);
+        w = packing(c.o);
         w.load(ck);
         ++restarts;
       }
     }
     CHECK(restarts > 5);
-    CHECK(checked > 1000);
-    // The extra reach was in use (otherwise this tested only the uniform skin).
-    CHECK(grown_steps > 500);
+    CHECK_FALSE(fixed_grown);
+    if (c.o.scene == Scene::periodic_floor) {
+      // A periodic cell with walls gets no extras (offline/dem/README.md: a disc-wall pair is
+      // measured at the unwrapped position).
+      CHECK(grown_steps == 0);
+    } else {
+      // The extra reach was in use, and the lists were compared with the truth while it was
+      // (otherwise this tested only the uniform skin).
+      CHECK(grown_steps > 500);
+      CHECK(grown_checks > 500);
+    }
   }
 }
 
+TEST_CASE("adaptive skin: a disc that crossed a periodic face did not move a cell length", "[dem][neighbor][adaptive]") {
+  // A lattice of discs apart from each other, all drifting at the same velocity through a cell
+  // periodic in x and y: every disc moves as far as the bulk, so none may get an extra, also
+  // the ones whose wrapped position jumped by a cell length at a rebuild.
+  dem::World w;
+  auto mat = add_material(w, 2700, 1e6, 1e6, 0.5);
+  for (int a = 0; a < 10; ++a)
+    for (int b = 0; b < 10; ++b) add_disc(w, 0.01 + 0.02 * b, 0.01 + 0.02 * a, 0.004, mat, 0.7, 0.3);
+  w.cell.px = w.cell.py = true;
+  w.cell.xhi = w.cell.yhi = 0.2;
+  w.settings.threads = 1;
+  w.settings.adaptive_skin = 16.0;
+  w.initialize();
+  int crossed = 0;
+  double x0 = w.discs.x[0];
+  for (int s = 0; s < 3000; ++s) {
+    w.step();
+    for (double e : w.discs.skin_extra) REQUIRE(e == 0.0);
+    crossed += std::abs(w.discs.x[w.index_of_tag(0)] - x0) > 0.1 ? 1 : 0;
+    x0 = w.discs.x[w.index_of_tag(0)];
+  }
+  INFO("rebuilds " << w.rebuilds());
+  CHECK(w.rebuilds() > 20);
+  CHECK(crossed >= 1);  // the drift carried the discs across a face
+}
+
 TEST_CASE("adaptive skin: the same trajectory as the uniform skin, bit for bit, with fewer rebuilds", "[dem][neighbor][adaptive]") {
-  dem::World a = packing(0.0, false), b = packing(16.0, false);
+  // A fixed step (the automatic one of the start): the rebuilds, which differ, do not re-derive it.
+  Options uniform;
+  uniform.adaptive = 0.0;
+  uniform.dt = packing(uniform).dt();
+  REQUIRE(uniform.dt > 0.0);
+  Options adaptive = uniform;
+  adaptive.adaptive = 16.0;
+  dem::World a = packing(uniform), b = packing(adaptive);
   std::mt19937 ra(11), rb(11);
   for (int s = 0; s < 6000; ++s) {
     if (s % 150 == 0) {
@@ -149,7 +232,7 @@ TEST_CASE("adaptive skin: the same trajectory as the uniform skin, bit for bit, 
   std::size_t differ = 0;
   for (std::size_t i = 0; i < a.discs.size(); ++i)
     differ += (a.discs.x[i] != b.discs.x[i] || a.discs.y[i] != b.discs.y[i] || a.discs.vx[i] != b.discs.vx[i] ||
-               a.discs.omega[i] != b.discs.omega[i])
+               a.discs.vy[i] != b.discs.vy[i] || a.discs.omega[i] != b.discs.omega[i])
                   ? 1
                   : 0;
   CHECK(differ == 0);

@@ -221,7 +221,10 @@ TEST_CASE("neighbour list: a disc's extra reach lists its pairs and walls that m
           dx += kx * cell.lx();
           dy += ky * cell.ly();
           const double base = d.radius[i] + d.radius[static_cast<std::size_t>(j)] + skin;
-          CHECK(pairs.beyond[pu] == (dx * dx + dy * dy >= base * base ? 1 : 0));
+          // A pair within rounding of the skin's gap may go either way (the search sums the
+          // reach radii and takes the extras off in its own order): not checked.
+          const double d2 = dx * dx + dy * dy;
+          if (std::abs(d2 - base * base) > 1e-12 * base * base) CHECK(pairs.beyond[pu] == (d2 >= base * base ? 1 : 0));
           beyond += pairs.beyond[pu];
         }
       std::set<std::pair<int, int>> want;
