@@ -36,7 +36,7 @@ struct Options {
   Scene scene = Scene::box;
   int threads = 1;
   int reorder_every = 0;  // 0: the same summation order with and without extras
-  bool fix_bottom = false;  // the bottom row fixed (fixed discs get no extra)
+  bool fix_bottom = false;  // the bottom row fixed, sinking through the floor faster than the bulk moves (fixed discs get no extra)
   double dt = 0.0;          // 0: automatic
 };
 
@@ -53,9 +53,10 @@ dem::World packing(const Options& o) {
   const double v = o.scene == Scene::periodic_gas ? 0.1 : 0.02;
   for (int a = 0; a < 12; ++a)
     for (int b = 0; b < 16; ++b) {
-      const double vy = o.scene == Scene::periodic_gas ? v * (u(rng) - 0.5) : 0.0;
-      add_disc(w, 0.007 + 0.0117 * b, 0.008 + 0.0125 * a, 0.002 + 0.0035 * u(rng), mat, v * (u(rng) - 0.5), vy,
-               o.fix_bottom && a == 0);
+      const bool fixed = o.fix_bottom && a == 0;
+      const double vy = o.scene == Scene::periodic_gas ? v * (u(rng) - 0.5) : fixed ? -0.1 : 0.0;
+      add_disc(w, 0.007 + 0.0117 * b, 0.008 + 0.0125 * a, 0.002 + 0.0035 * u(rng), mat, fixed ? 0.0 : v * (u(rng) - 0.5), vy,
+               fixed);
     }
   if (o.scene != Scene::box) {
     w.cell.px = true;
@@ -98,6 +99,7 @@ Pairs brute_force(const dem::World& w) {
   const dem::Discs& d = w.discs;
   for (std::size_t i = 0; i < d.size(); ++i) {
     for (std::size_t j = i + 1; j < d.size(); ++j) {
+      if (d.fixed[i] == 1 && d.fixed[j] == 1) continue;  // two fixed discs do not interact
       double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
       if (w.cell.px) dx -= w.cell.lx() * std::round(dx / w.cell.lx());
       if (w.cell.py) dy -= w.cell.ly() * std::round(dy / w.cell.ly());
@@ -105,6 +107,7 @@ Pairs brute_force(const dem::World& w) {
       if (dx * dx + dy * dy < r * r) out.insert({std::min(d.id[i], d.id[j]), std::max(d.id[i], d.id[j])});
     }
     for (const dem::Wall& W : w.walls) {
+      if (d.fixed[i] == 1) break;  // a fixed disc makes no wall contact
       const double ex = W.p2.x - W.p1.x, ey = W.p2.y - W.p1.y;
       double xi = d.x[i];
       if (w.cell.px) xi -= w.cell.lx() * std::floor((xi - w.cell.xlo) / w.cell.lx());
@@ -143,23 +146,29 @@ TEST_CASE("adaptive skin: no contact is missed among fragments flung through a p
     dem::World w = packing(c.o);
     std::mt19937 rng(11), restart(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    int grown_steps = 0, grown_checks = 0, restarts = 0;
+    // Steps at which a disc with an extra was more than half the skin from where the list was
+    // built: the extra was what kept its contacts listed.
+    int grown_steps = 0, mattered = 0, restarts = 0;
     bool fixed_grown = false;
     for (int s = 0; s < 4000; ++s) {
       if (s % 150 == 0) kick(w, rng);
       w.step();
-      bool grown = false;
+      bool grown = false, beyond_half = false;
       for (std::size_t i = 0; i < w.discs.size(); ++i)
         if (w.discs.skin_extra[i] > 0.0) {
           grown = true;
           fixed_grown = fixed_grown || w.discs.fixed[i] != 0;
+          double dx = w.discs.x[i] - w.discs.x_build[i], dy = w.discs.y[i] - w.discs.y_build[i];
+          if (w.cell.px) dx -= w.cell.lx() * std::round(dx / w.cell.lx());
+          if (w.cell.py) dy -= w.cell.ly() * std::round(dy / w.cell.ly());
+          beyond_half = beyond_half || std::hypot(dx, dy) > 0.5 * w.skin();
         }
       grown_steps += grown ? 1 : 0;
+      mattered += beyond_half ? 1 : 0;
       if (s % 4 == 0 || grown) {
         const Pairs truth = brute_force(w), listed = listed_contacts(w);
         INFO("step " << s);
         REQUIRE(listed == truth);
-        grown_checks += grown ? 1 : 0;
       }
       if (u(restart) > 0.995) {  // about 20 restarts: checkpoint, a fresh world of the scene, load
         std::stringstream ck;
@@ -176,10 +185,11 @@ TEST_CASE("adaptive skin: no contact is missed among fragments flung through a p
       // measured at the unwrapped position).
       CHECK(grown_steps == 0);
     } else {
-      // The extra reach was in use, and the lists were compared with the truth while it was
+      // The extra reach was in use (every such step is compared with the truth), and it was
+      // needed: discs went further than the uniform skin's allowance between rebuilds
       // (otherwise this tested only the uniform skin).
       CHECK(grown_steps > 500);
-      CHECK(grown_checks > 500);
+      CHECK(mattered > 100);
     }
   }
 }
