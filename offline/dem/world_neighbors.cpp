@@ -224,9 +224,9 @@ void World::rebuild() {
 void World::grow_skins() {
   const std::size_t n = discs.size();
   const double half = 0.5 * skin_;
-  // A periodic cell with walls gets no extras: a disc-wall pair is measured at the disc's
-  // unwrapped position, and a disc that travels its extra past a wall's end across a face would
-  // meet the wall's image the search never listed.
+  // A periodic cell with walls gets no extras: walls are not imaged across a face and a
+  // disc-wall pair is measured at the disc's unwrapped position, a limit the uniform skin has for
+  // up to half a skin of travel past a face; an extra would widen it to many skins.
   if (cell.any() && !walls.empty()) {
     std::fill(discs.skin_extra.begin(), discs.skin_extra.end(), 0.0);
     return;
