@@ -21,6 +21,14 @@ struct PeriodicCell {
     kx = px ? static_cast<int>(-std::nearbyint(dx / lx())) : 0;
     ky = py ? static_cast<int>(-std::nearbyint(dy / ly())) : 0;
   }
+  // The separation (dx, dy) replaced by its shortest image (unchanged in a direction that is not
+  // periodic).
+  void shorten(double& dx, double& dy) const {
+    int kx = 0, ky = 0;
+    minimum_image(dx, dy, kx, ky);
+    dx += kx * lx();
+    dy += ky * ly();
+  }
   void wrap(double& x, double& y) const {
     if (px) x -= lx() * std::floor((x - xlo) / lx());
     if (py) y -= ly() * std::floor((y - ylo) / ly());

@@ -245,10 +245,7 @@ void read_bond(const Table& t, World& w, const IdMap& ids) {
   const Discs& d = w.discs;  // tags equal indices before initialization
   const std::size_t ia = static_cast<std::size_t>(a), ib = static_cast<std::size_t>(b);
   double dx = d.x[ib] - d.x[ia], dy = d.y[ib] - d.y[ia];
-  int kx, ky;
-  w.cell.minimum_image(dx, dy, kx, ky);
-  dx += kx * w.cell.lx();
-  dy += ky * w.cell.ly();
+  w.cell.shorten(dx, dy);
   const double g = std::sqrt(dx * dx + dy * dy) - d.radius[ia] - d.radius[ib];
   if (g > gap) {
     t.fail("b", "discs " + std::to_string(d.id[ia]) + " and " + std::to_string(d.id[ib]) + " are " + io::format_number(g) +
@@ -285,10 +282,7 @@ void read_bond_group(const Table& t, World& w, const IdMap& ids) {
   std::vector<std::pair<std::int32_t, std::int32_t>> found;
   auto test = [&](std::size_t i, std::size_t j) {
     double dx = d.x[j] - d.x[i], dy = d.y[j] - d.y[i];
-    int kx, ky;
-    cell.minimum_image(dx, dy, kx, ky);
-    dx += kx * cell.lx();
-    dy += ky * cell.ly();
+    cell.shorten(dx, dy);
     if (std::sqrt(dx * dx + dy * dy) - d.radius[i] - d.radius[j] <= gap) {
       found.emplace_back(std::min(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j)),
                          std::max(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j)));

@@ -166,12 +166,7 @@ std::vector<ContactView> World::bond_contacts() const {
     const std::size_t ia = static_cast<std::size_t>(bond_ia_[b]);
     const std::size_t ib = static_cast<std::size_t>(bond_ib_[b]);
     double dx = discs.x[ib] - discs.x[ia], dy = discs.y[ib] - discs.y[ia];
-    if (cell.any()) {
-      int kx, ky;
-      cell.minimum_image(dx, dy, kx, ky);
-      dx += kx * cell.lx();
-      dy += ky * cell.ly();
-    }
+    if (cell.any()) cell.shorten(dx, dy);
     const double d = std::sqrt(dx * dx + dy * dy);
     const double a = discs.radius[ia] - 0.5 * (discs.radius[ia] + discs.radius[ib] - d);
     ContactView c;

@@ -235,10 +235,7 @@ void World::grow_skins() {
   // positions already, and a disc that crossed a face is not a disc that moved a cell length.
   auto moved = [this](std::size_t i) {
     double dx = discs.x[i] - discs.x_build[i], dy = discs.y[i] - discs.y_build[i];
-    int kx = 0, ky = 0;
-    cell.minimum_image(dx, dy, kx, ky);
-    dx += kx * cell.lx();
-    dy += ky * cell.ly();
+    cell.shorten(dx, dy);
     return std::hypot(dx, dy);
   };
   scratch_disp_.clear();
